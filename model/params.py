@@ -1,0 +1,226 @@
+"""The one parameter object shared by the golden model and the hardware generator.
+
+Every field is validated when the object is made; a value that cannot work is refused with a
+:class:`ParamError` that names the field and the value. Symbols in brackets are the paper's
+and SPEC's names.
+"""
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+__all__ = ["ParamError", "Params", "LEARNERS"]
+
+#: The learners the core runs, chosen at run time (SPEC 2.1 to 2.3).
+LEARNERS = ("q", "ppc", "rp")
+
+
+class ParamError(ValueError):
+    """A parameter value that cannot be used; the message names the field and the value."""
+
+
+def exact(value):
+    """The exact rational a parameter written in decimal stands for (0.6 is 3/5, not the
+    nearest binary float)."""
+    return Fraction(str(value)) if isinstance(value, float) else Fraction(value)
+
+
+@dataclass(frozen=True)
+class Params:
+    """Sizes, learning constants and word widths of the learner.
+
+    Parameters
+    ----------
+    rows, cols : int
+        Grid size; ``n_states = rows * cols``. There are always 4 actions.
+    alpha : float
+        Step size, ``0 < alpha < 1``.
+    gamma : float
+        Discount, ``0 <= gamma < 1``.
+    epsilon : float
+        Exploration probability, a multiple of ``2**-eps_bits`` in ``[0, 1)``.
+    rate_window : int
+        [K] trials over which the rate of reach achievement R is taken.
+    rate_threshold : float
+        [Rg] R below this is a detection, ``0 < Rg <= 1``.
+    success_run : int
+        [S] consecutive successful trials that end a detection episode and make a learned
+        policy ready to be added or eliminated.
+    visit_threshold : int
+        [V] partial policy correction resets the greedy action of states visited at least this
+        often in the failed trial.
+    rp_slots : int
+        [N_max] representation policies the RP memory holds.
+    corr_threshold : float
+        [c_th] a learned policy is added if its correlation with every stored RP is below this.
+    q_load : float
+        Value written to ``Q(s, RP(s))`` when an RP is loaded, ``0 < q_load <= 1``.
+    trial_limit : int
+        Steps after which a trial that has not reached the goal fails.
+    q_width, q_frac : int
+        Fixed-point Q value: signed, ``q_width`` bits of which ``q_frac`` are fraction bits.
+        1.0 must be representable.
+    coef_frac : int
+        Fraction bits of the fixed-point alpha and gamma; both must be exact multiples of
+        ``2**-coef_frac``.
+    eps_bits : int
+        Random bits drawn for the exploration decision.
+    """
+
+    rows: int = 5
+    cols: int = 5
+    alpha: float = 0.125
+    gamma: float = 0.875
+    epsilon: float = 0.0625
+    rate_window: int = 3
+    rate_threshold: float = 0.5
+    success_run: int = 10
+    visit_threshold: int = 3
+    rp_slots: int = 8
+    corr_threshold: float = 0.6
+    q_load: float = 0.5
+    trial_limit: int = 100
+    q_width: int = 16
+    q_frac: int = 14
+    coef_frac: int = 8
+    eps_bits: int = 4
+
+    n_actions = 4
+
+    def __post_init__(self):
+        ints = ("rows", "cols", "rate_window", "success_run", "visit_threshold", "rp_slots",
+                "trial_limit", "q_width", "q_frac", "coef_frac", "eps_bits")
+        for name in ints:
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool):
+                raise ParamError(f"{name}={value!r}: must be an integer")
+        for name in ("alpha", "gamma", "epsilon", "rate_threshold", "corr_threshold", "q_load"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or isinstance(value, bool) \
+                    or not math.isfinite(value):
+                raise ParamError(f"{name}={value!r}: must be a finite number")
+
+        def need(ok, name, why):
+            if not ok:
+                raise ParamError(f"{name}={getattr(self, name)!r}: {why}")
+
+        need(2 <= self.rows <= 16, "rows", "must be from 2 to 16")
+        need(2 <= self.cols <= 16, "cols", "must be from 2 to 16")
+        need(0 < self.alpha < 1, "alpha", "must be in (0, 1)")
+        need(0 <= self.gamma < 1, "gamma", "must be in [0, 1): a discount of 1 or more "
+             "lets Q grow without bound")
+        need(1 <= self.eps_bits <= 16, "eps_bits", "must be from 1 to 16")
+        need(0 <= self.epsilon < 1, "epsilon", "must be in [0, 1)")
+        need(exact(self.epsilon) * (1 << self.eps_bits) % 1 == 0, "epsilon",
+             f"is not a multiple of 2**-{self.eps_bits} (eps_bits={self.eps_bits}), so the "
+             f"random source cannot draw it exactly")
+        need(1 <= self.rate_window <= 32, "rate_window", "[K] must be from 1 to 32")
+        need(0 < self.rate_threshold <= 1, "rate_threshold", "[Rg] must be in (0, 1]")
+        need(1 <= self.success_run <= 255, "success_run", "[S] must be from 1 to 255")
+        need(1 <= self.visit_threshold <= 255, "visit_threshold", "[V] must be from 1 to 255")
+        need(0 <= self.rp_slots <= 64, "rp_slots", "[N_max] must be from 0 to 64")
+        need(0 < self.corr_threshold <= 1, "corr_threshold", "[c_th] must be in (0, 1]")
+        need(0 < self.q_load <= 1, "q_load", "must be in (0, 1]")
+        need(1 <= self.trial_limit <= 65535, "trial_limit", "must be from 1 to 65535")
+        need(2 <= self.q_width <= 32, "q_width", "must be from 2 to 32")
+        need(0 <= self.q_frac, "q_frac", "must not be negative")
+        need(self.q_frac <= self.q_width - 2, "q_width",
+             f"with q_frac={self.q_frac} cannot hold 1.0 (a signed {self.q_width}-bit word "
+             f"holds at most {((1 << (self.q_width - 1)) - 1)}/{1 << self.q_frac}); "
+             f"q_width must be at least q_frac + 2")
+        need(1 <= self.coef_frac <= 16, "coef_frac", "must be from 1 to 16")
+
+    # Derived sizes and thresholds, the same for model and hardware.
+
+    @property
+    def n_states(self):
+        return self.rows * self.cols
+
+    @property
+    def state_bits(self):
+        return max(1, (self.n_states - 1).bit_length())
+
+    @property
+    def rate_count_threshold(self):
+        """R < Rg exactly when fewer than this many of the last K trials succeeded."""
+        return math.ceil(exact(self.rate_threshold) * self.rate_window)
+
+    @property
+    def corr_match_threshold(self):
+        """c_i < c_th exactly when fewer than this many states match."""
+        return math.ceil(exact(self.corr_threshold) * self.n_states)
+
+    @property
+    def epsilon_count(self):
+        """Exploration happens when the ``eps_bits`` drawn are below this."""
+        return int(exact(self.epsilon) * (1 << self.eps_bits))
+
+    @property
+    def random_bits(self):
+        """Random bits drawn per action decision: 2 for the random action, 2 for the tie
+        offset, ``eps_bits`` for the exploration decision."""
+        return 4 + self.eps_bits
+
+    @property
+    def visit_bits(self):
+        return self.visit_threshold.bit_length()
+
+    @property
+    def rp_count_bits(self):
+        return max(1, self.rp_slots.bit_length())
+
+    @property
+    def rp_index_bits(self):
+        return max(1, (self.rp_slots - 1).bit_length())
+
+    def fixed_coefficient(self, name):
+        """``alpha`` or ``gamma`` as an integer multiple of ``2**-coef_frac``; refused if it is
+        not exactly one."""
+        value = exact(getattr(self, name)) * (1 << self.coef_frac)
+        if value.denominator != 1:
+            raise ParamError(f"{name}={getattr(self, name)!r}: not a multiple of "
+                             f"2**-{self.coef_frac} (coef_frac={self.coef_frac}), so the "
+                             f"fixed-point mode cannot hold it exactly")
+        return int(value)
+
+    def fixed_q_load(self):
+        value = exact(self.q_load) * (1 << self.q_frac)
+        if value.denominator != 1:
+            raise ParamError(f"q_load={self.q_load!r}: not a multiple of 2**-{self.q_frac} "
+                             f"(q_frac={self.q_frac})")
+        return int(value)
+
+    def check_fixed(self):
+        """Check that the fixed-point mode (and so the hardware) can hold these values."""
+        self.fixed_coefficient("alpha")
+        self.fixed_coefficient("gamma")
+        self.fixed_q_load()
+        return self
+
+    def replace(self, **changes):
+        unknown = sorted(set(changes) - {f.name for f in dataclasses.fields(self)})
+        if unknown:
+            raise ParamError(f"unknown parameter(s): {', '.join(unknown)}")
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self):
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, values):
+        return cls().replace(**values)
+
+    @classmethod
+    def parse_assignment(cls, text):
+        """``"name=value"`` from a command line, with the value's type taken from the field."""
+        name, sep, value = text.partition("=")
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        if not sep or name not in fields:
+            raise ParamError(f"{text!r}: expected NAME=VALUE with NAME one of "
+                             f"{', '.join(fields)}")
+        kind = type(fields[name].default)
+        try:
+            return name, kind(value)
+        except ValueError:
+            raise ParamError(f"{name}={value!r}: not a valid {kind.__name__}") from None

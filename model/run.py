@@ -1,0 +1,66 @@
+"""One run: a learner in the world for a number of steps."""
+
+from dataclasses import dataclass, field
+
+from .learner import Learner
+from .params import Params, ParamError
+from .trace import TraceRecord
+from .world import World
+
+__all__ = ["RunResult", "run"]
+
+
+@dataclass
+class RunResult:
+    learner: str
+    mode: str
+    nc: int
+    seed: int
+    steps: int
+    total_reward: int
+    rps_built: int
+    n_rps: int
+    trials: list
+    switches: list
+    events: dict
+    records: list = field(default_factory=list)
+    final: object = None
+
+    def summary(self):
+        n = len(self.trials)
+        return {
+            "learner": self.learner, "mode": self.mode, "nc": self.nc, "seed": self.seed,
+            "steps": self.steps, "total_reward": self.total_reward, "trials": n,
+            "successful_trials": sum(t[2] for t in self.trials),
+            "rps_built": self.rps_built, "n_rps": self.n_rps, "events": self.events,
+        }
+
+
+def run(learner="rp", nc=1000, seed=0, steps=20000, mode="fixed", params=None, mazes=None,
+        trace=False, first_maze=None):
+    """Run ``learner`` for ``steps`` steps; with ``trace``, keep one
+    :class:`~model.trace.TraceRecord` per step."""
+    params = Params() if params is None else params
+    if not isinstance(steps, int) or steps < 1:
+        raise ParamError(f"steps={steps!r}: must be a positive integer")
+    world = World(nc, seed, params.trial_limit, mazes, first_maze)
+    agent = Learner(params, learner, mode, seed, trace=trace)
+    state, reward, end = world.observe()
+    step = agent.step
+    wstep = world.step
+    if trace:
+        mazes_seen = []
+        for _ in range(steps):
+            mazes_seen.append(world.maze)
+            state, reward, end = wstep(step(state, reward, end))
+        records = [TraceRecord(r[0], m, *r[2:]) for r, m in zip(agent.records, mazes_seen)]
+    else:
+        for _ in range(steps):
+            state, reward, end = wstep(step(state, reward, end))
+        records = []
+    from .trace import Event
+    return RunResult(
+        learner=learner, mode=mode, nc=nc, seed=seed, steps=steps,
+        total_reward=world.total_reward, rps_built=agent.rps_built, n_rps=agent.n_rps,
+        trials=world.trials, switches=world.switches,
+        events=dict(zip(Event.NAMES, agent.event_counts)), records=records, final=agent)
