@@ -3,7 +3,7 @@
 :class:`FloatArith` is plain floating point. :class:`FixedArith` is what the core computes,
 bit for bit (``docs/hardware-contract.md``): signed Q values of ``q_width`` bits with
 ``q_frac`` fraction bits, alpha and gamma as multiples of ``2**-coef_frac``, one rounding
-(half up) of the exact TD step, saturation to the word's range.
+(half up, or floor) of the exact TD step, saturation to the word's range.
 """
 
 from .params import ParamError
@@ -50,13 +50,14 @@ class FixedArith:
         self.zero = 0
         self.load = params.fixed_q_load()
         self._shift = 2 * params.coef_frac
-        self._half = 1 << (self._shift - 1)
+        self._half = 1 << (self._shift - 1) if params.rounding == "nearest" else 0
 
     def update(self, q, reward, max_next, end):
         """The TD step, exactly as the core's update datapath computes it:
 
         ``t = r*2**(q_frac+cf) + (0 if end else g*max_next)``,
-        ``d = a*(t - q*2**cf)``, ``q' = sat(q + floor((d + 2**(2cf-1)) / 2**(2cf)))``.
+        ``d = a*(t - q*2**cf)``, ``q' = sat(q + floor((d + h) / 2**(2cf)))`` with
+        ``h = 2**(2cf-1)`` for ``rounding="nearest"`` and 0 for ``"floor"``.
         """
         cf = self.coef_frac
         t = (reward * self.one) << cf

@@ -15,6 +15,9 @@ __all__ = ["ParamError", "Params", "LEARNERS"]
 #: The learners the core runs, chosen at run time (SPEC 2.1 to 2.3).
 LEARNERS = ("q", "ppc", "rp")
 
+#: Rounding of the fixed-point TD step.
+ROUNDINGS = ("nearest", "floor")
+
 
 class ParamError(ValueError):
     """A parameter value that cannot be used; the message names the field and the value."""
@@ -66,6 +69,9 @@ class Params:
         ``2**-coef_frac``.
     eps_bits : int
         Random bits drawn for the exploration decision.
+    rounding : str
+        How the fixed-point TD step is rounded to ``q_frac`` bits: ``"nearest"`` (half up)
+        or ``"floor"`` (truncation toward minus infinity).
     """
 
     rows: int = 5
@@ -81,10 +87,11 @@ class Params:
     corr_threshold: float = 0.6
     q_load: float = 0.5
     trial_limit: int = 100
-    q_width: int = 16
-    q_frac: int = 14
+    q_width: int = 24
+    q_frac: int = 22
     coef_frac: int = 8
     eps_bits: int = 4
+    rounding: str = "nearest"
 
     n_actions = 4
 
@@ -130,6 +137,7 @@ class Params:
              f"holds at most {((1 << (self.q_width - 1)) - 1)}/{1 << self.q_frac}); "
              f"q_width must be at least q_frac + 2")
         need(1 <= self.coef_frac <= 16, "coef_frac", "must be from 1 to 16")
+        need(self.rounding in ROUNDINGS, "rounding", f"must be one of {', '.join(ROUNDINGS)}")
 
     # Derived sizes and thresholds, the same for model and hardware.
 

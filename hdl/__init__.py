@@ -1,0 +1,1 @@
+"""Amaranth learner core (issue 3)."""

@@ -1,0 +1,219 @@
+"""The paper's experiments (SPEC section 3): Fig. 3, Fig. 4, the memory table, the oracle
+bound, and a sensitivity sweep over the reconstructed constants."""
+
+import math
+import multiprocessing
+import os
+import statistics
+import sys
+import time
+
+from .learner import Learner
+from .maze import default_mazes
+from .params import LEARNERS, Params, ParamError
+from .run import run
+from .world import World
+
+__all__ = ["FIG4_NC", "sweep", "fig3", "fig4", "oracle_reward", "memory_table",
+           "sensitivity", "ci95"]
+
+FIG4_NC = (100, 250, 500, 1000, 2000, 5000, 10000)
+
+# Two-sided 95% quantiles of Student's t, by degrees of freedom.
+_T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306,
+        9: 2.262, 10: 2.228, 11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131,
+        16: 2.120, 17: 2.110, 18: 2.101, 19: 2.093, 20: 2.086, 24: 2.064, 29: 2.045,
+        39: 2.023, 59: 2.001, 119: 1.980}
+
+
+def ci95(values):
+    """Half-width of the 95% confidence interval of the mean (Student's t)."""
+    n = len(values)
+    if n < 2:
+        return 0.0
+    df = n - 1
+    t = _T95.get(df) or next((v for k, v in sorted(_T95.items()) if k >= df), 1.960)
+    return t * statistics.stdev(values) / math.sqrt(n)
+
+
+class Progress:
+    """A one-line progress report on standard error."""
+
+    def __init__(self, what, total, stream=None):
+        self.what, self.total, self.done = what, total, 0
+        self.stream = sys.stderr if stream is None else stream
+        self.start = self.last = time.monotonic()
+
+    def tick(self, n=1):
+        self.done += n
+        now = time.monotonic()
+        if now - self.last >= 0.5 or self.done == self.total:
+            self.last = now
+            end = "\n" if self.done == self.total else "\r"
+            self.stream.write(f"{self.what}: {self.done}/{self.total} runs, "
+                              f"{now - self.start:.1f} s{end}")
+            self.stream.flush()
+
+
+def _one(task):
+    learner, nc, seed, steps, mode, params = task
+    if learner == "oracle":
+        return task[:3], oracle_reward(nc, seed, steps, params), 0
+    r = run(learner, nc, seed, steps, mode, params)
+    return task[:3], r.total_reward, r.rps_built
+
+
+def sweep(learners=LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None,
+          workers=None, progress=True):
+    """Total reward (and RPs built) of every learner at every Nc over ``seeds`` seeds.
+
+    Returns ``{(learner, nc): [(reward, rps), ...]}`` in seed order. ``"oracle"`` may be
+    given as a learner. Runs are spread over ``workers`` processes (default: every core).
+    """
+    params = Params() if params is None else params
+    if mode == "fixed":
+        params.check_fixed()
+    if seeds < 1:
+        raise ParamError(f"seeds={seeds!r}: must be at least 1")
+    tasks = [(l, nc, s, steps, mode, params) for l in learners for nc in ncs
+             for s in range(seeds)]
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    bar = Progress(f"sweep ({mode})", len(tasks)) if progress else None
+    out = {}
+    if workers > 1:
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            results = pool.imap_unordered(_one, tasks, chunksize=4)
+            for key, reward, rps in results:
+                out[key] = (reward, rps)
+                if bar:
+                    bar.tick()
+    else:
+        for task in tasks:
+            key, reward, rps = _one(task)
+            out[key] = (reward, rps)
+            if bar:
+                bar.tick()
+    return {(l, nc): [out[(l, nc, s)] for s in range(seeds)] for l in learners for nc in ncs}
+
+
+def fig4(ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None, workers=None,
+         progress=True, learners=LEARNERS):
+    """Total reward in ``steps`` steps against Nc: mean and 95% interval per learner, RPs
+    built, the oracle bound and each learner's fraction of it. The dictionary is what
+    ``build/figures/fig4.json`` holds."""
+    res = sweep(tuple(learners) + ("oracle",), ncs, seeds, steps, mode, params, workers,
+                progress)
+    oracle = [statistics.mean(r for r, _ in res[("oracle", nc)]) for nc in ncs]
+    out = {"nc": list(ncs), "seeds": seeds, "steps": steps, "mode": mode, "learners": {},
+           "oracle": oracle}
+    for l in learners:
+        rewards = [[r for r, _ in res[(l, nc)]] for nc in ncs]
+        out["learners"][l] = {
+            "mean": [statistics.mean(v) for v in rewards],
+            "ci95": [ci95(v) for v in rewards],
+            "rps": [statistics.mean(b for _, b in res[(l, nc)]) for nc in ncs],
+            "oracle_fraction": [statistics.mean(v) / o for v, o in zip(rewards, oracle)],
+        }
+    return out
+
+
+def fig3(nc=1000, seed=0, steps=20000, mode="fixed", params=None, learners=LEARNERS):
+    """Steps per trial over time and the active maze, for each learner (one seed)."""
+    out = {"nc": nc, "seed": seed, "steps": steps, "mode": mode, "learners": {}}
+    for l in learners:
+        r = run(l, nc, seed, steps, mode, params)
+        out["switches"] = r.switches
+        out["learners"][l] = {"trials": r.trials, "total_reward": r.total_reward,
+                              "rps_built": r.rps_built, "events": r.events}
+    return out
+
+
+def oracle_reward(nc, seed, steps=20000, params=None, mazes=None):
+    """Reward of a robot that knows the active maze and walks its shortest path from where
+    it stands, in the same world (same seed, same maze sequence) as the learners."""
+    params = Params() if params is None else params
+    world = World(nc, seed, params.trial_limit, mazes)
+    policies = []
+    for m in world.mazes:
+        policies.append([(m.optimal_actions(s) or (0,))[0] for s in range(m.n_states)])
+    state, _, _ = world.observe()
+    for _ in range(steps):
+        state, _, _ = world.step(policies[world.maze][state])
+    return world.total_reward
+
+
+def memory_table(params=None, rps=None):
+    """Data words and bits each learner holds, counted from its real structures.
+
+    ``rps`` (per learner) is how many RPs count as used; the RP memory is also given as
+    allocated (``rp_slots``). Returns ``{learner: [(structure, words, bits per word)]}``.
+    """
+    p = Params() if params is None else params
+    rps = rps or {}
+    probe = {k: Learner(p, k, "fixed" if _fixed_ok(p) else "float") for k in LEARNERS}
+    table = {}
+    for k, agent in probe.items():
+        rows = [("Q-table", len(agent.q), p.q_width),
+                ("LFSR", 1, 31),
+                ("previous state and action", 1, p.state_bits + 2)]
+        if agent.detect:
+            rows += [("R window and fill count", 1, p.rate_window
+                      + p.rate_window.bit_length()),
+                     ("success run counter", 1, p.success_run.bit_length()),
+                     ("visit counters", len(agent.visits), p.visit_bits),
+                     ("mode and episode flags", 1, 2 + 2)]
+        if agent.use_rp:
+            used = rps.get(k, p.rp_slots)
+            rows += [("RP memory (allocated)", p.rp_slots * p.n_states, 2),
+                     ("RP memory (used)", used * p.n_states, 2),
+                     ("RP cursor, count, write slot, tries", 1,
+                      2 * p.rp_index_bits + 2 * p.rp_count_bits)]
+        table[k] = rows
+    return table
+
+
+def _fixed_ok(p):
+    try:
+        p.check_fixed()
+        return True
+    except ParamError:
+        return False
+
+
+def memory_totals(table):
+    """Per learner: the paper's data words (Q entries and used RP entries) and total bits
+    of everything held (allocated RP memory, not the 'used' row)."""
+    out = {}
+    for k, rows in table.items():
+        words = sum(w for name, w, _ in rows if name in ("Q-table", "RP memory (used)"))
+        bits = sum(w * b for name, w, b in rows if name != "RP memory (used)")
+        out[k] = {"data_words": words, "bits": bits}
+    return out
+
+
+SENSITIVITY = {
+    "rate_window": (2, 3, 5),
+    "rate_threshold": (0.34, 0.5, 0.67),
+    "visit_threshold": (2, 3, 5),
+    "success_run": (5, 10, 20),
+    "corr_threshold": (0.6, 0.8, 0.9),
+}
+
+
+def sensitivity(ncs=(250, 1000, 5000), seeds=10, steps=20000, mode="fixed", params=None,
+                workers=None, progress=True, grid=None):
+    """Mean total reward of the RP and PPC learners as one reconstructed constant at a time
+    moves away from its default. Returns ``{name: {value: {learner: [mean per nc]}}}``."""
+    base = Params() if params is None else params
+    grid = SENSITIVITY if grid is None else grid
+    out = {}
+    for name, values in grid.items():
+        out[name] = {}
+        for v in values:
+            p = base.replace(**{name: v})
+            res = sweep(("ppc", "rp"), ncs, seeds, steps, mode, p, workers, False)
+            out[name][v] = {l: [statistics.mean(r for r, _ in res[(l, nc)]) for nc in ncs]
+                            for l in ("ppc", "rp")}
+            if progress:
+                sys.stderr.write(f"sensitivity: {name}={v} done\n")
+    return {"nc": list(ncs), "seeds": seeds, "sweeps": out}

@@ -1,0 +1,1 @@
+"""cocotb testbenches (issue 4)."""
