@@ -15,6 +15,7 @@ work is the contract's (``docs/hardware-contract.md``):
 from .arith import make_arith
 from .lfsr import Lfsr, seed_state
 from .params import LEARNERS, ParamError
+from .rate import RateCounter
 from .trace import Event
 
 __all__ = ["Learner", "LEARN", "TRY", "HOLD", "greedy_lowest", "select_action",
@@ -80,7 +81,6 @@ class Learner:
         self.tracing = trace
         self._random_bits = params.random_bits
         self._eps_count = params.epsilon_count
-        self._rate_threshold = params.rate_count_threshold
         self.records = []
         n = params.n_states
         self.q = [self.arith.zero] * (n * 4)
@@ -88,8 +88,7 @@ class Learner:
         self.n_rps = 0
         self.write_slot = 0
         self.cursor = 0
-        self.window = 0          # outcomes of the last K trials, newest in bit 0
-        self.filled = 0          # trials finished since R was cleared, up to K
+        self.rate = RateCounter(params.rate_window, params.rate_count_threshold)
         self.consec = 0          # consecutive successful trials, up to S
         self.mode = LEARN
         self.in_episode = False  # a detection episode is under way
@@ -135,17 +134,14 @@ class Learner:
     def _record(self, state, reward, end, action, written, events):
         w = written or (0, 0, self.arith.zero)
         return (self.steps, None, state, int(reward), int(bool(end)), action,
-                bin(self.window).count("1"), self.mode, self.cursor, self.n_rps,
+                self.rate.count, self.mode, self.cursor, self.n_rps,
                 int(written is not None), w[0], w[1], w[2], events)
 
     # -- trial end -------------------------------------------------------------------------
 
     def _trial_end(self, success):
         p = self.params
-        k = p.rate_window
-        self.window = ((self.window << 1) | success) & ((1 << k) - 1)
-        if self.filled < k:
-            self.filled += 1
+        below = self.rate.record(success)
         if success:
             if self.consec < p.success_run:
                 self.consec += 1
@@ -153,8 +149,6 @@ class Learner:
             self.consec = 0
         events = 0
         if self.detect:
-            below = (self.filled == k
-                     and bin(self.window).count("1") < self._rate_threshold)
             if self.mode == TRY:
                 if success:
                     self.mode = HOLD
@@ -200,8 +194,7 @@ class Learner:
             b = s * 4
             q[b:b + 4] = [zero] * 4
             q[b + a] = load
-        self.window = 0
-        self.filled = 0
+        self.rate.clear()
         self.mode = TRY
         return Event.LOAD
 
@@ -236,16 +229,12 @@ class Learner:
 
     # -- inspection ------------------------------------------------------------------------
 
-    @property
-    def r_count(self):
-        return bin(self.window).count("1")
-
     def snapshot(self):
         """The learner's architectural state, for comparison with the hardware."""
         return {
             "q": list(self.q), "rp": [list(r) for r in self.rp[:self.n_rps]],
             "n_rps": self.n_rps, "cursor": self.cursor, "write_slot": self.write_slot,
-            "window": self.window, "filled": self.filled, "consec": self.consec,
+            "window": self.rate.window, "filled": self.rate.filled, "consec": self.consec,
             "mode": self.mode, "in_episode": self.in_episode, "tries": self.tries,
             "ppc_done": self.ppc_done, "visits": list(self.visits),
             "lfsr": self.lfsr.state,
