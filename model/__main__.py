@@ -1,0 +1,163 @@
+"""Command line: ``python -m model COMMAND`` (``--help`` lists them)."""
+
+import argparse
+import json
+import math
+import os
+import sys
+
+from . import experiments
+from .maze import MazeError, load_mazes
+from .params import LEARNERS, Params, ParamError
+from .run import run
+from .trace import write_trace
+
+
+def _params(args):
+    p = Params()
+    if getattr(args, "set", None):
+        p = p.replace(**dict(Params.parse_assignment(a) for a in args.set))
+    return p
+
+
+def _write_json(path, data):
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(data, f, indent=1)
+        f.write("\n")
+    print(f"wrote {path}")
+
+
+def _memory_markdown(params, rps):
+    table = experiments.memory_table(params, rps)
+    totals = experiments.memory_totals(table)
+    lines = ["| learner | structure | words | bits/word | bits |", "|---|---|---:|---:|---:|"]
+    for k, rows in table.items():
+        for name, words, bits in rows:
+            lines.append(f"| {k} | {name} | {words} | {bits} | {words * bits} |")
+    lines += ["", "| learner | data words (paper's count) | bits held |", "|---|---:|---:|"]
+    for k, t in totals.items():
+        lines.append(f"| {k} | {t['data_words']} | {t['bits']} |")
+    return "\n".join(lines) + "\n"
+
+
+def cmd_run(args):
+    p = _params(args)
+    mazes = load_mazes(args.mazes) if args.mazes else None
+    r = run(args.learner, args.nc, args.seed, args.steps, args.mode, p, mazes,
+            trace=bool(args.trace))
+    if args.trace:
+        os.makedirs(os.path.dirname(args.trace) or ".", exist_ok=True)
+        write_trace(args.trace, r.records)
+        print(f"wrote {args.trace} ({len(r.records)} records)", file=sys.stderr)
+    s = r.summary()
+    s["oracle_reward"] = experiments.oracle_reward(args.nc, args.seed, args.steps, p, mazes)
+    print(json.dumps(s, indent=1))
+
+
+def cmd_fig3(args):
+    from .plots import plot_fig3
+    data = experiments.fig3(args.nc, args.seed, args.steps, args.mode, _params(args))
+    _write_json(os.path.join(args.out, "fig3.json"), data)
+    plot_fig3(data, os.path.join(args.out, "fig3.png"))
+    print(f"wrote {os.path.join(args.out, 'fig3.png')}")
+
+
+def cmd_fig4(args):
+    from .plots import plot_fig4
+    data = experiments.fig4(seeds=args.seeds, steps=args.steps, mode=args.mode,
+                            params=_params(args), workers=args.workers)
+    _write_json(os.path.join(args.out, "fig4.json"), data)
+    plot_fig4(data, os.path.join(args.out, "fig4.png"))
+    print(f"wrote {os.path.join(args.out, 'fig4.png')}")
+    for l, v in data["learners"].items():
+        print(f"{l:4s} " + " ".join(f"{m:7.1f}" for m in v["mean"]))
+    print("orac " + " ".join(f"{m:7.1f}" for m in data["oracle"]))
+    return data
+
+
+def cmd_memory(args, rps=None):
+    text = _memory_markdown(_params(args), rps)
+    print(text)
+    if args.out:
+        path = os.path.join(args.out, "memory.md")
+        os.makedirs(args.out, exist_ok=True)
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(text)
+        print(f"wrote {path}")
+
+
+def cmd_sensitivity(args):
+    from .plots import plot_sensitivity
+    data = experiments.sensitivity(seeds=args.seeds, mode=args.mode, params=_params(args),
+                                   workers=args.workers)
+    plot_sensitivity(data, os.path.join(args.out, "sensitivity.png"))
+    data["sweeps"] = {k: {str(v): r for v, r in by.items()} for k, by in data["sweeps"].items()}
+    _write_json(os.path.join(args.out, "sensitivity.json"), data)
+
+
+def cmd_figures(args):
+    cmd_fig3(args)
+    data = cmd_fig4(args)
+    # RPs counted as used: the most the RP system built on average at any Nc, rounded up.
+    used = math.ceil(max(data["learners"]["rp"]["rps"]))
+    cmd_memory(args, {"rp": used})
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m model", description=__doc__)
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    def common(sp, out=True):
+        sp.add_argument("--mode", choices=("fixed", "float"), default="fixed",
+                        help="arithmetic (default fixed, the hardware's)")
+        sp.add_argument("--set", action="append", metavar="NAME=VALUE",
+                        help="override a parameter (repeatable), e.g. --set alpha=0.25")
+        if out:
+            sp.add_argument("--out", default="build/figures", help="output folder")
+
+    sp = sub.add_parser("run", help="one run: summary (and a trace file)")
+    sp.add_argument("--learner", choices=LEARNERS, default="rp")
+    sp.add_argument("--nc", type=int, default=1000)
+    sp.add_argument("--seed", type=int, default=0)
+    sp.add_argument("--steps", type=int, default=20000)
+    sp.add_argument("--trace", metavar="FILE", help="write the step trace (TSV)")
+    sp.add_argument("--mazes", metavar="FILE", help="maze file (default: the six mazes)")
+    common(sp, out=False)
+    sp.set_defaults(func=cmd_run)
+
+    for name, func, helptext in (("fig3", cmd_fig3, "Fig. 3: steps per trial over time"),
+                                 ("fig4", cmd_fig4, "Fig. 4: total reward against Nc"),
+                                 ("figures", cmd_figures, "Fig. 3, Fig. 4 and the memory "
+                                                          "table")):
+        sp = sub.add_parser(name, help=helptext)
+        sp.add_argument("--nc", type=int, default=1000, help="Nc of Fig. 3")
+        sp.add_argument("--seed", type=int, default=0, help="seed of Fig. 3")
+        sp.add_argument("--steps", type=int, default=20000)
+        sp.add_argument("--seeds", type=int, default=20, help="seeds of Fig. 4")
+        sp.add_argument("--workers", type=int, default=None, help="processes (default: all "
+                                                                   "cores)")
+        common(sp)
+        sp.set_defaults(func=func)
+
+    sp = sub.add_parser("memory", help="data words and bits of each learner")
+    common(sp)
+    sp.set_defaults(func=cmd_memory)
+
+    sp = sub.add_parser("sensitivity", help="sweep K, Rg, V, S and c_th one at a time")
+    sp.add_argument("--seeds", type=int, default=10)
+    sp.add_argument("--workers", type=int, default=None)
+    common(sp)
+    sp.set_defaults(func=cmd_sensitivity)
+
+    args = ap.parse_args(argv)
+    try:
+        args.func(args)
+    except (ParamError, MazeError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
