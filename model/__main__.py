@@ -96,6 +96,12 @@ def cmd_sensitivity(args):
     _write_json(os.path.join(args.out, "sensitivity.json"), data)
 
 
+def cmd_detection(args):
+    data = experiments.detection_cost(args.nc, args.seeds, args.steps, args.mode,
+                                      _params(args))
+    print(json.dumps(data, indent=1))
+
+
 def cmd_figures(args):
     cmd_fig3(args)
     data = cmd_fig4(args)
@@ -149,6 +155,13 @@ def main(argv=None):
     sp.add_argument("--workers", type=int, default=None)
     common(sp)
     sp.set_defaults(func=cmd_sensitivity)
+
+    sp = sub.add_parser("detection", help="what detecting a change costs the RP system")
+    sp.add_argument("--nc", type=int, default=1000)
+    sp.add_argument("--seeds", type=int, default=20)
+    sp.add_argument("--steps", type=int, default=20000)
+    common(sp, out=False)
+    sp.set_defaults(func=cmd_detection)
 
     args = ap.parse_args(argv)
     try:

@@ -193,7 +193,7 @@ def memory_totals(table):
 
 SENSITIVITY = {
     "rate_window": (2, 3, 5),
-    "rate_threshold": (0.34, 0.5, 0.67),
+    "rate_threshold": (0.3, 0.5, 0.9),
     "visit_threshold": (2, 3, 5),
     "success_run": (5, 10, 20),
     "corr_threshold": (0.6, 0.8, 0.9),
@@ -217,3 +217,40 @@ def sensitivity(ncs=(250, 1000, 5000), seeds=10, steps=20000, mode="fixed", para
             if progress:
                 sys.stderr.write(f"sensitivity: {name}={v} done\n")
     return {"nc": list(ncs), "seeds": seeds, "sweeps": out}
+
+
+def detection_cost(nc=1000, seeds=20, steps=20000, mode="fixed", params=None):
+    """What detecting a change costs the RP system: for every switch to a different maze,
+    the steps until the next detection (within the same maze period), and how the steps of
+    the run are spent (trying RPs, learning, holding)."""
+    from .learner import TRY
+    from .trace import Event
+    latencies, missed, switches = [], 0, 0
+    loads = accepts = detects = try_steps = total = 0
+    for seed in range(seeds):
+        r = run("rp", nc, seed, steps, mode, params, trace=True)
+        recs = r.records
+        detect_steps = [x.step for x in recs if x.events & Event.DETECT]
+        for (t0, m), (_, prev) in zip(r.switches[1:], r.switches):
+            if m == prev:
+                continue
+            switches += 1
+            hit = next((t for t in detect_steps if t0 <= t < t0 + nc), None)
+            if hit is None:
+                missed += 1
+            else:
+                latencies.append(hit - t0)
+        detects += r.events["detect"]
+        loads += r.events["load"]
+        accepts += r.events["accept"]
+        try_steps += sum(1 for x in recs if x.mode == TRY)
+        total += len(recs)
+    return {
+        "nc": nc, "seeds": seeds, "switches_to_another_maze": switches,
+        "detected_within_period": switches - missed,
+        "latency_median": statistics.median(latencies) if latencies else None,
+        "latency_mean": statistics.mean(latencies) if latencies else None,
+        "detections": detects, "loads_per_detection": loads / detects if detects else 0,
+        "accepted_loads": accepts, "loads": loads,
+        "fraction_of_steps_trying_rps": try_steps / total,
+    }
