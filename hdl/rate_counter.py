@@ -36,6 +36,9 @@ class RateCounter(wiring.Component):
         Outcomes recorded since the clear, up to K.
     below : Out(1)
         ``filled == K`` and ``count < rate_count_threshold``: R is below Rg.
+    count_next, below_next : Out
+        What ``count`` and ``below`` become if ``success`` is recorded on this clock
+        (combinational, so a controller can act on the outcome in the same cycle).
     """
 
     def __init__(self, params):
@@ -49,6 +52,8 @@ class RateCounter(wiring.Component):
             "count": Out(range(self.k + 1)),
             "filled": Out(range(self.k + 1)),
             "below": Out(1),
+            "count_next": Out(range(self.k + 1)),
+            "below_next": Out(1),
         })
 
     def elaborate(self, platform):
@@ -60,9 +65,14 @@ class RateCounter(wiring.Component):
             # The oldest outcome, window[k-1], leaves as the new one comes in.
             m.d.sync += [
                 self.window.eq((self.window << 1) | self.success),
-                self.count.eq(self.count + self.success - self.window[k - 1]),
+                self.count.eq(self.count_next),
             ]
             with m.If(self.filled != k):
                 m.d.sync += self.filled.eq(self.filled + 1)
         m.d.comb += self.below.eq((self.filled == k) & (self.count < self.threshold))
+        fills = (self.filled == k) | (self.filled == k - 1)
+        m.d.comb += [
+            self.count_next.eq(self.count + self.success - self.window[k - 1]),
+            self.below_next.eq(fills & (self.count_next < self.threshold)),
+        ]
         return m

@@ -1,5 +1,6 @@
 """hdl.rate_counter.RateCounter against model.rate.RateCounter."""
 
+import copy
 import random
 
 import pytest
@@ -50,6 +51,10 @@ def test_matches_model(name):
             ctx.set(dut.clear, clear)
             ctx.set(dut.record, record)
             ctx.set(dut.success, success)
+            ahead = copy.deepcopy(model)
+            ahead.record(success)
+            assert ctx.get(dut.count_next) == ahead.count
+            assert ctx.get(dut.below_next) == ahead.below
             await ctx.tick()
             if clear:
                 model.clear()

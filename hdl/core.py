@@ -1,0 +1,399 @@
+"""The learner core: Q-learning, PPC or the RP system, chosen at run time, one step per clock.
+
+The core implements ``docs/hardware-contract.md`` bit for bit; the golden model is
+:class:`model.learner.Learner` in fixed-point mode.
+
+Pipeline. An observation accepted on clock A starts the read of its state's Q row. On
+clock B the row is there: the TD update of the previous decision's entry is computed from
+it, the row is forwarded (if the write hits it) and the epsilon-greedy decision is made, and
+the action and the trace record are offered. When the environment answers in the same cycle,
+the next observation is accepted on clock B too, so the core takes one step per clock. A
+trial end that loads an RP, corrects the policy (PPC) or correlates the learned policy with
+the RP memory does the TD write and the register updates on clock B, then runs a burst over
+the states and offers the action afterwards.
+"""
+
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
+from amaranth.lib import data, stream, wiring
+from amaranth.lib.wiring import In, Out
+
+from model.learner import HOLD, LEARN, TRY
+from model.lfsr import WIDTH as LFSR_WIDTH
+from model.params import LEARNERS, ParamError
+from model.trace import CORE_FIELDS, FIELDS, Event
+
+from .argmax import Argmax
+from .correlator import Correlator
+from .lfsr import Lfsr
+from .qtable import QTable, row_layout
+from .rate_counter import RateCounter
+from .rp_memory import RpMemory
+from .update import UpdateDatapath
+from .visits import VisitCounters
+
+__all__ = ["LearnerCore", "obs_layout", "trace_layout", "LEARNER_CODES", "BURST_CYCLES"]
+
+#: Value of the ``learner`` configuration input for each learner.
+LEARNER_CODES = {name: i for i, name in enumerate(LEARNERS)}
+
+
+def obs_layout(params):
+    """An observation: the robot's cell, the reward, whether the trial ended."""
+    return data.StructLayout({"state": unsigned(params.state_bits), "reward": 1, "end": 1})
+
+
+def trace_layout(params):
+    """The trace record, from :data:`model.trace.FIELDS` (the fields the core produces)."""
+    return data.StructLayout({
+        name: (signed if is_signed else unsigned)(width(params))
+        for name, width, is_signed, core, _ in FIELDS if core})
+
+
+def BURST_CYCLES(params):
+    """Clocks each burst adds to a step (the stream stalls for them): the clock that starts
+    it, the scan (one state per clock, plus one for the read latency), the re-read of the
+    observed row."""
+    n = params.n_states
+    return {"clear (after reset)": n, "load RP": n + 3, "PPC": n + 3,
+            "correlate, eliminate": n + 4, "correlate, add": 2 * n + 5}
+
+
+class LearnerCore(wiring.Component):
+    """The learner core.
+
+    Parameters
+    ----------
+    params : model.params.Params
+        The shared parameter object; it must hold in fixed point and have ``rp_slots >= 1``.
+
+    Attributes
+    ----------
+    obs : In(stream.Signature(obs_layout))
+        Observations. The first after reset starts the run and updates nothing.
+    action : Out(stream.Signature(2))
+        One action per observation.
+    trace : Out(stream.Signature(trace_layout))
+        One trace record per step. A step's action and trace record are transferred on the
+        same clock: ``action.valid`` waits for ``trace.ready`` and ``trace.valid`` for
+        ``action.ready``.
+    learner : In(2)
+        :data:`LEARNER_CODES`; sampled while the Q-table is cleared after reset.
+    seed : In(31)
+        LFSR seed (nonzero), sampled likewise.
+    idle : Out(1)
+        Running and waiting for an observation (no step in flight, no burst).
+    q_rb_addr, q_rb_data, rp_rb_addr, rp_rb_data : In, Out
+        Read-back of the Q-table and the RP memory (one clock of latency).
+    cursor, n_rps, mode : Out
+        The learner's RP cursor, RPs stored and mode.
+    """
+
+    def __init__(self, params):
+        try:
+            params.check_fixed()
+            if params.rp_slots < 1:
+                raise ParamError(f"rp_slots={params.rp_slots!r}: the core needs at least "
+                                 f"one RP slot (the ppc learner is chosen at run time "
+                                 f"instead)")
+        except ParamError:
+            self._MustUse__silence = True   # refused: not an unused design
+            raise
+        self.params = params
+        n = params.n_states
+        super().__init__({
+            "obs": In(stream.Signature(obs_layout(params))),
+            "action": Out(stream.Signature(2)),
+            "trace": Out(stream.Signature(trace_layout(params))),
+            "learner": In(2),
+            "seed": In(LFSR_WIDTH),
+            "idle": Out(1),
+            "q_rb_addr": In(range(n)),
+            "q_rb_data": Out(row_layout(params)),
+            "rp_rb_addr": In(range(n)),
+            "rp_rb_data": Out(data.ArrayLayout(unsigned(2), params.rp_slots)),
+            "cursor": Out(range(params.rp_slots)),
+            "n_rps": Out(range(params.rp_slots + 1)),
+            "mode": Out(2),
+        })
+
+    def elaborate(self, platform):
+        p = self.params
+        n = p.n_states
+        slots = p.rp_slots
+        m = Module()
+
+        m.submodules.qtable = qt = QTable(p)
+        m.submodules.rp_memory = rpm = RpMemory(p)
+        m.submodules.lfsr = lfsr = Lfsr(p)
+        m.submodules.decide = decide = Argmax(p)      # the decision, on the forwarded row
+        m.submodules.row_max = row_max = Argmax(p)    # max and greedy of the row as read
+        m.submodules.update = upd = UpdateDatapath(p)
+        m.submodules.rate = rate = RateCounter(p)
+        m.submodules.correlator = corr = Correlator(p)
+        m.submodules.visits = visits = VisitCounters(p)
+
+        m.d.comb += [qt.rb_addr.eq(self.q_rb_addr), self.q_rb_data.eq(qt.rb_data),
+                     rpm.rb_addr.eq(self.rp_rb_addr), self.rp_rb_data.eq(rpm.rb_data)]
+
+        # Learner state.
+        kind = Signal(2)
+        mode = Signal(2, init=LEARN)
+        in_episode = Signal()
+        tries = Signal(range(slots + 1))
+        ppc_done = Signal()
+        consec = Signal(range(p.success_run + 1))
+        cursor = Signal(range(slots))
+        n_rps = Signal(range(slots + 1))
+        write_slot = Signal(range(slots))
+        step = Signal(32)
+        m.d.comb += [self.cursor.eq(cursor), self.n_rps.eq(n_rps), self.mode.eq(mode)]
+
+        # The previous decision, whose entry the next observation updates.
+        started = Signal()
+        prev_state = Signal(range(n))
+        prev_action = Signal(2)
+        prev_q = Signal(signed(p.q_width))
+
+        # Stage 2: the observation whose row has been read.
+        full = Signal()
+        s_state = Signal(range(n))
+        s_reward = Signal()
+        s_end = Signal()
+        s_first = Signal()
+        s_done = Signal()           # its TD write and trial end were done before a burst
+
+        # What a step that went through a burst reports in its trace record.
+        t_write = Signal()
+        t_qstate = Signal(range(n))
+        t_qaction = Signal(2)
+        t_qvalue = Signal(signed(p.q_width))
+        t_events = Signal(Event.WIDTH)
+
+        scan = Signal(range(n + 2))
+        row = qt.rd_data
+
+        # -- stage 2, combinational ---------------------------------------------------------
+        td = Signal()               # this step writes a TD update
+        trial_end = Signal()
+        m.d.comb += [
+            td.eq(full & ~s_first & ~s_done),
+            trial_end.eq(td & s_end),
+            row_max.row.eq(row),
+            upd.q.eq(prev_q), upd.reward.eq(s_reward), upd.max_next.eq(row_max.max),
+            upd.end.eq(s_end),
+        ]
+        fwd = Signal(row_layout(p))
+        m.d.comb += fwd.eq(row)
+        with m.If(td & (prev_state == s_state)):
+            m.d.comb += fwd[prev_action].eq(upd.q_new)
+        m.d.comb += [decide.row.eq(fwd), decide.draw.eq(lfsr.value)]
+
+        # Trial end: the next values of the learner state (SPEC 2, the contract's step 2).
+        success = s_reward
+        detect = kind != LEARNER_CODES["q"]
+        use_rp = kind == LEARNER_CODES["rp"]
+        consec_n = Signal.like(consec)
+        mode_a = Signal.like(mode)          # after detection and selection
+        mode_n = Signal.like(mode)          # after addition or elimination is decided
+        in_episode_a = Signal()
+        in_episode_n = Signal()
+        tries_n = Signal.like(tries)
+        ppc_done_n = Signal()
+        cursor_n = Signal.like(cursor)
+        events = Signal(Event.WIDTH)
+        burst_load = Signal()
+        burst_ppc = Signal()
+        burst_corr = Signal()
+        tries_e = Signal.like(tries)        # tries and ppc_done once a new episode begins
+        ppc_done_e = Signal()
+        m.d.comb += [
+            rate.success.eq(success),
+            consec_n.eq(Mux(success, Mux(consec == p.success_run, consec, consec + 1), 0)),
+            mode_a.eq(mode), in_episode_a.eq(in_episode), tries_e.eq(tries),
+            ppc_done_e.eq(ppc_done), tries_n.eq(tries), ppc_done_n.eq(ppc_done),
+            cursor_n.eq(cursor),
+        ]
+
+        def load_next():
+            m.d.comb += [burst_load.eq(1), events[1].eq(1), mode_a.eq(TRY),
+                         tries_n.eq(tries_e + 1),
+                         cursor_n.eq(Mux(cursor + 1 == n_rps, 0, cursor + 1))]
+
+        with m.If(trial_end & detect):
+            with m.If(mode == TRY):
+                with m.If(success):
+                    m.d.comb += [mode_a.eq(HOLD), events[2].eq(1)]
+                with m.Else():
+                    m.d.comb += events[3].eq(1)
+                    with m.If(tries < n_rps):
+                        load_next()
+                    with m.Else():
+                        m.d.comb += mode_a.eq(LEARN)
+            with m.Elif(rate.below_next):
+                with m.If(~in_episode):
+                    m.d.comb += [in_episode_a.eq(1), tries_e.eq(0), ppc_done_e.eq(0),
+                                 tries_n.eq(0), ppc_done_n.eq(0), events[0].eq(1)]
+                with m.If(tries_e < n_rps):
+                    load_next()
+                with m.Else():
+                    m.d.comb += mode_a.eq(LEARN)
+                    with m.If(~success & ~ppc_done_e):
+                        m.d.comb += [burst_ppc.eq(1), ppc_done_n.eq(1), events[6].eq(1)]
+            m.d.comb += burst_corr.eq(use_rp & (mode_a == LEARN)
+                                      & (consec_n == p.success_run))
+        m.d.comb += [
+            mode_n.eq(Mux(burst_corr, HOLD, mode_a)),
+            in_episode_n.eq(in_episode_a & (consec_n != p.success_run)),
+        ]
+        burst = burst_load | burst_ppc | burst_corr
+
+        # The step's handshake: action and trace together.
+        offer = Signal()
+        commit = Signal()
+        process = Signal()          # the TD write and trial-end updates happen
+        accept = Signal()
+        m.d.comb += [
+            self.action.payload.eq(decide.action),
+            self.action.valid.eq(offer & self.trace.ready),
+            self.trace.valid.eq(offer & self.action.ready),
+            commit.eq(offer & self.action.ready & self.trace.ready),
+            process.eq(td & (commit | burst)),
+        ]
+
+        # The trace record: values after the step.
+        tr = self.trace.payload
+        m.d.comb += [
+            tr.step.eq(step), tr.state.eq(s_state), tr.reward.eq(s_reward),
+            tr.end.eq(s_end), tr.action.eq(decide.action), tr.n_rps.eq(n_rps),
+        ]
+        with m.If(s_done):
+            m.d.comb += [tr.r_count.eq(rate.count), tr.mode.eq(mode), tr.cursor.eq(cursor),
+                         tr.q_write.eq(t_write), tr.q_state.eq(t_qstate),
+                         tr.q_action.eq(t_qaction), tr.q_value.eq(t_qvalue),
+                         tr.events.eq(t_events)]
+        with m.Else():
+            m.d.comb += [tr.r_count.eq(Mux(trial_end, rate.count_next, rate.count)),
+                         tr.mode.eq(Mux(trial_end, mode_n, mode)),
+                         tr.cursor.eq(Mux(trial_end, cursor_n, cursor)),
+                         tr.q_write.eq(td), tr.q_state.eq(prev_state),
+                         tr.q_action.eq(prev_action), tr.q_value.eq(Mux(td, upd.q_new, 0)),
+                         tr.events.eq(Mux(trial_end, events, 0))]
+        assert set(tr.shape().members) == set(CORE_FIELDS)
+
+        # -- the TD write and the trial-end register updates ---------------------------------
+        with m.If(process):
+            m.d.comb += [qt.wr_addr.eq(prev_state), qt.wr_en.eq(Const(1, 4) << prev_action)]
+            m.d.comb += [qt.wr_data[a].eq(upd.q_new) for a in range(p.n_actions)]
+            with m.If(trial_end):
+                m.d.comb += [rate.record.eq(1), rate.clear.eq(burst_load)]
+                m.d.sync += [consec.eq(consec_n), mode.eq(mode_n), in_episode.eq(in_episode_n),
+                             tries.eq(tries_n), ppc_done.eq(ppc_done_n), cursor.eq(cursor_n)]
+            with m.If(burst):
+                m.d.sync += [s_done.eq(1), t_write.eq(1), t_qstate.eq(prev_state),
+                             t_qaction.eq(prev_action), t_qvalue.eq(upd.q_new),
+                             t_events.eq(events), scan.eq(0)]
+
+        # -- commit: the decision is taken ---------------------------------------------------
+        with m.If(commit):
+            m.d.comb += [lfsr.draw.eq(1), visits.inc.eq(1), visits.state.eq(s_state),
+                         visits.restart.eq(s_end & ~s_first)]
+            m.d.sync += [started.eq(1), prev_state.eq(s_state),
+                         prev_action.eq(decide.action), prev_q.eq(fwd[decide.action]),
+                         step.eq(step + 1), s_done.eq(0)]
+
+        # -- accepting the next observation -------------------------------------------------
+        with m.FSM(init="CLEAR"):
+            with m.State("CLEAR"):
+                # The Q-table is cleared by logic, one row per clock; the configuration
+                # and the seed are sampled meanwhile.
+                m.d.comb += [qt.wr_addr.eq(scan), qt.wr_en.eq(0b1111), lfsr.load.eq(1),
+                             lfsr.seed.eq(self.seed)]
+                m.d.comb += [qt.wr_data[a].eq(0) for a in range(p.n_actions)]
+                m.d.sync += [kind.eq(self.learner), scan.eq(scan + 1)]
+                with m.If(scan == n - 1):
+                    m.d.sync += scan.eq(0)
+                    m.next = "RUN"
+
+            with m.State("RUN"):
+                m.d.comb += [offer.eq(full & ~(td & burst)), accept.eq(~full | commit),
+                             self.obs.ready.eq(accept), self.idle.eq(~full)]
+                with m.If(self.obs.valid & accept):
+                    m.d.comb += [qt.rd_addr.eq(self.obs.payload.state), qt.rd_en.eq(1)]
+                    m.d.sync += [full.eq(1), s_state.eq(self.obs.payload.state),
+                                 s_reward.eq(self.obs.payload.reward),
+                                 s_end.eq(self.obs.payload.end),
+                                 s_first.eq(~started & ~commit),
+                                 s_done.eq(0)]
+                with m.Elif(commit):
+                    m.d.sync += full.eq(0)
+                with m.If(td & burst):
+                    with m.If(burst_load):
+                        m.next = "LOAD"
+                    with m.Elif(burst_ppc):
+                        m.next = "PPC"
+                    with m.Else():
+                        m.next = "CORRELATE"
+
+            # Scans: the read of state `scan` is issued on clock `scan`, its data used on
+            # the next clock, for state `scan - 1`.
+            last = Signal(range(n + 1))
+            m.d.comb += last.eq(scan - 1)
+            with m.State("LOAD"):
+                m.d.comb += [rpm.rd_addr.eq(scan), rpm.rd_en.eq(scan < n)]
+                with m.If(scan != 0):
+                    m.d.comb += [qt.wr_addr.eq(last), qt.wr_en.eq(0b1111)]
+                    lane = rpm.rd_data[cursor]
+                    m.d.comb += [qt.wr_data[a].eq(Mux(lane == a, self._load_value(), 0))
+                                 for a in range(p.n_actions)]
+                m.d.sync += scan.eq(scan + 1)
+                with m.If(scan == n):
+                    m.next = "RESUME"
+
+            with m.State("PPC"):
+                m.d.comb += [qt.rd_addr.eq(scan), qt.rd_en.eq(scan < n)]
+                with m.If((scan != 0) & visits.over.bit_select(last, 1)):
+                    m.d.comb += [qt.wr_addr.eq(last),
+                                 qt.wr_en.eq(Const(1, 4) << row_max.greedy)]
+                    m.d.comb += [qt.wr_data[a].eq(0) for a in range(p.n_actions)]
+                m.d.sync += scan.eq(scan + 1)
+                with m.If(scan == n):
+                    m.next = "RESUME"
+
+            with m.State("CORRELATE"):
+                m.d.comb += [qt.rd_addr.eq(scan), qt.rd_en.eq(scan < n), rpm.rd_addr.eq(scan),
+                             rpm.rd_en.eq(scan < n), corr.n_rps.eq(n_rps),
+                             corr.pi.eq(row_max.greedy),
+                             corr.rps.eq(rpm.rd_data),
+                             corr.valid.eq((scan != 0) & (scan <= n)),
+                             corr.start.eq(scan == 1)]
+                m.d.sync += scan.eq(scan + 1)
+                with m.If(scan == n + 1):
+                    m.d.sync += scan.eq(0)
+                    with m.If(corr.all_below):
+                        m.next = "ADD"
+                    with m.Else():
+                        m.d.sync += t_events.eq(t_events | Event.ELIMINATE)
+                        m.next = "RESUME"
+
+            with m.State("ADD"):
+                m.d.comb += [qt.rd_addr.eq(scan), qt.rd_en.eq(scan < n)]
+                with m.If(scan != 0):
+                    m.d.comb += [rpm.wr_addr.eq(last), rpm.wr_slot.eq(write_slot),
+                                 rpm.wr_action.eq(row_max.greedy), rpm.wr_en.eq(1)]
+                m.d.sync += scan.eq(scan + 1)
+                with m.If(scan == n):
+                    m.d.sync += [cursor.eq(write_slot), t_events.eq(t_events | Event.ADD),
+                                 write_slot.eq(Mux(write_slot == slots - 1, 0, write_slot + 1))]
+                    with m.If(n_rps != slots):
+                        m.d.sync += n_rps.eq(n_rps + 1)
+                    m.next = "RESUME"
+
+            with m.State("RESUME"):
+                # Read the observed state's row again, as the burst left it.
+                m.d.comb += [qt.rd_addr.eq(s_state), qt.rd_en.eq(1)]
+                m.next = "RUN"
+
+        return m
+
+    def _load_value(self):
+        return Const(self.params.fixed_q_load(), signed(self.params.q_width))
