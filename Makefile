@@ -23,6 +23,9 @@ figures: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/model_speed.py
 
+verilog: $(STAMP)
+	$(PY) -m hdl.generate --out build/verilog --lint
+
 sim: $(STAMP)
 	@echo "make sim: the cocotb cosimulation is not built yet (issue 4); see README" >&2
 	@exit 2

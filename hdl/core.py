@@ -125,8 +125,8 @@ class LearnerCore(wiring.Component):
         m.submodules.qtable = qt = QTable(p)
         m.submodules.rp_memory = rpm = RpMemory(p)
         m.submodules.lfsr = lfsr = Lfsr(p)
-        m.submodules.decide = decide = Argmax(p)      # the decision, on the forwarded row
-        m.submodules.row_max = row_max = Argmax(p)    # max and greedy of the row as read
+        m.submodules.decision = decide = Argmax(p)    # the decision, on the forwarded row
+        m.submodules.row_stats = row_max = Argmax(p)  # max and greedy of the row as read
         m.submodules.update = upd = UpdateDatapath(p)
         m.submodules.rate = rate = RateCounter(p)
         m.submodules.correlator = corr = Correlator(p)
@@ -200,7 +200,11 @@ class LearnerCore(wiring.Component):
         tries_n = Signal.like(tries)
         ppc_done_n = Signal()
         cursor_n = Signal.like(cursor)
-        events = Signal(Event.WIDTH)
+        ev_detect, ev_load, ev_accept, ev_reject, ev_ppc = (
+            Signal(name=f"ev_{name}") for name in ("detect", "load", "accept", "reject", "ppc"))
+        events = Cat(ev_detect, ev_load, ev_accept, ev_reject, Const(0, 2), ev_ppc)
+        assert [1 << i for i in (0, 1, 2, 3, 6)] == [
+            Event.DETECT, Event.LOAD, Event.ACCEPT, Event.REJECT, Event.PPC]
         burst_load = Signal()
         burst_ppc = Signal()
         burst_corr = Signal()
@@ -215,16 +219,16 @@ class LearnerCore(wiring.Component):
         ]
 
         def load_next():
-            m.d.comb += [burst_load.eq(1), events[1].eq(1), mode_a.eq(TRY),
+            m.d.comb += [burst_load.eq(1), ev_load.eq(1), mode_a.eq(TRY),
                          tries_n.eq(tries_e + 1),
                          cursor_n.eq(Mux(cursor + 1 == n_rps, 0, cursor + 1))]
 
         with m.If(trial_end & detect):
             with m.If(mode == TRY):
                 with m.If(success):
-                    m.d.comb += [mode_a.eq(HOLD), events[2].eq(1)]
+                    m.d.comb += [mode_a.eq(HOLD), ev_accept.eq(1)]
                 with m.Else():
-                    m.d.comb += events[3].eq(1)
+                    m.d.comb += ev_reject.eq(1)
                     with m.If(tries < n_rps):
                         load_next()
                     with m.Else():
@@ -232,13 +236,13 @@ class LearnerCore(wiring.Component):
             with m.Elif(rate.below_next):
                 with m.If(~in_episode):
                     m.d.comb += [in_episode_a.eq(1), tries_e.eq(0), ppc_done_e.eq(0),
-                                 tries_n.eq(0), ppc_done_n.eq(0), events[0].eq(1)]
+                                 tries_n.eq(0), ppc_done_n.eq(0), ev_detect.eq(1)]
                 with m.If(tries_e < n_rps):
                     load_next()
                 with m.Else():
                     m.d.comb += mode_a.eq(LEARN)
                     with m.If(~success & ~ppc_done_e):
-                        m.d.comb += [burst_ppc.eq(1), ppc_done_n.eq(1), events[6].eq(1)]
+                        m.d.comb += [burst_ppc.eq(1), ppc_done_n.eq(1), ev_ppc.eq(1)]
             m.d.comb += burst_corr.eq(use_rp & (mode_a == LEARN)
                                       & (consec_n == p.success_run))
         m.d.comb += [
@@ -250,14 +254,14 @@ class LearnerCore(wiring.Component):
         # The step's handshake: action and trace together.
         offer = Signal()
         commit = Signal()
-        process = Signal()          # the TD write and trial-end updates happen
+        apply = Signal()          # the TD write and trial-end updates happen
         accept = Signal()
         m.d.comb += [
             self.action.payload.eq(decide.action),
             self.action.valid.eq(offer & self.trace.ready),
             self.trace.valid.eq(offer & self.action.ready),
             commit.eq(offer & self.action.ready & self.trace.ready),
-            process.eq(td & (commit | burst)),
+            apply.eq(td & (commit | burst)),
         ]
 
         # The trace record: values after the step.
@@ -281,7 +285,7 @@ class LearnerCore(wiring.Component):
         assert set(tr.shape().members) == set(CORE_FIELDS)
 
         # -- the TD write and the trial-end register updates ---------------------------------
-        with m.If(process):
+        with m.If(apply):
             m.d.comb += [qt.wr_addr.eq(prev_state), qt.wr_en.eq(Const(1, 4) << prev_action)]
             m.d.comb += [qt.wr_data[a].eq(upd.q_new) for a in range(p.n_actions)]
             with m.If(trial_end):
