@@ -33,3 +33,17 @@ def test_generate_command(tmp_path, capsys):
     assert main(["--out", str(tmp_path), "--lint"]) == 0
     assert main(["--out", str(tmp_path), "--set", "rp_slots=0"]) == 2
     assert "rp_slots=0" in capsys.readouterr().err
+
+
+def test_state_bits_read_off_the_netlist():
+    from hdl.report import state_bits
+    for p in (Params(), Params(q_width=16, q_frac=14, rp_slots=3, visit_threshold=5)):
+        bits = state_bits(core_verilog(p))
+        mems = sorted(bits["memories"].values())
+        assert mems == sorted([(p.q_width, p.n_states)] * 4 + [(2 * p.rp_slots, p.n_states)])
+        regs = bits["registers"]
+        assert regs["learner_core.lfsr"] == 31
+        assert regs["learner_core.visits"] == p.n_states * p.visit_threshold.bit_length()
+        assert regs["learner_core.rate"] == p.rate_window + 2 * p.rate_window.bit_length()
+        count_bits = p.n_states.bit_length()
+        assert regs["learner_core.correlator"] == (p.rp_slots + 1) * count_bits
