@@ -264,24 +264,27 @@ class LearnerCore(wiring.Component):
             apply.eq(td & (commit | burst)),
         ]
 
-        # The trace record: values after the step.
+        # The trace record: values after the step. It is assigned whole (one expression),
+        # so that simulators see it driven from the first clock.
+        after = {
+            "step": step, "state": s_state, "reward": s_reward, "end": s_end,
+            "action": decide.action, "n_rps": n_rps,
+            "r_count": Mux(s_done, rate.count, Mux(trial_end, rate.count_next, rate.count)),
+            "mode": Mux(s_done, mode, Mux(trial_end, mode_n, mode)),
+            "cursor": Mux(s_done, cursor, Mux(trial_end, cursor_n, cursor)),
+            "q_write": Mux(s_done, t_write, td),
+            "q_state": Mux(s_done, t_qstate, prev_state),
+            "q_action": Mux(s_done, t_qaction, prev_action),
+            "q_value": Mux(s_done, t_qvalue, Mux(td, upd.q_new, 0)),
+            "events": Mux(s_done, t_events, Mux(trial_end, events, 0)),
+        }
         tr = self.trace.payload
-        m.d.comb += [
-            tr.step.eq(step), tr.state.eq(s_state), tr.reward.eq(s_reward),
-            tr.end.eq(s_end), tr.action.eq(decide.action), tr.n_rps.eq(n_rps),
-        ]
-        with m.If(s_done):
-            m.d.comb += [tr.r_count.eq(rate.count), tr.mode.eq(mode), tr.cursor.eq(cursor),
-                         tr.q_write.eq(t_write), tr.q_state.eq(t_qstate),
-                         tr.q_action.eq(t_qaction), tr.q_value.eq(t_qvalue),
-                         tr.events.eq(t_events)]
-        with m.Else():
-            m.d.comb += [tr.r_count.eq(Mux(trial_end, rate.count_next, rate.count)),
-                         tr.mode.eq(Mux(trial_end, mode_n, mode)),
-                         tr.cursor.eq(Mux(trial_end, cursor_n, cursor)),
-                         tr.q_write.eq(td), tr.q_state.eq(prev_state),
-                         tr.q_action.eq(prev_action), tr.q_value.eq(Mux(td, upd.q_new, 0)),
-                         tr.events.eq(Mux(trial_end, events, 0))]
+        fields = sorted(tr.shape(), key=lambda item: item[1].offset)
+        parts = []
+        for name, f in fields:
+            parts.append(Signal(f.shape, name=f"trace_{name}"))
+            m.d.comb += parts[-1].eq(after[name])
+        m.d.comb += tr.as_value().eq(Cat(parts))
         assert set(tr.shape().members) == set(CORE_FIELDS)
 
         # -- the TD write and the trial-end register updates ---------------------------------

@@ -1,0 +1,88 @@
+"""The scoreboard of the cosimulation: the golden model in lockstep with the core, and the
+comparison of every step's trace record (cocotb's model-and-checker pattern)."""
+
+from collections import deque
+
+from model.learner import Learner
+from model.trace import CORE_FIELDS, FIELD_NAMES, TraceRecord, write_trace
+from model.world import World
+
+__all__ = ["Mismatch", "Checker"]
+
+_CORE_INDEX = [FIELD_NAMES.index(f) for f in CORE_FIELDS]
+
+
+class Mismatch(AssertionError):
+    """The core's record differs from the model's; the message says where and how."""
+
+
+class Checker:
+    """The model's world and learner, stepped with the core.
+
+    The world answers the core's actions; the learner, given the same observations, says
+    what the core's trace record must be. :meth:`check` compares one record; the first
+    difference raises :class:`Mismatch` naming the step, the field, both values and the last
+    ``history`` records of both sides.
+
+    Parameters
+    ----------
+    params, learner, nc, seed
+        As for :func:`model.run.run` (fixed-point arithmetic).
+    corrupt_step : int or None
+        Flip the lowest bit of the model's ``q_value`` at that step, to prove that the
+        comparison can fail.
+    """
+
+    def __init__(self, params, learner, nc, seed, history=5, corrupt_step=None):
+        self.world = World(nc, seed, params.trial_limit)
+        self.model = Learner(params, learner, "fixed", seed, trace=True)
+        self.corrupt_step = corrupt_step
+        self.hw_records = []
+        self.model_records = []
+        self._recent = deque(maxlen=history)
+        self.obs = self.world.observe()     # what the core is given next
+        self._maze = self.world.maze
+
+    @property
+    def steps(self):
+        return len(self.hw_records)
+
+    def check(self, hw, action):
+        """Step the model with the observation the core was given, compare the core's record
+        (a tuple in ``CORE_FIELDS`` order) and action with the model's, then step the world
+        with the action; return the next observation for the core."""
+        t = self.steps
+        expected_action = self.model.step(*self.obs)
+        want = list(self.model.records[t])
+        want[FIELD_NAMES.index("maze")] = self._maze
+        if t == self.corrupt_step:
+            want[FIELD_NAMES.index("q_value")] ^= 1
+        want = TraceRecord(*want)
+        hw_full = list(want)
+        for i, v in zip(_CORE_INDEX, hw):
+            hw_full[i] = v
+        hw_full = TraceRecord(*hw_full)
+        self.hw_records.append(hw_full)
+        self.model_records.append(want)
+        self._recent.append((hw_full, want))
+        for name in CORE_FIELDS:
+            if getattr(hw_full, name) != getattr(want, name):
+                raise Mismatch(self._report(t, name, getattr(hw_full, name),
+                                            getattr(want, name)))
+        if action != expected_action:
+            raise Mismatch(self._report(t, "action (stream)", action, expected_action))
+        self.obs = self.world.step(action)
+        self._maze = self.world.maze
+        return self.obs
+
+    def _report(self, step, field, hw, model):
+        lines = [f"first mismatch at step {step}, field {field}: core {hw}, model {model}",
+                 "last records (core, then model):", "  " + "\t".join(FIELD_NAMES)]
+        for hw_rec, model_rec in self._recent:
+            lines.append("  " + "\t".join(map(str, hw_rec)))
+            lines.append("  " + "\t".join(map(str, model_rec)))
+        return "\n".join(lines)
+
+    def write_traces(self, hw_path, model_path):
+        write_trace(hw_path, self.hw_records)
+        write_trace(model_path, self.model_records)

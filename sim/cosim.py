@@ -1,0 +1,122 @@
+"""The cocotb testbench: the six-maze world drives the core's streams, the golden model runs
+in lockstep, and every step's trace record is checked (see :mod:`sim.checker`).
+
+The environment acts on the falling clock edge: it reads the action the core offers and, in
+the same cycle, offers the next observation, so the core can take a step every clock.
+"""
+
+import json
+import os
+import random
+import time
+
+import cocotb
+from cocotb.clock import Clock
+from cocotb.triggers import FallingEdge, RisingEdge, Timer
+
+from hdl.core import LEARNER_CODES
+from model.lfsr import seed_state
+from model.trace import Event, FIELD_NAMES
+from sim.checker import Checker, Mismatch
+from sim.codec import Codec
+from sim.config import CosimConfig
+
+_EVENTS = FIELD_NAMES.index("events")
+
+
+def _summary(cfg, checker, cycles, wall, mismatch):
+    hw = checker.hw_records
+    return {
+        "simulator": os.environ.get("RP_COSIM_SIMULATOR", cocotb.SIM_NAME),
+        "learner": cfg.learner, "nc": cfg.nc, "seed": cfg.seed, "steps": len(hw),
+        "steps_requested": cfg.steps, "stalls": cfg.stalls,
+        "total_reward": checker.world.total_reward,
+        "rps": sum(1 for r in hw if r[_EVENTS] & Event.ADD),
+        "cycles": cycles, "mismatches": int(mismatch is not None),
+        "first_mismatch": str(mismatch).splitlines()[0] if mismatch else None,
+        "wall_s": round(wall, 3), "steps_per_s": round(len(hw) / wall) if wall else None,
+    }
+
+
+@cocotb.test()
+async def six_maze_run(dut):
+    """The core against the golden model over a whole run."""
+    cfg = CosimConfig.from_env()
+    params = cfg.make_params()
+    codec = Codec(params)
+    checker = Checker(params, cfg.learner, cfg.nc, cfg.seed, corrupt_step=cfg.corrupt_step)
+    rng = random.Random(cfg.stall_seed)
+
+    dut.rst.value = 1
+    dut.learner.value = LEARNER_CODES[cfg.learner]
+    dut.seed.value = seed_state(cfg.seed)
+    dut.obs__valid.value = 0
+    dut.obs__payload.value = 0
+    dut.action__ready.value = 1
+    dut.trace__ready.value = 1
+    Clock(dut.clk, 10, unit="ns").start()
+    for _ in range(3):
+        await RisingEdge(dut.clk)
+    dut.rst.value = 0
+
+    obs = checker.obs
+    dut.obs__payload.value = codec.pack_obs(*obs)
+    valid = False               # what obs.valid is driven to
+    pending = True              # the observation is yet to be taken by the core
+    hold = 0                    # clocks the environment still holds it back
+    cycles = 0
+    last_step_cycle = 0
+    mismatch = None
+    start = time.perf_counter()
+    try:
+        while checker.steps < cfg.steps:
+            await FallingEdge(dut.clk)
+            cycles += 1
+            if cycles - last_step_cycle > cfg.timeout_clocks_per_step:
+                raise AssertionError(
+                    f"the core gave no action for {cfg.timeout_clocks_per_step} clocks at "
+                    f"step {checker.steps} (controller state {dut.fsm_state.value})")
+            if cfg.stalls:
+                ready = rng.random() < 0.7
+                dut.action__ready.value = ready
+                dut.trace__ready.value = rng.random() < 0.8
+                await Timer(1, unit="ns")
+            else:
+                ready = True
+            offered = pending and hold == 0
+            # `== 1`: before the first clocks after power-up some outputs are still X.
+            taken = offered and dut.obs__ready.value == 1
+            if dut.action__valid.value == 1 and ready:
+                raw = dut.trace__payload.value
+                if not raw.is_resolvable:
+                    raise AssertionError(f"step {checker.steps}: the trace record has X or Z "
+                                         f"bits: {raw}")
+                record = codec.unpack_trace(raw.to_unsigned())
+                obs = checker.check(record, int(dut.action__payload.value))
+                last_step_cycle = cycles
+                assert not taken, "an observation was taken while the step was in flight"
+                pending = checker.steps < cfg.steps
+                hold = rng.randrange(4) if cfg.stalls else 0
+                offered = pending and hold == 0
+                if offered:
+                    dut.obs__payload.value = codec.pack_obs(*obs)
+                    taken = dut.obs__ready.value == 1
+            if taken:
+                pending = False
+            if offered != valid:
+                dut.obs__valid.value = int(offered)
+                valid = offered
+            if hold:
+                hold -= 1
+    except Exception as e:      # a mismatch, or the core stopped: report, then fail
+        mismatch = e
+    wall = time.perf_counter() - start
+    os.makedirs(cfg.out_dir, exist_ok=True)
+    checker.write_traces(os.path.join(cfg.out_dir, "trace_core.tsv"),
+                         os.path.join(cfg.out_dir, "trace_model.tsv"))
+    summary = _summary(cfg, checker, cycles, wall, mismatch)
+    with open(os.path.join(cfg.out_dir, "summary.json"), "w", encoding="utf-8") as f:
+        json.dump(summary, f, indent=1)
+        f.write("\n")
+    if mismatch is not None:
+        raise mismatch
