@@ -51,9 +51,7 @@ def icarus_compatible(text):
 
 
 def _use_verilator():
-    env = verilator_env()
-    os.environ["PATH"] = env["PATH"]
-    os.environ["VERILATOR_ROOT"] = env["VERILATOR_ROOT"]
+    os.environ.update(verilator_env())
 
 
 def build(simulator, params, root="build/sim", waves=False):
