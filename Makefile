@@ -26,9 +26,14 @@ bench: $(STAMP)
 verilog: $(STAMP)
 	$(PY) -m hdl.generate --out build/verilog --lint
 
+# make sim [LEARNER=q|ppc|rp] [NC=1000] [SEED=0] [STEPS=20000] [SIM=verilator|icarus]
+#          [STALLS=1] [WAVES=1]
+SIM_OPTS := $(if $(LEARNER),--learner $(LEARNER)) $(if $(NC),--nc $(NC)) \
+            $(if $(SEED),--seed $(SEED)) $(if $(STEPS),--steps $(STEPS)) \
+            $(if $(SIM),--sim $(SIM)) $(if $(STALLS),--stalls) $(if $(WAVES),--waves)
+
 sim: $(STAMP)
-	@echo "make sim: the cocotb cosimulation is not built yet (issue 4); see README" >&2
-	@exit 2
+	$(PY) -m sim $(SIM_OPTS)
 
 clean:
 	rm -rf build

@@ -60,7 +60,7 @@ async def six_maze_run(dut):
     dut.rst.value = 0
 
     obs = checker.obs
-    dut.obs__payload.value = codec.pack_obs(*obs)
+    shown = None                # the observation on the payload lines
     valid = False               # what obs.valid is driven to
     pending = True              # the observation is yet to be taken by the core
     hold = 0                    # clocks the environment still holds it back
@@ -94,13 +94,16 @@ async def six_maze_run(dut):
                 record = codec.unpack_trace(raw.to_unsigned())
                 obs = checker.check(record, int(dut.action__payload.value))
                 last_step_cycle = cycles
+                if checker.steps % 5000 == 0:
+                    dut._log.info(f"{checker.steps} of {cfg.steps} steps checked")
                 assert not taken, "an observation was taken while the step was in flight"
                 pending = checker.steps < cfg.steps
                 hold = rng.randrange(4) if cfg.stalls else 0
                 offered = pending and hold == 0
-                if offered:
-                    dut.obs__payload.value = codec.pack_obs(*obs)
-                    taken = dut.obs__ready.value == 1
+                taken = offered and dut.obs__ready.value == 1
+            if offered and shown is not obs:
+                dut.obs__payload.value = codec.pack_obs(*obs)
+                shown = obs
             if taken:
                 pending = False
             if offered != valid:

@@ -83,10 +83,11 @@ def build(simulator, params, root="build/sim", waves=False):
     return runner, build_dir, (time.perf_counter() - t) if fresh else 0.0
 
 
-def cosimulate(cfg, simulator=None, waves=False, root="build/sim"):
+def cosimulate(cfg, simulator=None, waves=False, root="build/sim", quiet=True):
     """Run ``cfg`` (a :class:`~sim.config.CosimConfig`) on ``simulator``; return the summary
     the testbench wrote, with the simulator and the build time added. A mismatch makes the
-    testbench fail: under pytest the runner then exits; elsewhere the summary says so."""
+    testbench fail: under pytest the runner then exits; elsewhere the summary says so.
+    With ``quiet``, the simulator's output goes to ``sim.log`` only."""
     simulator = simulator or default_simulator()
     runner, build_dir, build_s = build(simulator, cfg.make_params(), root, waves)
     out = Path(cfg.out_dir).resolve()
@@ -99,7 +100,7 @@ def cosimulate(cfg, simulator=None, waves=False, root="build/sim"):
     results = runner.test(test_module="sim.cosim", hdl_toplevel=TOPLEVEL, hdl_toplevel_lang="verilog",
                           build_dir=build_dir, test_dir=out, extra_env=env, waves=waves,
                           timescale=("1ns", "1ps"), results_xml=str(out / "results.xml"),
-                          log_file=out / "sim.log")
+                          log_file=out / "sim.log" if quiet else None)
     if not summary_path.exists():
         raise RuntimeError(f"the simulation wrote no summary; see {out / 'sim.log'}")
     summary = json.loads(summary_path.read_text())

@@ -61,7 +61,7 @@ def test_figures_command_writes_the_plots_and_fig4_json(tmp_path, capsys):
         assert (out / name).stat().st_size > 0
     data = json.loads((out / "fig4.json").read_text())
     assert data["nc"] == [100, 250, 500, 1000, 2000, 5000, 10000]
-    assert set(data["learners"]) == {"q", "ppc", "rp"}
+    assert set(data["learners"]) == {"q", "ppc", "rp", "mmrl"}
     for v in data["learners"].values():
         assert all(len(v[k]) == 7 for k in ("mean", "ci95", "rps"))
     assert len(data["oracle"]) == 7

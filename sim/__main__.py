@@ -1,0 +1,64 @@
+"""``python -m sim``: cosimulate the generated Verilog against the golden model.
+
+With no arguments: the paper's Fig. 3 configuration (RP learner, Nc = 1000, 20,000 steps,
+seed 0) on Verilator where it works, Icarus otherwise. Writes ``build/sim/summary.json``,
+both traces, the simulator's log and a plot of the run.
+"""
+
+import argparse
+import json
+import os
+import sys
+
+from model.params import LEARNERS, Params, ParamError
+
+from .config import SIMULATORS, CosimConfig
+from .plot import plot_cosim
+from .runner import cosimulate, default_simulator
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m sim", description=__doc__)
+    ap.add_argument("--learner", choices=LEARNERS, default="rp")
+    ap.add_argument("--nc", type=int, default=1000)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--steps", type=int, default=20000)
+    ap.add_argument("--sim", choices=SIMULATORS, default=os.environ.get("SIM") or None,
+                    help="simulator (default: $SIM, else Verilator where it works)")
+    ap.add_argument("--stalls", action="store_true",
+                    help="hold observations back and refuse actions at random")
+    ap.add_argument("--waves", action="store_true", help="record a waveform")
+    ap.add_argument("--out", default="build/sim")
+    ap.add_argument("--set", action="append", metavar="NAME=VALUE", default=[],
+                    help="override a parameter (repeatable)")
+    ap.add_argument("--corrupt-step", type=int, default=None,
+                    help="corrupt the model's record at this step (the check must fail)")
+    args = ap.parse_args(argv)
+    try:
+        overrides = dict(Params.parse_assignment(a) for a in args.set)
+        cfg = CosimConfig(learner=args.learner, nc=args.nc, seed=args.seed, steps=args.steps,
+                          stalls=args.stalls, out_dir=args.out, params=overrides,
+                          corrupt_step=args.corrupt_step)
+    except ParamError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    simulator = args.sim or default_simulator()
+    print(f"cosimulating {cfg.learner}, Nc={cfg.nc}, seed {cfg.seed}, {cfg.steps} steps on "
+          f"{simulator}{' with stalls' if cfg.stalls else ''}", file=sys.stderr)
+    summary = cosimulate(cfg, simulator, waves=args.waves, root=args.out, quiet=False)
+    plot = os.path.join(args.out, "fig3_cosim.png")
+    plot_cosim(os.path.join(args.out, "trace_core.tsv"),
+               os.path.join(args.out, "trace_model.tsv"), plot,
+               f"cosimulation on {simulator}: {cfg.learner}, Nc = {cfg.nc}, seed {cfg.seed}")
+    print(json.dumps(summary, indent=1))
+    print(f"wrote {os.path.join(args.out, 'summary.json')}, the traces and {plot}",
+          file=sys.stderr)
+    if summary["mismatches"]:
+        print(f"MISMATCH: {summary['first_mismatch']} (the whole report is in the "
+              f"simulator's output above)", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

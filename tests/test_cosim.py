@@ -1,0 +1,89 @@
+"""The cocotb cosimulation: the generated Verilog under Icarus Verilog and Verilator against
+the golden model, and the checker's own behaviour."""
+
+import json
+
+import pytest
+
+from hdl.core import obs_layout, trace_layout
+from model import Params, run
+from model.learner import Learner
+from model.trace import CORE_FIELDS, FIELD_NAMES
+from sim.checker import Checker, Mismatch
+from sim.codec import Codec
+from sim.config import CosimConfig
+from sim.runner import cosimulate
+
+
+def test_codec_agrees_with_the_layouts():
+    p = Params()
+    codec = Codec(p)
+    values = {"step": 123456, "state": 17, "reward": 1, "end": 1, "action": 2, "r_count": 3,
+              "mode": 2, "cursor": 5, "n_rps": 8, "q_write": 1, "q_state": 24, "q_action": 3,
+              "q_value": -(1 << 23), "events": 0b1010101}
+    word = trace_layout(p).const(values).as_bits()
+    assert codec.unpack_trace(word) == tuple(values[f] for f in CORE_FIELDS)
+    obs = obs_layout(p).const({"state": 19, "reward": 1, "end": 0}).as_bits()
+    assert codec.pack_obs(19, 1, False) == obs
+    with pytest.raises(ValueError, match="state=40 does not fit 5 bits"):
+        codec.pack_obs(40, 0, False)
+
+
+def core_fields(record):
+    return tuple(record[FIELD_NAMES.index(f)] for f in CORE_FIELDS)
+
+
+def test_checker_passes_the_models_own_records_and_reports_the_first_difference():
+    p = Params()
+    reference = Learner(p, "rp", "fixed", 5, trace=True)
+    checker = Checker(p, "rp", 250, 5, history=3)
+    obs = checker.obs
+    for t in range(400):
+        action = reference.step(*obs)
+        obs = checker.check(core_fields(reference.records[t]), action)
+    assert checker.steps == 400
+    action = reference.step(*obs)
+    bad = list(core_fields(reference.records[400]))
+    bad[CORE_FIELDS.index("q_value")] += 1
+    with pytest.raises(Mismatch) as e:
+        checker.check(tuple(bad), action)
+    text = str(e.value)
+    good = reference.records[400][FIELD_NAMES.index("q_value")]
+    assert text.startswith(f"first mismatch at step 400, field q_value: core {good + 1}, "
+                           f"model {good}")
+    assert len(text.splitlines()) == 3 + 2 * 3      # the last three records of both sides
+
+
+@pytest.mark.parametrize("learner", ["q", "ppc", "rp"])
+def test_each_learner_on_icarus_with_stalls(learner, tmp_path):
+    cfg = CosimConfig(learner=learner, nc=250, seed=4, steps=3000, stalls=True,
+                      out_dir=str(tmp_path))
+    s = cosimulate(cfg, "icarus", root="build/sim")
+    assert (s["mismatches"], s["steps"], s["simulator"]) == (0, 3000, "icarus")
+    assert s["cycles"] > 1.5 * 3000                        # the stalls did stall
+    assert s["total_reward"] == run(learner, 250, 4, 3000).total_reward
+
+
+def test_fig3_run_on_verilator_with_stalls(tmp_path):
+    cfg = CosimConfig(learner="rp", nc=1000, seed=0, steps=20000, stalls=True,
+                      out_dir=str(tmp_path))
+    s = cosimulate(cfg, "verilator", root="build/sim")
+    model = run("rp", 1000, 0, 20000)
+    assert (s["mismatches"], s["steps"], s["simulator"]) == (0, 20000, "verilator")
+    assert (s["total_reward"], s["rps"]) == (model.total_reward, model.rps_built)
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    for key in ("simulator", "learner", "nc", "seed", "steps", "total_reward", "rps",
+                "cycles", "mismatches", "wall_s"):
+        assert saved[key] == s[key]
+
+
+def test_a_corrupted_model_value_makes_the_check_fail(tmp_path):
+    cfg = CosimConfig(learner="ppc", nc=250, seed=2, steps=800, corrupt_step=321,
+                      out_dir=str(tmp_path))
+    with pytest.raises(SystemExit):         # cocotb's runner ends a failed test so
+        cosimulate(cfg, "icarus", root="build/sim")
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["mismatches"] == 1 and s["steps"] == 322
+    assert s["first_mismatch"].startswith("first mismatch at step 321, field q_value")
+    assert "first mismatch at step 321" in (tmp_path / "sim.log").read_text()
+    assert (tmp_path / "trace_core.tsv").exists() and (tmp_path / "trace_model.tsv").exists()
