@@ -59,18 +59,23 @@ async def six_maze_run(dut):
         await RisingEdge(dut.clk)
     dut.rst.value = 0
 
+    obs_valid, obs_ready, obs_payload = dut.obs__valid, dut.obs__ready, dut.obs__payload
+    action_valid, action_payload, trace_payload = (dut.action__valid, dut.action__payload,
+                                                   dut.trace__payload)
     obs = checker.obs
     shown = None                # the observation on the payload lines
     valid = False               # what obs.valid is driven to
     pending = True              # the observation is yet to be taken by the core
     hold = 0                    # clocks the environment still holds it back
     cycles = 0
+    model_s = 0.0               # time spent in the model, the world and the checker
     last_step_cycle = 0
     mismatch = None
+    falling = FallingEdge(dut.clk)
     start = time.perf_counter()
     try:
         while checker.steps < cfg.steps:
-            await FallingEdge(dut.clk)
+            await falling
             cycles += 1
             if cycles - last_step_cycle > cfg.timeout_clocks_per_step:
                 raise AssertionError(
@@ -85,14 +90,16 @@ async def six_maze_run(dut):
                 ready = True
             offered = pending and hold == 0
             # `== 1`: before the first clocks after power-up some outputs are still X.
-            taken = offered and dut.obs__ready.value == 1
-            if dut.action__valid.value == 1 and ready:
-                raw = dut.trace__payload.value
+            taken = offered and obs_ready.value == 1
+            if action_valid.value == 1 and ready:
+                raw = trace_payload.value
                 if not raw.is_resolvable:
                     raise AssertionError(f"step {checker.steps}: the trace record has X or Z "
                                          f"bits: {raw}")
-                record = codec.unpack_trace(raw.to_unsigned())
-                obs = checker.check(record, int(dut.action__payload.value))
+                action = int(action_payload.value)
+                t0 = time.perf_counter()
+                obs = checker.check(codec.unpack_trace(raw.to_unsigned()), action)
+                model_s += time.perf_counter() - t0
                 last_step_cycle = cycles
                 if checker.steps % 5000 == 0:
                     dut._log.info(f"{checker.steps} of {cfg.steps} steps checked")
@@ -100,14 +107,14 @@ async def six_maze_run(dut):
                 pending = checker.steps < cfg.steps
                 hold = rng.randrange(4) if cfg.stalls else 0
                 offered = pending and hold == 0
-                taken = offered and dut.obs__ready.value == 1
+                taken = offered and obs_ready.value == 1
             if offered and shown is not obs:
-                dut.obs__payload.value = codec.pack_obs(*obs)
+                obs_payload.value = codec.pack_obs(*obs)
                 shown = obs
             if taken:
                 pending = False
             if offered != valid:
-                dut.obs__valid.value = int(offered)
+                obs_valid.value = int(offered)
                 valid = offered
             if hold:
                 hold -= 1
@@ -118,6 +125,7 @@ async def six_maze_run(dut):
     checker.write_traces(os.path.join(cfg.out_dir, "trace_core.tsv"),
                          os.path.join(cfg.out_dir, "trace_model.tsv"))
     summary = _summary(cfg, checker, cycles, wall, mismatch)
+    summary["model_and_checker_s"] = round(model_s, 3)
     with open(os.path.join(cfg.out_dir, "summary.json"), "w", encoding="utf-8") as f:
         json.dump(summary, f, indent=1)
         f.write("\n")
