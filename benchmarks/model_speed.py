@@ -9,8 +9,9 @@ import os
 import statistics
 import time
 
-from model import LEARNERS, run
+from model import ALL_LEARNERS, LEARNERS, run
 from model.experiments import fig4
+from model.mmrl import run_batch
 
 
 def steps_per_second(learner, mode, steps=20000, repeat=5):
@@ -29,9 +30,15 @@ def main():
     args = ap.parse_args()
     print(f"{'learner':8s} {'mode':6s} {'steps/s (median of ' + str(args.repeat) + ')':>24s}")
     for mode in ("fixed", "float"):
-        for learner in LEARNERS:
-            rate = steps_per_second(learner, mode, repeat=args.repeat)
-            print(f"{learner:8s} {mode:6s} {rate:24,.0f}")
+        for learner in ALL_LEARNERS:
+            if learner in LEARNERS or mode == "float":
+                rate = steps_per_second(learner, mode, repeat=args.repeat)
+                print(f"{learner:8s} {mode:6s} {rate:24,.0f}")
+    tasks = [(1000, seed) for seed in range(20)]
+    t = time.perf_counter()
+    run_batch(tasks, 20000)
+    rate = len(tasks) * 20000 / (time.perf_counter() - t)
+    print(f"{'mmrl':8s} {'float':6s} {rate:24,.0f}  (20 runs in lockstep, as the sweep runs it)")
     if not args.no_sweep:
         t = time.perf_counter()
         data = fig4(progress=False)

@@ -4,7 +4,8 @@ from .params import Params, ParamError, LEARNERS
 from .maze import Maze, MazeError, default_mazes, load_mazes
 from .world import World
 from .learner import Learner
-from .run import run
+from .mmrl import MMRL
+from .run import ALL_LEARNERS, run
 
-__all__ = ["Params", "ParamError", "LEARNERS", "Maze", "MazeError", "default_mazes",
-           "load_mazes", "World", "Learner", "run"]
+__all__ = ["Params", "ParamError", "LEARNERS", "ALL_LEARNERS", "Maze", "MazeError",
+           "default_mazes", "load_mazes", "World", "Learner", "MMRL", "run"]

@@ -8,8 +8,8 @@ import sys
 
 from . import experiments
 from .maze import MazeError, load_mazes
-from .params import LEARNERS, Params, ParamError
-from .run import run
+from .params import Params, ParamError
+from .run import ALL_LEARNERS, run
 from .trace import write_trace
 
 
@@ -35,9 +35,17 @@ def _memory_markdown(params, rps):
     for k, rows in table.items():
         for name, words, bits in rows:
             lines.append(f"| {k} | {name} | {words} | {bits} | {words * bits} |")
-    lines += ["", "| learner | data words (paper's count) | bits held |", "|---|---:|---:|"]
+    lines += ["", "| learner | data words (learned tables) | bits held |", "|---|---:|---:|"]
     for k, t in totals.items():
         lines.append(f"| {k} | {t['data_words']} | {t['bits']} |")
+    if "rp" in totals and "mmrl" in totals:
+        rp, mm = totals["rp"], totals["mmrl"]
+        pred = next(w for name, w, _ in table["mmrl"] if name == "transition predictors")
+        lines += ["", f"RP system / MMRL: data words {rp['data_words']} / {mm['data_words']} "
+                  f"= 1/{mm['data_words'] / rp['data_words']:.0f} (MMRL's predictors "
+                  f"alone, the paper's count: {rp['data_words']} / {pred} = "
+                  f"1/{pred / rp['data_words']:.0f}); bits {rp['bits']} / {mm['bits']} = "
+                  f"1/{mm['bits'] / rp['bits']:.0f}."]
     return "\n".join(lines) + "\n"
 
 
@@ -71,7 +79,8 @@ def cmd_fig4(args):
     plot_fig4(data, os.path.join(args.out, "fig4.png"))
     print(f"wrote {os.path.join(args.out, 'fig4.png')}")
     for l, v in data["learners"].items():
-        print(f"{l:4s} " + " ".join(f"{m:7.1f}" for m in v["mean"]))
+        print(f"{l:4s} " + " ".join(f"{m:7.1f}" for m in v["mean"])
+              + (f"  ({v['mode']})" if v["mode"] != data["mode"] else ""))
     print("orac " + " ".join(f"{m:7.1f}" for m in data["oracle"]))
     return data
 
@@ -102,6 +111,27 @@ def cmd_detection(args):
     print(json.dumps(data, indent=1))
 
 
+def cmd_mmrl(args):
+    p = _params(args)
+    data = {"modules": experiments.mmrl_modules(seeds=args.seeds, params=p,
+                                                workers=args.workers),
+            "sensitivity": experiments.mmrl_sensitivity(seeds=args.seeds, params=p,
+                                                        workers=args.workers)}
+    sens = data["sensitivity"]
+    sens["sweeps"] = {k: {str(v): r for v, r in by.items()} for k, by in sens["sweeps"].items()}
+    _write_json(os.path.join(args.out, "mmrl.json"), data)
+    m = data["modules"]
+    print("Nc                     " + " ".join(f"{nc:7d}" for nc in m["nc"]))
+    print("MMRL reward            " + " ".join(f"{v:7.1f}" for v in m["reward"]))
+    print("Q-learning (float)     " + " ".join(f"{v:7.1f}" for v in sens["q"]))
+    print("distinct owners        " + " ".join(f"{v:7.2f}" for v in m["distinct_owners"]))
+    print("mazes met              " + " ".join(f"{v:7.2f}" for v in m["mazes_met"]))
+    print("owner responsibility   " + " ".join(f"{v:7.2f}" for v in m["owner_responsibility"]))
+    for name, by in sens["sweeps"].items():
+        for v, r in by.items():
+            print(f"{name + '=' + v:23s}" + " ".join(f"{x:7.1f}" for x in r))
+
+
 def cmd_figures(args):
     cmd_fig3(args)
     data = cmd_fig4(args)
@@ -123,7 +153,8 @@ def main(argv=None):
             sp.add_argument("--out", default="build/figures", help="output folder")
 
     sp = sub.add_parser("run", help="one run: summary (and a trace file)")
-    sp.add_argument("--learner", choices=LEARNERS, default="rp")
+    sp.add_argument("--learner", choices=ALL_LEARNERS, default="rp",
+                    help="learner (mmrl: float mode only)")
     sp.add_argument("--nc", type=int, default=1000)
     sp.add_argument("--seed", type=int, default=0)
     sp.add_argument("--steps", type=int, default=20000)
@@ -155,6 +186,12 @@ def main(argv=None):
     sp.add_argument("--workers", type=int, default=None)
     common(sp)
     sp.set_defaults(func=cmd_sensitivity)
+
+    sp = sub.add_parser("mmrl", help="MMRL: do its modules specialise, and its constants")
+    sp.add_argument("--seeds", type=int, default=10)
+    sp.add_argument("--workers", type=int, default=None)
+    common(sp)
+    sp.set_defaults(func=cmd_mmrl)
 
     sp = sub.add_parser("detection", help="what detecting a change costs the RP system")
     sp.add_argument("--nc", type=int, default=1000)

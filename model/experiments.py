@@ -10,12 +10,14 @@ import time
 
 from .learner import Learner
 from .maze import default_mazes
+from .mmrl import MMRL, run_batch
 from .params import LEARNERS, Params, ParamError
-from .run import run
+from .run import ALL_LEARNERS, SOFTWARE_LEARNERS, run
 from .world import World
 
-__all__ = ["FIG4_NC", "sweep", "fig3", "fig4", "oracle_reward", "memory_table",
-           "sensitivity", "ci95"]
+__all__ = ["FIG4_NC", "ALL_LEARNERS", "sweep", "fig3", "fig4", "oracle_reward",
+           "memory_table", "memory_totals", "sensitivity", "ci95", "learner_mode",
+           "mmrl_modules", "mmrl_sensitivity"]
 
 FIG4_NC = (100, 250, 500, 1000, 2000, 5000, 10000)
 
@@ -55,52 +57,78 @@ class Progress:
             self.stream.flush()
 
 
+def learner_mode(learner, mode):
+    """The arithmetic an experiment runs ``learner`` in when ``mode`` is asked for: the
+    software learners (MMRL) run in float whatever is asked."""
+    return "float" if learner in SOFTWARE_LEARNERS else mode
+
+
 def _one(task):
     learner, nc, seed, steps, mode, params = task
     if learner == "oracle":
         return task[:3], oracle_reward(nc, seed, steps, params), 0
-    r = run(learner, nc, seed, steps, mode, params)
+    r = run(learner, nc, seed, steps, learner_mode(learner, mode), params)
     return task[:3], r.total_reward, r.rps_built
 
 
-def sweep(learners=LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None,
+def _job(job):
+    """A batch of MMRL runs, or one run of any other learner (see :func:`sweep`)."""
+    if job[0] == "mmrl" and isinstance(job[1], list):
+        _, pairs, steps, params = job
+        worlds = run_batch(pairs, steps, params)
+        return [(("mmrl", nc, s), w.total_reward, 0) for (nc, s), w in zip(pairs, worlds)]
+    return [_one(job)]
+
+
+def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None,
           workers=None, progress=True):
     """Total reward (and RPs built) of every learner at every Nc over ``seeds`` seeds.
 
     Returns ``{(learner, nc): [(reward, rps), ...]}`` in seed order. ``"oracle"`` may be
     given as a learner. Runs are spread over ``workers`` processes (default: every core).
+    ``mode`` is the arithmetic of the core's learners; MMRL always runs in float
+    (:func:`learner_mode`).
     """
     params = Params() if params is None else params
     if mode == "fixed":
         params.check_fixed()
     if seeds < 1:
         raise ParamError(f"seeds={seeds!r}: must be at least 1")
-    tasks = [(l, nc, s, steps, mode, params) for l in learners for nc in ncs
-             for s in range(seeds)]
     workers = (os.cpu_count() or 1) if workers is None else workers
-    bar = Progress(f"sweep ({mode})", len(tasks)) if progress else None
+    # MMRL runs in lockstep batches (model.mmrl.run_batch), one per worker, queued first
+    # as they are the longest; every other run is a job of its own.
+    jobs = []
+    if "mmrl" in learners:
+        pairs = [(nc, s) for nc in ncs for s in range(seeds)]
+        size = math.ceil(len(pairs) / max(1, workers))
+        jobs += [("mmrl", pairs[i:i + size], steps, params) for i in range(0, len(pairs), size)]
+    jobs += [(l, nc, s, steps, mode, params) for l in learners if l != "mmrl" for nc in ncs
+             for s in range(seeds)]
+    bar = Progress(f"sweep ({mode})", len(learners) * len(ncs) * seeds) if progress else None
     out = {}
     if workers > 1:
         with multiprocessing.get_context("fork").Pool(workers) as pool:
-            results = pool.imap_unordered(_one, tasks, chunksize=4)
+            for results in pool.imap_unordered(_job, jobs, chunksize=1):
+                for key, reward, rps in results:
+                    out[key] = (reward, rps)
+                if bar:
+                    bar.tick(len(results))
+    else:
+        for job in jobs:
+            results = _job(job)
             for key, reward, rps in results:
                 out[key] = (reward, rps)
-                if bar:
-                    bar.tick()
-    else:
-        for task in tasks:
-            key, reward, rps = _one(task)
-            out[key] = (reward, rps)
             if bar:
-                bar.tick()
+                bar.tick(len(results))
     return {(l, nc): [out[(l, nc, s)] for s in range(seeds)] for l in learners for nc in ncs}
 
 
 def fig4(ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None, workers=None,
-         progress=True, learners=LEARNERS):
+         progress=True, learners=ALL_LEARNERS):
     """Total reward in ``steps`` steps against Nc: mean and 95% interval per learner, RPs
     built, the oracle bound and each learner's fraction of it. The dictionary is what
-    ``build/figures/fig4.json`` holds."""
+    ``build/figures/fig4.json`` holds; each learner's ``mode`` is the arithmetic it ran in
+    (``"float"`` for MMRL whatever ``mode`` is)."""
     res = sweep(tuple(learners) + ("oracle",), ncs, seeds, steps, mode, params, workers,
                 progress)
     oracle = [statistics.mean(r for r, _ in res[("oracle", nc)]) for nc in ncs]
@@ -109,6 +137,7 @@ def fig4(ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None, workers=
     for l in learners:
         rewards = [[r for r, _ in res[(l, nc)]] for nc in ncs]
         out["learners"][l] = {
+            "mode": learner_mode(l, mode),
             "mean": [statistics.mean(v) for v in rewards],
             "ci95": [ci95(v) for v in rewards],
             "rps": [statistics.mean(b for _, b in res[(l, nc)]) for nc in ncs],
@@ -117,13 +146,15 @@ def fig4(ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None, workers=
     return out
 
 
-def fig3(nc=1000, seed=0, steps=20000, mode="fixed", params=None, learners=LEARNERS):
-    """Steps per trial over time and the active maze, for each learner (one seed)."""
+def fig3(nc=1000, seed=0, steps=20000, mode="fixed", params=None, learners=ALL_LEARNERS):
+    """Steps per trial over time and the active maze, for each learner (one seed; MMRL in
+    float, see :func:`learner_mode`)."""
     out = {"nc": nc, "seed": seed, "steps": steps, "mode": mode, "learners": {}}
     for l in learners:
-        r = run(l, nc, seed, steps, mode, params)
+        m = learner_mode(l, mode)
+        r = run(l, nc, seed, steps, m, params)
         out["switches"] = r.switches
-        out["learners"][l] = {"trials": r.trials, "total_reward": r.total_reward,
+        out["learners"][l] = {"mode": m, "trials": r.trials, "total_reward": r.total_reward,
                               "rps_built": r.rps_built, "events": r.events}
     return out
 
@@ -146,7 +177,8 @@ def memory_table(params=None, rps=None):
     """Data words and bits each learner holds, counted from its real structures.
 
     ``rps`` (per learner) is how many RPs count as used; the RP memory is also given as
-    allocated (``rp_slots``). Returns ``{learner: [(structure, words, bits per word)]}``.
+    allocated (``rp_slots``). MMRL's rows are the sizes of its arrays, at the width they are
+    stored in (float64). Returns ``{learner: [(structure, words, bits per word)]}``.
     """
     p = Params() if params is None else params
     rps = rps or {}
@@ -169,6 +201,13 @@ def memory_table(params=None, rps=None):
                      ("RP cursor, count, write slot, tries", 1,
                       2 * p.rp_index_bits + 2 * p.rp_count_bits)]
         table[k] = rows
+    m = MMRL(p)
+    table["mmrl"] = [
+        ("transition predictors", m.pred.size, 8 * m.pred.itemsize),
+        ("Q-tables", m.qs.size, 8 * m.qs.itemsize),
+        ("responsibilities", m.lam.size, 8 * m.lam.itemsize),
+        ("LFSR", 1, 31),
+        ("previous state and action", 1, p.state_bits + 2)]
     return table
 
 
@@ -180,12 +219,17 @@ def _fixed_ok(p):
         return False
 
 
+#: The rows of :func:`memory_table` that count as data words: the learned tables.
+DATA_ROWS = ("Q-table", "RP memory (used)", "transition predictors", "Q-tables")
+
+
 def memory_totals(table):
-    """Per learner: the paper's data words (Q entries and used RP entries) and total bits
-    of everything held (allocated RP memory, not the 'used' row)."""
+    """Per learner: the data words (the learned tables, :data:`DATA_ROWS`: Q entries, used
+    RP entries, MMRL's predictor and Q entries) and total bits of everything held
+    (allocated RP memory, not the 'used' row)."""
     out = {}
     for k, rows in table.items():
-        words = sum(w for name, w, _ in rows if name in ("Q-table", "RP memory (used)"))
+        words = sum(w for name, w, _ in rows if name in DATA_ROWS)
         bits = sum(w * b for name, w, b in rows if name != "RP memory (used)")
         out[k] = {"data_words": words, "bits": bits}
     return out
@@ -217,6 +261,74 @@ def sensitivity(ncs=(250, 1000, 5000), seeds=10, steps=20000, mode="fixed", para
             if progress:
                 sys.stderr.write(f"sensitivity: {name}={v} done\n")
     return {"nc": list(ncs), "seeds": seeds, "sweeps": out}
+
+
+MMRL_SENSITIVITY = {
+    "mmrl_rho": (0.5, 0.9, 0.99),
+    "mmrl_eta": (0.05, 0.25, 1.0),
+    "mmrl_floor": (1e-6, 1e-3, 1e-2),
+    "mmrl_init_noise": (0.01, 0.1, 1.0),
+    "mmrl_modules": (1, 2, 6, 12),
+}
+
+
+def _modules_job(job):
+    pairs, steps, params = job
+    worlds, (lam_sum, count) = run_batch(pairs, steps, params, by_maze=True)
+    out = []
+    for k, w in enumerate(worlds):
+        seen = [m for m in range(count.shape[1]) if count[k, m]]
+        mean = {m: lam_sum[k, m] / count[k, m] for m in seen}
+        owners = {m: int(mean[m].argmax()) for m in seen}
+        out.append((w.total_reward, len(set(owners.values())), len(seen),
+                    statistics.mean(float(mean[m][owners[m]]) for m in seen)))
+    return out
+
+
+def mmrl_modules(ncs=(250, 1000, 5000), seeds=10, steps=20000, params=None, workers=None):
+    """Whether MMRL's modules specialise: per run, each maze's *owner* is the module with the
+    largest mean responsibility over the decisions taken in that maze. Per Nc: the mean
+    reward, the mean number of distinct owners over the mazes met (1: one module serves
+    every maze), the mean number of mazes met, and the owners' mean responsibility."""
+    params = Params() if params is None else params
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    out = {"nc": list(ncs), "seeds": seeds, "steps": steps, "modules": params.mmrl_modules,
+           "reward": [], "distinct_owners": [], "mazes_met": [], "owner_responsibility": []}
+    for nc in ncs:
+        pairs = [(nc, s) for s in range(seeds)]
+        size = math.ceil(len(pairs) / max(1, workers))
+        jobs = [(pairs[i:i + size], steps, params) for i in range(0, len(pairs), size)]
+        if workers > 1:
+            with multiprocessing.get_context("fork").Pool(workers) as pool:
+                rows = [r for part in pool.map(_modules_job, jobs) for r in part]
+        else:
+            rows = [r for job in jobs for r in _modules_job(job)]
+        for key, col in zip(("reward", "distinct_owners", "mazes_met",
+                             "owner_responsibility"), zip(*rows)):
+            out[key].append(statistics.mean(col))
+    return out
+
+
+def mmrl_sensitivity(ncs=(250, 1000, 5000), seeds=10, steps=20000, params=None, workers=None,
+                     progress=True, grid=None):
+    """Mean total reward of MMRL as one of its constants at a time moves away from its
+    default, beside the float Q-learner's. Returns ``{"q": [mean per nc], "sweeps": {name:
+    {value: [mean per nc]}}}``."""
+    base = Params() if params is None else params
+    grid = MMRL_SENSITIVITY if grid is None else grid
+    res = sweep(("q",), ncs, seeds, steps, "float", base, workers, False)
+    out = {"nc": list(ncs), "seeds": seeds,
+           "q": [statistics.mean(r for r, _ in res[("q", nc)]) for nc in ncs], "sweeps": {}}
+    for name, values in grid.items():
+        out["sweeps"][name] = {}
+        for v in values:
+            res = sweep(("mmrl",), ncs, seeds, steps, "float", base.replace(**{name: v}),
+                        workers, False)
+            out["sweeps"][name][v] = [statistics.mean(r for r, _ in res[("mmrl", nc)])
+                                      for nc in ncs]
+            if progress:
+                sys.stderr.write(f"mmrl sensitivity: {name}={v} done\n")
+    return out
 
 
 def detection_cost(nc=1000, seeds=20, steps=20000, mode="fixed", params=None):

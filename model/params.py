@@ -72,6 +72,20 @@ class Params:
     rounding : str
         How the fixed-point TD step is rounded to ``q_frac`` bits: ``"nearest"`` (half up)
         or ``"floor"`` (truncation toward minus infinity).
+    mmrl_modules : int
+        [M] modules of the MMRL comparison (SPEC 2.4), each a transition predictor and a
+        Q-table. The ``mmrl_*`` fields are used by :mod:`model.mmrl` only (software, float).
+    mmrl_rho : float
+        [rho] exponent of MMRL's temporal prior,
+        ``lambda_i(t) ~ lambda_i(t-1)**rho * P_i(s_t|s_{t-1},a_{t-1})``, ``0 <= rho <= 1``
+        (1: no forgetting; 0: the last transition alone).
+    mmrl_eta : float
+        Learning rate of MMRL's transition predictors, ``0 < eta <= 1``.
+    mmrl_floor : float
+        Least likelihood a predictor gives a transition, ``0 < floor < 1/n_states``.
+    mmrl_init_noise : float
+        Relative noise on MMRL's uniform initial predictors, which breaks the modules'
+        symmetry, ``0 <= noise <= 1``.
     """
 
     rows: int = 5
@@ -92,17 +106,23 @@ class Params:
     coef_frac: int = 8
     eps_bits: int = 4
     rounding: str = "nearest"
+    mmrl_modules: int = 6
+    mmrl_rho: float = 0.9
+    mmrl_eta: float = 0.25
+    mmrl_floor: float = 0.001
+    mmrl_init_noise: float = 0.1
 
     n_actions = 4
 
     def __post_init__(self):
         ints = ("rows", "cols", "rate_window", "success_run", "visit_threshold", "rp_slots",
-                "trial_limit", "q_width", "q_frac", "coef_frac", "eps_bits")
+                "trial_limit", "q_width", "q_frac", "coef_frac", "eps_bits", "mmrl_modules")
         for name in ints:
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool):
                 raise ParamError(f"{name}={value!r}: must be an integer")
-        for name in ("alpha", "gamma", "epsilon", "rate_threshold", "corr_threshold", "q_load"):
+        for name in ("alpha", "gamma", "epsilon", "rate_threshold", "corr_threshold", "q_load",
+                     "mmrl_rho", "mmrl_eta", "mmrl_floor", "mmrl_init_noise"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or isinstance(value, bool) \
                     or not math.isfinite(value):
@@ -138,6 +158,13 @@ class Params:
              f"q_width must be at least q_frac + 2")
         need(1 <= self.coef_frac <= 16, "coef_frac", "must be from 1 to 16")
         need(self.rounding in ROUNDINGS, "rounding", f"must be one of {', '.join(ROUNDINGS)}")
+        need(1 <= self.mmrl_modules <= 64, "mmrl_modules", "[M] must be from 1 to 64")
+        need(0 <= self.mmrl_rho <= 1, "mmrl_rho", "[rho] must be in [0, 1]")
+        need(0 < self.mmrl_eta <= 1, "mmrl_eta", "must be in (0, 1]")
+        need(0 < self.mmrl_floor < 1 / self.n_states, "mmrl_floor",
+             f"must be in (0, 1/n_states) = (0, 1/{self.n_states}): above 0 so that no "
+             f"likelihood is 0, below a uniform predictor's")
+        need(0 <= self.mmrl_init_noise <= 1, "mmrl_init_noise", "must be in [0, 1]")
 
     # Derived sizes and thresholds, the same for model and hardware.
 

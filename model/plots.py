@@ -13,6 +13,12 @@ COLORS = {"q": "tab:blue", "ppc": "tab:orange", "rp": "tab:green", "mmrl": "tab:
           "oracle": "black"}
 
 
+def _label(learner, info, data):
+    """The learner's label, with its arithmetic when it is not the figure's (MMRL)."""
+    mode = info.get("mode", data["mode"])
+    return LABELS.get(learner, learner) + (f", {mode}" if mode != data["mode"] else "")
+
+
 def plot_fig3(data, path, maze_names="abcdef"):
     """Fig. 3: the active maze, then steps per trial over time for each learner."""
     learners = list(data["learners"])
@@ -42,8 +48,8 @@ def plot_fig3(data, path, maze_names="abcdef"):
             ax.plot(*zip(*ok), ".", color=COLORS.get(l), ms=2, label="reached goal")
         info = data["learners"][l]
         ax.set_ylabel("steps / trial")
-        ax.set_title(f"{LABELS.get(l, l)}: total reward {info['total_reward']}, "
-                     f"RPs built {info['rps_built']}", fontsize=9)
+        ax.set_title(f"{_label(l, info, data)}: total reward {info['total_reward']}"
+                     + (f", RPs built {info['rps_built']}" if l != "mmrl" else ""), fontsize=9)
         ax.set_ylim(0, 105)
     axes[-1].set_xlabel("step")
     axes[1].legend(loc="upper right", fontsize=7)
@@ -60,7 +66,7 @@ def plot_fig4(data, path):
     ax.plot(nc, data["oracle"], "--", color="black", label=LABELS["oracle"])
     for l, v in data["learners"].items():
         ax.errorbar(nc, v["mean"], yerr=v["ci95"], marker="o", capsize=3,
-                    color=COLORS.get(l), label=LABELS.get(l, l))
+                    color=COLORS.get(l), label=_label(l, v, data))
         if any(v["rps"]):
             ax2.plot(nc, v["rps"], marker="o", color=COLORS.get(l), label=LABELS.get(l, l))
     ax.set_xscale("log")

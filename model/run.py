@@ -3,11 +3,18 @@
 from dataclasses import dataclass, field
 
 from .learner import Learner
-from .params import Params, ParamError
+from .mmrl import MMRL
+from .params import LEARNERS, Params, ParamError
 from .trace import TraceRecord
 from .world import World
 
-__all__ = ["RunResult", "run"]
+__all__ = ["RunResult", "run", "SOFTWARE_LEARNERS", "ALL_LEARNERS"]
+
+#: Learners of the model only, in float mode only (not in the core: SPEC 2.4).
+SOFTWARE_LEARNERS = ("mmrl",)
+
+#: Every learner the experiments know: the core's (``LEARNERS``), then the software ones.
+ALL_LEARNERS = LEARNERS + SOFTWARE_LEARNERS
 
 
 @dataclass
@@ -39,12 +46,21 @@ class RunResult:
 def run(learner="rp", nc=1000, seed=0, steps=20000, mode="fixed", params=None, mazes=None,
         trace=False, first_maze=None):
     """Run ``learner`` for ``steps`` steps; with ``trace``, keep one
-    :class:`~model.trace.TraceRecord` per step."""
+    :class:`~model.trace.TraceRecord` per step.
+
+    ``"mmrl"`` (:class:`model.mmrl.MMRL`) has no fixed-point mode: it needs
+    ``mode="float"`` and is refused otherwise."""
     params = Params() if params is None else params
     if not isinstance(steps, int) or steps < 1:
         raise ParamError(f"steps={steps!r}: must be a positive integer")
+    if learner in SOFTWARE_LEARNERS and mode != "float":
+        raise ParamError(f"learner {learner!r} with mode={mode!r}: it is a software baseline "
+                         f"in floating point only, use mode='float'")
     world = World(nc, seed, params.trial_limit, mazes, first_maze)
-    agent = Learner(params, learner, mode, seed, trace=trace)
+    if learner == "mmrl":
+        agent = MMRL(params, seed, trace=trace)
+    else:
+        agent = Learner(params, learner, mode, seed, trace=trace)
     state, reward, end = world.observe()
     step = agent.step
     wstep = world.step
