@@ -17,12 +17,12 @@ from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from model.learner import HOLD, LEARN, TRY
 from model.lfsr import WIDTH as LFSR_WIDTH
-from model.params import LEARNERS, ParamError
+from model.params import ParamError
 from model.trace import CORE_FIELDS, FIELDS, Event
 
 from .argmax import Argmax
+from .controller import LEARNER_CODES, Controller
 from .correlator import Correlator
 from .lfsr import Lfsr
 from .qtable import QTable, row_layout
@@ -32,10 +32,6 @@ from .update import UpdateDatapath
 from .visits import VisitCounters
 
 __all__ = ["LearnerCore", "obs_layout", "trace_layout", "LEARNER_CODES", "BURST_CYCLES"]
-
-#: Value of the ``learner`` configuration input for each learner.
-LEARNER_CODES = {name: i for i, name in enumerate(LEARNERS)}
-
 
 def obs_layout(params):
     """An observation: the robot's cell, the reward, whether the trial ended."""
@@ -119,7 +115,6 @@ class LearnerCore(wiring.Component):
     def elaborate(self, platform):
         p = self.params
         n = p.n_states
-        slots = p.rp_slots
         m = Module()
 
         m.submodules.qtable = qt = QTable(p)
@@ -135,17 +130,11 @@ class LearnerCore(wiring.Component):
         m.d.comb += [qt.rb_addr.eq(self.q_rb_addr), self.q_rb_data.eq(qt.rb_data),
                      rpm.rb_addr.eq(self.rp_rb_addr), self.rp_rb_data.eq(rpm.rb_data)]
 
-        # Learner state.
+        m.submodules.controller = ctl = Controller(p)
         kind = Signal(2)
-        mode = Signal(2, init=LEARN)
-        in_episode = Signal()
-        tries = Signal(range(slots + 1))
-        ppc_done = Signal()
-        consec = Signal(range(p.success_run + 1))
-        cursor = Signal(range(slots))
-        n_rps = Signal(range(slots + 1))
-        write_slot = Signal(range(slots))
         step = Signal(32)
+        mode, cursor, n_rps = ctl.mode, ctl.cursor, ctl.n_rps
+        m.d.comb += ctl.learner.eq(kind)
         m.d.comb += [self.cursor.eq(cursor), self.n_rps.eq(n_rps), self.mode.eq(mode)]
 
         # The previous decision, whose entry the next observation updates.
@@ -188,66 +177,16 @@ class LearnerCore(wiring.Component):
             m.d.comb += fwd[prev_action].eq(upd.q_new)
         m.d.comb += [decide.row.eq(fwd), decide.draw.eq(lfsr.value)]
 
-        # Trial end: the next values of the learner state (SPEC 2, the contract's step 2).
-        success = s_reward
-        detect = kind != LEARNER_CODES["q"]
-        use_rp = kind == LEARNER_CODES["rp"]
-        consec_n = Signal.like(consec)
-        mode_a = Signal.like(mode)          # after detection and selection
-        mode_n = Signal.like(mode)          # after addition or elimination is decided
-        in_episode_a = Signal()
-        in_episode_n = Signal()
-        tries_n = Signal.like(tries)
-        ppc_done_n = Signal()
-        cursor_n = Signal.like(cursor)
-        ev_detect, ev_load, ev_accept, ev_reject, ev_ppc = (
-            Signal(name=f"ev_{name}") for name in ("detect", "load", "accept", "reject", "ppc"))
-        events = Cat(ev_detect, ev_load, ev_accept, ev_reject, Const(0, 2), ev_ppc)
-        assert [1 << i for i in (0, 1, 2, 3, 6)] == [
-            Event.DETECT, Event.LOAD, Event.ACCEPT, Event.REJECT, Event.PPC]
+        # Trial end: the controller decides (the contract's step 2).
+        mode_n, cursor_n, events = ctl.mode_next, ctl.cursor_next, ctl.events
         burst_load = Signal()
         burst_ppc = Signal()
         burst_corr = Signal()
-        tries_e = Signal.like(tries)        # tries and ppc_done once a new episode begins
-        ppc_done_e = Signal()
         m.d.comb += [
-            rate.success.eq(success),
-            consec_n.eq(Mux(success, Mux(consec == p.success_run, consec, consec + 1), 0)),
-            mode_a.eq(mode), in_episode_a.eq(in_episode), tries_e.eq(tries),
-            ppc_done_e.eq(ppc_done), tries_n.eq(tries), ppc_done_n.eq(ppc_done),
-            cursor_n.eq(cursor),
-        ]
-
-        def load_next():
-            m.d.comb += [burst_load.eq(1), ev_load.eq(1), mode_a.eq(TRY),
-                         tries_n.eq(tries_e + 1),
-                         cursor_n.eq(Mux(cursor + 1 == n_rps, 0, cursor + 1))]
-
-        with m.If(trial_end & detect):
-            with m.If(mode == TRY):
-                with m.If(success):
-                    m.d.comb += [mode_a.eq(HOLD), ev_accept.eq(1)]
-                with m.Else():
-                    m.d.comb += ev_reject.eq(1)
-                    with m.If(tries < n_rps):
-                        load_next()
-                    with m.Else():
-                        m.d.comb += mode_a.eq(LEARN)
-            with m.Elif(rate.below_next):
-                with m.If(~in_episode):
-                    m.d.comb += [in_episode_a.eq(1), tries_e.eq(0), ppc_done_e.eq(0),
-                                 tries_n.eq(0), ppc_done_n.eq(0), ev_detect.eq(1)]
-                with m.If(tries_e < n_rps):
-                    load_next()
-                with m.Else():
-                    m.d.comb += mode_a.eq(LEARN)
-                    with m.If(~success & ~ppc_done_e):
-                        m.d.comb += [burst_ppc.eq(1), ppc_done_n.eq(1), ev_ppc.eq(1)]
-            m.d.comb += burst_corr.eq(use_rp & (mode_a == LEARN)
-                                      & (consec_n == p.success_run))
-        m.d.comb += [
-            mode_n.eq(Mux(burst_corr, HOLD, mode_a)),
-            in_episode_n.eq(in_episode_a & (consec_n != p.success_run)),
+            rate.success.eq(s_reward),
+            ctl.success.eq(s_reward), ctl.below.eq(rate.below_next),
+            burst_load.eq(trial_end & ctl.load), burst_ppc.eq(trial_end & ctl.ppc),
+            burst_corr.eq(trial_end & ctl.correlate),
         ]
         burst = burst_load | burst_ppc | burst_corr
 
@@ -292,9 +231,7 @@ class LearnerCore(wiring.Component):
             m.d.comb += [qt.wr_addr.eq(prev_state), qt.wr_en.eq(Const(1, 4) << prev_action)]
             m.d.comb += [qt.wr_data[a].eq(upd.q_new) for a in range(p.n_actions)]
             with m.If(trial_end):
-                m.d.comb += [rate.record.eq(1), rate.clear.eq(burst_load)]
-                m.d.sync += [consec.eq(consec_n), mode.eq(mode_n), in_episode.eq(in_episode_n),
-                             tries.eq(tries_n), ppc_done.eq(ppc_done_n), cursor.eq(cursor_n)]
+                m.d.comb += [rate.record.eq(1), rate.clear.eq(burst_load), ctl.trial_end.eq(1)]
             with m.If(burst):
                 m.d.sync += [s_done.eq(1), t_write.eq(1), t_qstate.eq(prev_state),
                              t_qaction.eq(prev_action), t_qvalue.eq(upd.q_new),
@@ -385,14 +322,12 @@ class LearnerCore(wiring.Component):
             with m.State("ADD"):
                 m.d.comb += [qt.rd_addr.eq(scan), qt.rd_en.eq(scan < n)]
                 with m.If(scan != 0):
-                    m.d.comb += [rpm.wr_addr.eq(last), rpm.wr_slot.eq(write_slot),
+                    m.d.comb += [rpm.wr_addr.eq(last), rpm.wr_slot.eq(ctl.write_slot),
                                  rpm.wr_action.eq(row_max.greedy), rpm.wr_en.eq(1)]
                 m.d.sync += scan.eq(scan + 1)
                 with m.If(scan == n):
-                    m.d.sync += [cursor.eq(write_slot), t_events.eq(t_events | Event.ADD),
-                                 write_slot.eq(Mux(write_slot == slots - 1, 0, write_slot + 1))]
-                    with m.If(n_rps != slots):
-                        m.d.sync += n_rps.eq(n_rps + 1)
+                    m.d.comb += ctl.added.eq(1)
+                    m.d.sync += t_events.eq(t_events | Event.ADD)
                     m.next = "RESUME"
 
             with m.State("RESUME"):

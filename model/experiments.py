@@ -9,7 +9,6 @@ import sys
 import time
 
 from .learner import Learner
-from .maze import default_mazes
 from .mmrl import MMRL, run_batch
 from .params import LEARNERS, Params, ParamError
 from .run import ALL_LEARNERS, SOFTWARE_LEARNERS, run

@@ -17,7 +17,7 @@ from cocotb.triggers import FallingEdge, RisingEdge, Timer
 from hdl.core import LEARNER_CODES
 from model.lfsr import seed_state
 from model.trace import Event, FIELD_NAMES
-from sim.checker import Checker, Mismatch
+from sim.checker import Checker
 from sim.codec import Codec
 from sim.config import CosimConfig
 
