@@ -104,6 +104,13 @@ def cosimulate(cfg, simulator=None, waves=False, root="build/sim", quiet=True):
     if not summary_path.exists():
         raise RuntimeError(f"the simulation wrote no summary; see {out / 'sim.log'}")
     summary = json.loads(summary_path.read_text())
+    if waves:
+        # Icarus dumps beside its build, Verilator where the test runs.
+        for found in (build_dir / f"{TOPLEVEL}.fst", out / "dump.vcd"):
+            if found.exists():
+                target = out / f"waves{found.suffix}"
+                shutil.move(found, target)
+                summary["waves"] = str(target)
     summary["simulator"] = simulator
     summary["build_s"] = round(build_s, 2)
     tests, failed = get_results(Path(results))
