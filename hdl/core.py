@@ -121,16 +121,16 @@ class LearnerCore(wiring.Component):
         m.submodules.rp_memory = rpm = RpMemory(p)
         m.submodules.lfsr = lfsr = Lfsr(p)
         m.submodules.decision = decide = Argmax(p)    # the decision, on the forwarded row
-        m.submodules.row_stats = row_max = Argmax(p)  # max and greedy of the row as read
+        m.submodules.row_stats = row_stats = Argmax(p)  # max and greedy of the row as read
         m.submodules.update = upd = UpdateDatapath(p)
         m.submodules.rate = rate = RateCounter(p)
         m.submodules.correlator = corr = Correlator(p)
         m.submodules.visits = visits = VisitCounters(p)
+        m.submodules.controller = ctl = Controller(p)
 
         m.d.comb += [qt.rb_addr.eq(self.q_rb_addr), self.q_rb_data.eq(qt.rb_data),
                      rpm.rb_addr.eq(self.rp_rb_addr), self.rp_rb_data.eq(rpm.rb_data)]
 
-        m.submodules.controller = ctl = Controller(p)
         kind = Signal(2)
         step = Signal(32)
         mode, cursor, n_rps = ctl.mode, ctl.cursor, ctl.n_rps
@@ -167,8 +167,8 @@ class LearnerCore(wiring.Component):
         m.d.comb += [
             td.eq(full & ~s_first & ~s_done),
             trial_end.eq(td & s_end),
-            row_max.row.eq(row),
-            upd.q.eq(prev_q), upd.reward.eq(s_reward), upd.max_next.eq(row_max.max),
+            row_stats.row.eq(row),
+            upd.q.eq(prev_q), upd.reward.eq(s_reward), upd.max_next.eq(row_stats.max),
             upd.end.eq(s_end),
         ]
         fwd = Signal(row_layout(p))
@@ -297,7 +297,7 @@ class LearnerCore(wiring.Component):
                 m.d.comb += [qt.rd_addr.eq(scan), qt.rd_en.eq(scan < n)]
                 with m.If((scan != 0) & visits.over.bit_select(last, 1)):
                     m.d.comb += [qt.wr_addr.eq(last),
-                                 qt.wr_en.eq(Const(1, 4) << row_max.greedy)]
+                                 qt.wr_en.eq(Const(1, 4) << row_stats.greedy)]
                     m.d.comb += [qt.wr_data[a].eq(0) for a in range(p.n_actions)]
                 m.d.sync += scan.eq(scan + 1)
                 with m.If(scan == n):
@@ -306,7 +306,7 @@ class LearnerCore(wiring.Component):
             with m.State("CORRELATE"):
                 m.d.comb += [qt.rd_addr.eq(scan), qt.rd_en.eq(scan < n), rpm.rd_addr.eq(scan),
                              rpm.rd_en.eq(scan < n), corr.n_rps.eq(n_rps),
-                             corr.pi.eq(row_max.greedy),
+                             corr.pi.eq(row_stats.greedy),
                              corr.rps.eq(rpm.rd_data),
                              corr.valid.eq((scan != 0) & (scan <= n)),
                              corr.start.eq(scan == 1)]
@@ -323,7 +323,7 @@ class LearnerCore(wiring.Component):
                 m.d.comb += [qt.rd_addr.eq(scan), qt.rd_en.eq(scan < n)]
                 with m.If(scan != 0):
                     m.d.comb += [rpm.wr_addr.eq(last), rpm.wr_slot.eq(ctl.write_slot),
-                                 rpm.wr_action.eq(row_max.greedy), rpm.wr_en.eq(1)]
+                                 rpm.wr_action.eq(row_stats.greedy), rpm.wr_en.eq(1)]
                 m.d.sync += scan.eq(scan + 1)
                 with m.If(scan == n):
                     m.d.comb += ctl.added.eq(1)
