@@ -38,6 +38,21 @@ def _summary(cfg, checker, cycles, wall, mismatch):
     }
 
 
+async def start_core(dut, learner, seed):
+    """Start the clock and reset the core, configured for ``learner`` and ``seed``."""
+    dut.rst.value = 1
+    dut.learner.value = LEARNER_CODES[learner]
+    dut.seed.value = seed_state(seed)
+    dut.obs__valid.value = 0
+    dut.obs__payload.value = 0
+    dut.action__ready.value = 1
+    dut.trace__ready.value = 1
+    Clock(dut.clk, 10, unit="ns").start()
+    for _ in range(3):
+        await RisingEdge(dut.clk)
+    dut.rst.value = 0
+
+
 @cocotb.test()
 async def six_maze_run(dut):
     """The core against the golden model over a whole run."""
@@ -47,17 +62,7 @@ async def six_maze_run(dut):
     checker = Checker(params, cfg.learner, cfg.nc, cfg.seed, corrupt_step=cfg.corrupt_step)
     rng = random.Random(cfg.stall_seed)
 
-    dut.rst.value = 1
-    dut.learner.value = LEARNER_CODES[cfg.learner]
-    dut.seed.value = seed_state(cfg.seed)
-    dut.obs__valid.value = 0
-    dut.obs__payload.value = 0
-    dut.action__ready.value = 1
-    dut.trace__ready.value = 1
-    Clock(dut.clk, 10, unit="ns").start()
-    for _ in range(3):
-        await RisingEdge(dut.clk)
-    dut.rst.value = 0
+    await start_core(dut, cfg.learner, cfg.seed)
 
     obs_valid, obs_ready, obs_payload = dut.obs__valid, dut.obs__ready, dut.obs__payload
     action_valid, action_payload, trace_payload = (dut.action__valid, dut.action__payload,

@@ -8,21 +8,13 @@ import os
 import time
 
 import cocotb
-from cocotb.clock import Clock
-from cocotb.triggers import FallingEdge, RisingEdge
+from cocotb.triggers import FallingEdge
+
+from sim.cosim import start_core
 
 
 async def _start(dut):
-    dut.rst.value = 1
-    dut.learner.value = 2
-    dut.seed.value = 1
-    dut.obs__valid.value = 0
-    dut.action__ready.value = 1
-    dut.trace__ready.value = 1
-    Clock(dut.clk, 10, unit="ns").start()
-    for _ in range(3):
-        await RisingEdge(dut.clk)
-    dut.rst.value = 0
+    await start_core(dut, "rp", 0)
     return int(os.environ["RP_OVERHEAD_CLOCKS"])
 
 
