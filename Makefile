@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: test figures bench sim verilog clean
+.PHONY: test figures bench sim verilog synth clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -34,6 +34,13 @@ SIM_OPTS := $(if $(LEARNER),--learner $(LEARNER)) $(if $(NC),--nc $(NC)) \
 
 sim: $(STAMP)
 	$(PY) -m sim $(SIM_OPTS)
+
+# Synthesis and place and route with YoWASP's Yosys and nextpnr (from PyPI): the core alone
+# and closed with the hardware maze world, for iCE40 UP5K, HX8K, ECP5-25F speed 6 and 8,
+# and a generic gate-level synthesis as the LSI estimate.
+synth: $(STAMP)
+	$(PY) -m pip install -q -e '.[synth]'
+	$(PY) -m hdl.synth --out build/synth
 
 clean:
 	rm -rf build

@@ -1,0 +1,79 @@
+"""The closed loop: the learner core and the hardware maze world, one step per clock.
+
+The core's action stream feeds :class:`hdl.world.MazeWorld`, whose observation stream feeds
+the core back in the same cycle (the world answers combinationally, the core accepts the
+next observation on the clock it commits an action). The trace stream is always ready.
+The golden-model equivalent is :class:`model.learner.Learner` (fixed point) stepping
+:class:`hdl.world.WorldReference` (``tests/test_hdl_closed_loop.py``).
+"""
+
+from amaranth.hdl import Module, signed, unsigned
+from amaranth.lib import data, stream, wiring
+from amaranth.lib.wiring import In, Out
+
+from model.lfsr import WIDTH as LFSR_WIDTH
+from model.trace import FIELDS
+
+from .core import LearnerCore
+from .world import MazeWorld
+
+__all__ = ["ClosedLoop", "loop_trace_layout"]
+
+
+def loop_trace_layout(params):
+    """The whole trace record of :data:`model.trace.FIELDS`, the world's ``maze`` included."""
+    return data.StructLayout({
+        name: (signed if is_signed else unsigned)(width(params))
+        for name, width, is_signed, _, _ in FIELDS})
+
+
+class ClosedLoop(wiring.Component):
+    """The core in the world.
+
+    Parameters
+    ----------
+    params : model.params.Params
+    nc : int
+        Steps between maze draws [Nc].
+    mazes : sequence of Maze, optional
+        Defaults to the project's six.
+
+    Attributes
+    ----------
+    learner : In(2)
+        :data:`hdl.core.LEARNER_CODES`, sampled after reset.
+    seed : In(31)
+        The core's LFSR seed (:func:`model.lfsr.seed_state` of the run's seed).
+    world_seed : In(31)
+        The world's LFSR seed (:func:`hdl.world.world_seed_state` of the run's seed).
+    trace : Out(stream.Signature(loop_trace_layout, always_ready=True))
+        One record per step, the maze active at the step included.
+    """
+
+    def __init__(self, params, nc, mazes=None):
+        self.params = params
+        self.nc = nc
+        self.mazes = mazes
+        super().__init__({
+            "learner": In(2),
+            "seed": In(LFSR_WIDTH),
+            "world_seed": In(LFSR_WIDTH),
+            "trace": Out(stream.Signature(loop_trace_layout(params), always_ready=True)),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        m.submodules.core = core = LearnerCore(self.params)
+        m.submodules.world = world = MazeWorld(self.params, self.nc, self.mazes)
+        wiring.connect(m, core.action, world.action)
+        wiring.connect(m, world.obs, core.obs)
+        m.d.comb += [
+            core.learner.eq(self.learner), core.seed.eq(self.seed),
+            world.seed.eq(self.world_seed),
+            core.trace.ready.eq(1),
+            self.trace.valid.eq(core.trace.valid),
+            self.trace.payload.maze.eq(world.maze),
+        ]
+        for name in core.trace.payload.shape().members:
+            m.d.comb += getattr(self.trace.payload, name).eq(getattr(core.trace.payload, name))
+        return m

@@ -1,0 +1,294 @@
+"""The six-maze world in hardware, and its Python reference.
+
+:class:`MazeWorld` is the world of ``docs/hardware-contract.md`` ("The world") as a
+component beside the core: it takes an action and answers with the next observation in the
+same cycle, combinationally from its registers. It differs from :class:`model.world.World`
+in one respect only, the maze draws, which come from an LFSR of its own instead of
+Python's :class:`random.Random`:
+
+- **Draw rule**: a draw advances a 31-bit LFSR (:mod:`model.lfsr`, the core's kind, with a
+  seed of its own, :func:`world_seed_state`) by ``DRAW_BITS`` = 16 bits, ``u``, and picks
+  maze ``(u * n_mazes) >> 16`` (multiply-shift: one clock, no rejection; each maze is
+  picked by ``floor`` or ``ceil`` of ``65536 / n_mazes`` of the 65536 draws, so its
+  probability is within 2**-16 of ``1 / n_mazes``).
+- The first maze is drawn at start, then the maze after the next switch is drawn ahead
+  (``next_maze``), so a switch only moves a register; the sequence of mazes is the same as
+  drawing at the switch.
+
+:class:`WorldReference` is that world in Python, register by register. With its draws
+replaced by :class:`model.world.World`'s (``draw=``), it behaves as that world does:
+moves, goal, step limit, switching and relocation (``tests/test_hdl_world.py``).
+"""
+
+import types
+
+from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal
+from amaranth.lib import memory, stream, wiring
+from amaranth.lib.wiring import In, Out
+
+from model.lfsr import WIDTH as LFSR_WIDTH
+from model.lfsr import Lfsr as RefLfsr
+from model.lfsr import seed_state
+from model.maze import default_mazes
+from model.params import ParamError
+
+from .core import obs_layout
+from .lfsr import Lfsr
+
+__all__ = ["DRAW_BITS", "WORLD_SALT", "world_seed_state", "scale_draw", "LfsrMazeDraw",
+           "WorldReference", "MazeWorld"]
+
+#: LFSR bits per maze draw.
+DRAW_BITS = 16
+
+#: Mixed into the run's seed so that the world's LFSR does not replay the learner's.
+WORLD_SALT = 0x5EED_3A2E
+
+
+def world_seed_state(seed):
+    """The world's LFSR register for a run's integer ``seed`` (nonzero, 31 bits)."""
+    return seed_state(seed ^ WORLD_SALT)
+
+
+def scale_draw(u, n, bits=DRAW_BITS):
+    """The maze a draw ``u`` of ``bits`` bits picks among ``n``: ``(u * n) >> bits``."""
+    return (u * n) >> bits
+
+
+class LfsrMazeDraw:
+    """The hardware's maze draws: each call advances the LFSR by ``bits`` and scales.
+
+    Parameters
+    ----------
+    state : int
+        The LFSR register to start from (:func:`world_seed_state`).
+    n : int
+        Mazes to choose from.
+    bits : int
+    """
+
+    def __init__(self, state, n, bits=DRAW_BITS):
+        self.lfsr = RefLfsr(state)
+        self.n = n
+        self.bits = bits
+
+    def __call__(self):
+        return scale_draw(self.lfsr.draw(self.bits), self.n, self.bits)
+
+
+class WorldReference:
+    """The hardware world in Python, one attribute per register of :class:`MazeWorld`.
+
+    Parameters
+    ----------
+    nc : int
+        Steps between maze draws [Nc].
+    seed : int
+        The run's seed; the draws come from :class:`LfsrMazeDraw` of
+        :func:`world_seed_state` of it, unless ``draw`` is given.
+    trial_limit : int
+    mazes : sequence of Maze
+        Defaults to the project's six.
+    draw : callable, optional
+        Returns the next maze index; replaces the LFSR draws (for comparison with
+        :class:`model.world.World`).
+
+    Attributes
+    ----------
+    maze, next_maze, state, trial_steps, phase
+        The registers: the active maze, the maze after the next switch, the robot's cell,
+        the steps of the current trial (0 to ``trial_limit - 1``), the steps since the last
+        switch (0 to ``nc - 1``).
+    steps, total_reward, trials, switches
+        Bookkeeping as in :class:`model.world.World`.
+    """
+
+    def __init__(self, nc, seed=0, trial_limit=100, mazes=None, draw=None):
+        if not isinstance(nc, int) or nc < 1:
+            raise ParamError(f"nc={nc!r}: must be a positive integer")
+        self.mazes = tuple(default_mazes() if mazes is None else mazes)
+        self.nc = nc
+        self.trial_limit = trial_limit
+        self.draw = draw or LfsrMazeDraw(world_seed_state(seed), len(self.mazes))
+        self._next = [m.transitions() for m in self.mazes]
+        self.maze = self.draw()
+        self.next_maze = self.draw()
+        self.state = self.mazes[self.maze].start
+        self.trial_steps = 0
+        self.phase = 0
+        self.steps = 0
+        self.total_reward = 0
+        self.trials = []
+        self.switches = [(0, self.maze)]
+
+    def observe(self):
+        """The observation before the first action."""
+        return self.state, 0, False
+
+    def step(self, action):
+        """Take one action and return the next observation ``(state, reward, end)``."""
+        cur = self.mazes[self.maze]
+        s1 = self._next[self.maze][self.state * 4 + action]
+        goal = s1 == cur.goal
+        end = goal or self.trial_steps == self.trial_limit - 1
+        switch = self.phase == self.nc - 1
+        new = self.mazes[self.next_maze]
+        if switch and (end or s1 in new.walls or s1 == new.goal):
+            s = new.start
+        elif end:
+            s = cur.start
+        else:
+            s = s1
+        self.steps += 1
+        if end:
+            self.trials.append((self.steps, self.trial_steps + 1, int(goal), self.maze))
+            self.total_reward += int(goal)
+        self.trial_steps = 0 if end else self.trial_steps + 1
+        self.phase = 0 if switch else self.phase + 1
+        if switch:
+            self.maze, self.next_maze = self.next_maze, self.draw()
+            self.switches.append((self.steps, self.maze))
+        self.state = s
+        return s, int(goal), end
+
+
+class MazeWorld(wiring.Component):
+    """The maze world: an action in, the next observation out in the same cycle.
+
+    After reset it takes 3 clocks (load the seed, draw the first maze, draw the next), then
+    offers the first observation ``(start, 0, 0)``. From then on, an action transferred on a
+    clock is answered on that clock: ``obs.valid`` follows ``action.valid`` and the payload
+    is combinational from the registers and the action. An observation the consumer does
+    not take on that clock is held (and no action is taken) until it is.
+
+    Parameters
+    ----------
+    params : model.params.Params
+        Gives the grid (``state_bits``) and ``trial_limit``.
+    nc : int
+        Steps between maze draws [Nc].
+    mazes : sequence of Maze, optional
+        Defaults to :func:`model.maze.default_mazes` (``model/mazes.txt``), read at
+        elaboration.
+
+    Attributes
+    ----------
+    action : In(stream.Signature(2))
+        Actions; ``ready`` is a register (low while an observation is held).
+    obs : Out(stream.Signature(obs_layout))
+        Observations ``(state, reward, end)``.
+    seed : In(31)
+        The LFSR's seed (nonzero), sampled on the first clock after reset.
+    maze : Out(range(n_mazes))
+        The active maze (before the step of this clock).
+    """
+
+    def __init__(self, params, nc, mazes=None):
+        if not isinstance(nc, int) or nc < 1:
+            self._MustUse__silence = True   # refused: not an unused design
+            raise ParamError(f"nc={nc!r}: must be a positive integer")
+        self.params = params
+        self.nc = nc
+        self.mazes = tuple(default_mazes() if mazes is None else mazes)
+        if any(m.n_states != params.n_states for m in self.mazes):
+            self._MustUse__silence = True
+            raise ParamError(f"mazes: every maze must have {params.n_states} cells")
+        super().__init__({
+            "action": In(stream.Signature(2)),
+            "obs": Out(stream.Signature(obs_layout(params))),
+            "seed": In(LFSR_WIDTH),
+            "maze": Out(range(len(self.mazes))),
+        })
+
+    def elaborate(self, platform):
+        p = self.params
+        n_mazes = len(self.mazes)
+        sb = p.state_bits
+        mb = max(1, (n_mazes - 1).bit_length())
+        m = Module()
+
+        # Transitions of every maze, one ROM read combinationally at (maze, state, action).
+        table = [0] * (1 << (mb + sb + 2))
+        for i, mz in enumerate(self.mazes):
+            for k, s1 in enumerate(mz.transitions()):
+                table[(i << (sb + 2)) | k] = s1
+        m.submodules.moves = moves = memory.Memory(shape=sb, depth=len(table), init=table)
+        move = moves.read_port(domain="comb")
+
+        starts = Array(Const(mz.start, sb) for mz in self.mazes)
+        goals = Array(Const(mz.goal, sb) for mz in self.mazes)
+        walls = Array(Const(sum(1 << w for w in mz.walls), p.n_states) for mz in self.mazes)
+
+        m.submodules.lfsr = lfsr = Lfsr(types.SimpleNamespace(random_bits=DRAW_BITS))
+        drawn = Signal(range(n_mazes))
+        # u * n_mazes as shifts and adds (a constant multiplier would take a DSP block)
+        product = sum(lfsr.value << i for i in range(n_mazes.bit_length()) if n_mazes >> i & 1)
+        m.d.comb += drawn.eq(product >> DRAW_BITS)
+
+        # Registers.
+        init = Signal(range(4))           # 0 load seed, 1 draw maze, 2 draw next, 3 run
+        maze = Signal(range(n_mazes))
+        next_maze = Signal(range(n_mazes))
+        state = Signal(sb)
+        trial_steps = Signal(range(p.trial_limit))
+        phase = Signal(range(self.nc))
+        held = Signal()                   # an observation waits for its consumer
+        held_reward = Signal()
+        held_end = Signal()
+        m.d.comb += self.maze.eq(maze)
+
+        # The step, combinational from the registers and the action.
+        s1 = Signal(sb)
+        walls_next = Signal(p.n_states)
+        goal = Signal()
+        end = Signal()
+        switch = Signal()
+        relocate = Signal()
+        s_next = Signal(sb)
+        m.d.comb += [
+            move.addr.eq(Cat(self.action.payload, state, maze)),
+            s1.eq(move.data),
+            goal.eq(s1 == goals[maze]),
+            end.eq(goal | (trial_steps == p.trial_limit - 1)),
+            switch.eq(phase == self.nc - 1),
+            walls_next.eq(walls[next_maze]),
+            relocate.eq(walls_next.bit_select(s1, 1) | (s1 == goals[next_maze])),
+            s_next.eq(Mux(switch & (end | relocate), starts[next_maze],
+                          Mux(end, starts[maze], s1))),
+        ]
+
+        running = init == 3
+        take = Signal()
+        m.d.comb += [
+            self.action.ready.eq(running & ~held),
+            take.eq(self.action.valid & self.action.ready),
+            self.obs.valid.eq(running & (held | self.action.valid)),
+            self.obs.payload.eq(Mux(held, Cat(state, held_reward, held_end),
+                                    Cat(s_next, goal, end))),
+        ]
+
+        with m.Switch(init):
+            with m.Case(0):
+                m.d.comb += [lfsr.load.eq(1), lfsr.seed.eq(self.seed)]
+                m.d.sync += init.eq(1)
+            with m.Case(1):
+                m.d.comb += lfsr.draw.eq(1)
+                m.d.sync += [maze.eq(drawn), state.eq(starts[drawn]), init.eq(2)]
+            with m.Case(2):
+                m.d.comb += lfsr.draw.eq(1)
+                # the first observation (start, 0, 0) is held until it is taken
+                m.d.sync += [next_maze.eq(drawn), init.eq(3), held.eq(1)]
+
+        with m.If(take):
+            m.d.sync += [
+                state.eq(s_next),
+                trial_steps.eq(Mux(end, 0, trial_steps + 1)),
+                phase.eq(Mux(switch, 0, phase + 1)),
+                held.eq(~self.obs.ready), held_reward.eq(goal), held_end.eq(end),
+            ]
+            with m.If(switch):
+                m.d.comb += lfsr.draw.eq(1)
+                m.d.sync += [maze.eq(next_maze), next_maze.eq(drawn)]
+        with m.Elif(held & self.obs.ready):
+            m.d.sync += held.eq(0)
+        return m

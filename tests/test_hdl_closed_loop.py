@@ -1,0 +1,176 @@
+"""The closed loop (core and hardware world) under Amaranth's simulator against the golden
+model stepping the world's reference; and the synthesis harnesses and report parsers (the
+synthesis itself is not run here: ``python -m hdl.synth``)."""
+
+import json
+import re
+
+import pytest
+from amaranth.hdl import Const, Module, Signal
+from amaranth.sim import Simulator
+
+from hdl import synth
+from hdl.closed_loop import ClosedLoop
+from hdl.core import BURST_CYCLES, LEARNER_CODES
+from hdl.world import WorldReference, world_seed_state
+from model.learner import Learner
+from model.lfsr import seed_state
+from model.params import Params
+from model.trace import FIELD_NAMES, TraceRecord
+
+BUSY = Params(trial_limit=30, success_run=2, rp_slots=2)
+
+
+def golden(params, kind, nc, seed, steps):
+    """The model's records of a run in :class:`WorldReference`, as :func:`model.run.run`
+    makes them (the maze is the one active at the step)."""
+    agent = Learner(params, kind, "fixed", seed, trace=True)
+    world = WorldReference(nc, seed, params.trial_limit)
+    obs = world.observe()
+    mazes = []
+    for _ in range(steps):
+        mazes.append(world.maze)
+        obs = world.step(agent.step(*obs))
+    return [TraceRecord(r[0], mz, *r[2:]) for r, mz in zip(agent.records, mazes)], agent
+
+
+def run_loop(params, kind, nc, seed, steps):
+    """The closed loop's trace records and the clocks it took for ``steps`` steps."""
+    dut = ClosedLoop(params, nc)
+    out = {"records": []}
+
+    async def bench(ctx):
+        ctx.set(dut.learner, LEARNER_CODES[kind])
+        ctx.set(dut.seed, seed_state(seed))
+        ctx.set(dut.world_seed, world_seed_state(seed))
+        clocks = 0
+        while len(out["records"]) < steps:
+            if ctx.get(dut.trace.valid):
+                rec = ctx.get(dut.trace.payload)
+                out["records"].append(TraceRecord(*(getattr(rec, f) for f in FIELD_NAMES)))
+            await ctx.tick()
+            clocks += 1
+            assert clocks < 40 * steps + 1000, "the loop stopped"
+        out["clocks"] = clocks
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    sim.run()
+    return out["records"], out["clocks"]
+
+
+@pytest.mark.parametrize("kind,params,nc,seed,steps", [
+    ("rp", BUSY, 200, 8, 3000),       # every RP event happens
+    ("ppc", BUSY, 300, 3, 2000),
+    ("q", Params(), 250, 3, 2000),
+])
+def test_closed_loop_trace_is_the_golden_run(kind, params, nc, seed, steps):
+    got, clocks = run_loop(params, kind, nc, seed, steps)
+    want, agent = golden(params, kind, nc, seed, steps)
+    assert len(got) == steps
+    for t, (g, w) in enumerate(zip(got, want)):
+        assert g == w, (t, g, w)
+    assert len({r.maze for r in want}) > 1
+    if kind == "rp":
+        assert all(agent.event_counts), agent.event_counts
+    # one step per clock after the clear and the world's start, but for the bursts
+    bursts = sum(BURST_CYCLES(params)["correlate, add"] for r in want if r.events)
+    assert params.n_states + steps <= clocks <= params.n_states + 4 + steps + bursts
+
+
+# -- synthesis helpers (no tools run) -------------------------------------------------------
+
+@pytest.mark.parametrize("design", list(synth.DESIGNS))
+def test_harnesses_convert_to_verilog(design):
+    text = synth.design_verilog(design, Params(), nc=100)
+    top = text[text.index("module top("):]
+    top = top[:top.index("endmodule")]
+    pins = 0
+    for mo in re.finditer(r"^\s*(?:input|output)\s+(?:\[(\d+):0\]\s+)?\w+;", top, re.M):
+        pins += int(mo.group(1)) + 1 if mo.group(1) else 1
+    assert pins <= 39            # fits the UP5K's sg48 (39 user IOs), clock and reset included
+    assert synth.design_verilog(design, Params(), nc=100, harness=False).count("module ") > 3
+
+
+def test_fold_keeps_every_bit():
+    m = Module()
+    x = Signal(11)
+    y = Signal(4)
+    m.d.comb += y.eq(synth.fold(x, 4))
+    sim = Simulator(m)
+    seen = {}
+
+    async def bench(ctx):
+        for i in range(11):
+            ctx.set(x, 1 << i)
+            seen[i] = ctx.get(y)
+        ctx.set(x, Const(0b111, 11))
+        seen["three"] = ctx.get(y)
+
+    sim.add_testbench(bench)
+    sim.run()
+    assert [seen[i] for i in range(11)] == [1 << (i % 4) for i in range(11)]
+    assert seen["three"] == 0b111
+
+
+NEXTPNR_REPORT = {
+    "fmax": {"$glbnet$clk$TRELLIS_IO_IN": {"achieved": 17.8884, "constraint": 50}},
+    "utilization": {"TRELLIS_COMB": {"used": 3034, "available": 24288},
+                    "TRELLIS_FF": {"used": 543, "available": 24288},
+                    "DP16KD": {"used": 0, "available": 56},
+                    "MULT18X18D": {"used": 2, "available": 28}},
+    "critical_paths": [
+        {"from": "<async>", "to": "<async>", "path": [
+            {"type": "source", "delay": 0, "from": {"cell": "a", "port": "O"},
+             "to": {"cell": "a", "port": "O"}}]},
+        {"from": "posedge $glbnet$clk$TRELLIS_IO_IN", "to": "posedge $glbnet$clk$TRELLIS_IO_IN",
+         "path": [
+             {"type": "clk-to-q", "delay": 0.5, "from": {"cell": "core.s_end_TRELLIS_FF_Q",
+                                                         "port": "Q"},
+              "to": {"cell": "core.s_end_TRELLIS_FF_Q", "port": "Q"}},
+             {"type": "routing", "delay": 1.0, "from": {"cell": "core.s_end_TRELLIS_FF_Q",
+                                                        "port": "Q"},
+              "to": {"cell": "x_LUT4", "port": "A"}},
+             {"type": "logic", "delay": 0.25, "from": {"cell": "x_LUT4", "port": "A"},
+              "to": {"cell": "x_LUT4", "port": "Z"}},
+             {"type": "setup", "delay": 0.1, "from": {"cell": "core.prev_q$x", "port": "DI"},
+              "to": {"cell": "core.prev_q$x", "port": "DI"}}]},
+    ],
+}
+
+
+def test_nextpnr_report_is_parsed():
+    r = synth.parse_nextpnr_report(json.dumps(NEXTPNR_REPORT), "ecp5")
+    assert r["util"] == {"luts": (3034, 24288), "ffs": (543, 24288), "brams": (0, 56),
+                         "dsps": (2, 28)}
+    assert r["fmax_mhz"] == pytest.approx(17.8884) and r["constraint_mhz"] == 50
+    assert r["path"]["from"] == "core.s_end" and r["path"]["to"] == "core.prev_q"
+    assert r["path"]["delay_ns"] == pytest.approx(1.85) and r["path"]["levels"] == 1
+
+
+def test_nextpnr_log_is_parsed():
+    log = ("Info: Max frequency for clock '$PACKER_GND_NET_$glb_clk': 386.40 MHz (PASS)\n"
+           "Info: Max frequency for clock    'clk$SB_IO_IN_$glb_clk': 9.61 MHz (FAIL)\n"
+           "Warning: Max frequency for clock    'clk$SB_IO_IN_$glb_clk': 9.29 MHz (FAIL)\n")
+    assert synth.parse_nextpnr_log(log) == 9.29
+    assert synth.parse_nextpnr_log("nothing") is None
+    assert synth.is_clock("posedge $glbnet$clk$TRELLIS_IO_IN")
+    assert not synth.is_clock("$PACKER_GND_NET_$glb_clk")
+
+
+def test_yosys_stat_and_summary():
+    stat = synth.parse_yosys_stat(json.dumps({"modules": {"\\top": {
+        "num_cells": 7, "num_cells_by_type": {"SB_LUT4": 4, "SB_DFFE": 2, "SB_RAM40_4K": 1}}}}))
+    assert stat == {"cells": 7, "by_type": {"SB_LUT4": 4, "SB_DFFE": 2, "SB_RAM40_4K": 1}}
+    pnr = {"util": {"luts": (5, 5280)}, "fmax_mhz": 20.0, "constraint_mhz": 50,
+           "path": {"from": "a", "to": "b", "delay_ns": 50.0}}
+    e = synth.summarize("closed_loop", "ice40-up5k", stat, pnr)
+    assert (e["luts"], e["ffs"], e["brams"], e["dsps"], e["fmax_mhz"]) == (4, 2, 1, 0, 20.0)
+    assert e["steps_per_s"] == 20_000_000
+    gates = synth.summarize("core", "gates", synth.parse_yosys_stat(
+        {"design": {"num_cells": 3, "num_cells_by_type": {"$_AND_": 2, "$_DFF_P_": 1}}}))
+    assert gates["cells"] == 3 and gates["ffs"] == 1
+    table = synth.summary_markdown([e, gates])
+    assert "| closed_loop | iCE40 UP5K (sg48) | 4 | 5 / 5280 | 2 | 1 | 0 | 20.0 |" in table
+    assert "20.0 M steps/s" in table
