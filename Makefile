@@ -20,8 +20,9 @@ test: $(STAMP)
 figures: $(STAMP)
 	$(PY) -m model figures --out build/figures
 
+# One table of the figures that matter (FPGA figures from make synth, when it has run).
 bench: $(STAMP)
-	$(PY) benchmarks/model_speed.py
+	$(PY) benchmarks/summary.py
 
 verilog: $(STAMP)
 	$(PY) -m hdl.generate --out build/verilog --lint

@@ -1,0 +1,86 @@
+"""The figures that matter, in one table: learning steps per second on each FPGA target
+(Fmax from ``make synth`` times the steps per clock measured in cosimulation over the
+Fig. 3 run, stalls off), the core's state in bits, cosimulation steps per second per
+simulator, and the model's steps per second. Writes ``build/bench/summary.json`` and
+``build/bench/summary.md``; asserts nothing.
+
+    python benchmarks/summary.py [--synth build/synth/summary.json]
+"""
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, os.path.dirname(__file__))
+
+from model_speed import steps_per_second  # noqa: E402
+
+from hdl.generate import core_verilog  # noqa: E402
+from hdl.report import state_bits  # noqa: E402
+from model import LEARNERS, Params  # noqa: E402
+from sim.config import CosimConfig  # noqa: E402
+from sim.runner import cosimulate  # noqa: E402
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--synth", default="build/synth/summary.json")
+    ap.add_argument("--out", default="build/bench")
+    args = ap.parse_args()
+    out = {}
+    with tempfile.TemporaryDirectory() as root:
+        cosim = {}
+        for simulator, steps in (("verilator", 20000), ("icarus", 5000)):
+            cfg = CosimConfig(steps=steps, out_dir=str(Path(root, simulator)))
+            s = cosimulate(cfg, simulator, root="build/sim")
+            cosim[simulator] = {"steps": s["steps"], "cycles": s["cycles"],
+                                "steps_per_s": s["steps_per_s"], "mismatches": s["mismatches"]}
+            print(f"cosimulation on {simulator}: {s['steps_per_s']:,} steps/s", file=sys.stderr)
+    fig3 = cosim["verilator"]
+    steps_per_clock = fig3["steps"] / fig3["cycles"]
+    out["steps_per_clock"] = round(steps_per_clock, 4)
+    out["cosim_steps_per_s"] = {k: v["steps_per_s"] for k, v in cosim.items()}
+    bits = state_bits(core_verilog(Params()))
+    out["state_bits"] = {"memory": sum(w * d for w, d in bits["memories"].values()),
+                         "registers": sum(bits["registers"].values())}
+    out["model_steps_per_s"] = {f"{l}/{mode}": round(steps_per_second(l, mode, repeat=3))
+                                for mode in ("fixed", "float") for l in LEARNERS}
+    targets = []
+    if os.path.exists(args.synth):
+        synth = json.load(open(args.synth, encoding="utf-8"))
+        for e in synth["entries"]:
+            if e.get("fmax_mhz"):
+                targets.append({"design": e["design"], "device": e["device"],
+                                "fmax_mhz": e["fmax_mhz"],
+                                "steps_per_s": round(e["fmax_mhz"] * 1e6 * steps_per_clock)})
+    else:
+        print(f"{args.synth} not found: run make synth for the FPGA figures", file=sys.stderr)
+    out["fpga"] = targets
+
+    lines = ["| figure | value |", "|---|---:|"]
+    for t in targets:
+        lines.append(f"| learning steps/s, {t['design']}, {t['device']} ({t['fmax_mhz']} MHz) "
+                     f"| {t['steps_per_s'] / 1e6:.1f} M |")
+    lines.append(f"| steps per clock (Fig. 3 run, cosimulated) | {steps_per_clock:.3f} |")
+    sb = out["state_bits"]
+    lines.append(f"| core state, bits (memory + registers) | {sb['memory'] + sb['registers']:,} "
+                 f"({sb['memory']:,} + {sb['registers']}) |")
+    for k, v in out["cosim_steps_per_s"].items():
+        lines.append(f"| cosimulation steps/s, {k} | {v:,} |")
+    for k, v in out["model_steps_per_s"].items():
+        lines.append(f"| model steps/s, {k} | {v:,} |")
+    text = "\n".join(lines) + "\n"
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "summary.json"), "w", encoding="utf-8") as f:
+        json.dump(out, f, indent=1)
+        f.write("\n")
+    with open(os.path.join(args.out, "summary.md"), "w", encoding="utf-8") as f:
+        f.write(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
