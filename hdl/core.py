@@ -13,7 +13,7 @@ the RP memory does the TD write and the register updates on clock B, then runs a
 the states and offers the action afterwards.
 """
 
-from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -21,7 +21,7 @@ from model.lfsr import WIDTH as LFSR_WIDTH
 from model.params import ParamError
 from model.trace import CORE_FIELDS, FIELDS, Event
 
-from .argmax import Argmax
+from .argmax import Argmax, first_from, max_select, pairwise_ge
 from .controller import LEARNER_CODES, Controller
 from .correlator import Correlator
 from .lfsr import Lfsr
@@ -120,9 +120,12 @@ class LearnerCore(wiring.Component):
         m.submodules.qtable = qt = QTable(p)
         m.submodules.rp_memory = rpm = RpMemory(p)
         m.submodules.lfsr = lfsr = Lfsr(p)
-        m.submodules.decision = decide = Argmax(p)    # the decision, on the forwarded row
         m.submodules.row_stats = row_stats = Argmax(p)  # max and greedy of the row as read
-        m.submodules.update = upd = UpdateDatapath(p)
+        # The TD step once per entry as the row maximum, side by side with the comparisons
+        # that tell which entry the maximum is; the one-hot winner selects the result.
+        upds = [UpdateDatapath(p) for _ in range(p.n_actions)]
+        for i, u in enumerate(upds):
+            m.submodules[f"update{i}"] = u
         m.submodules.rate = rate = RateCounter(p)
         m.submodules.correlator = corr = Correlator(p)
         m.submodules.visits = visits = VisitCounters(p)
@@ -168,14 +171,71 @@ class LearnerCore(wiring.Component):
             td.eq(full & ~s_first & ~s_done),
             trial_end.eq(td & s_end),
             row_stats.row.eq(row),
-            upd.q.eq(prev_q), upd.reward.eq(s_reward), upd.max_next.eq(row_stats.max),
-            upd.end.eq(s_end),
         ]
-        fwd = Signal(row_layout(p))
-        m.d.comb += fwd.eq(row)
-        with m.If(td & (prev_state == s_state)):
-            m.d.comb += fwd[prev_action].eq(upd.q_new)
-        m.d.comb += [decide.row.eq(fwd), decide.draw.eq(lfsr.value)]
+        for i, u in enumerate(upds):
+            m.d.comb += [u.q.eq(prev_q), u.reward.eq(s_reward), u.max_next.eq(row[i]),
+                         u.end.eq(s_end)]
+        # The decision on the row as written back: the row as read, but when the TD write
+        # hits it (the robot stayed), with entry prev_action replaced by q_new. It is made
+        # from the row as read, side by side with the TD step: for each prev_action, the
+        # maximum of the other three entries (m3) and the tie choices with q_new below or
+        # equal to m3; each TD candidate is compared with m3, and the late values only
+        # drive that compare and a few muxes. Same choices as Argmax on the written-back
+        # row (model.learner.select_action).
+        hit = Signal()
+        m.d.comb += hit.eq(td & (prev_state == s_state))
+        q = [row[i] for i in range(p.n_actions)]
+        draw = lfsr.value
+        offset = draw[2:4]
+        explore = Signal()
+        m.d.comb += explore.eq(draw[4:] < p.epsilon_count)
+        ge = pairwise_ge(m, q, "dge")
+        full_set = range(p.n_actions)
+        row_max, winner = max_select(m, q, ge, full_set, "drow")
+        q_new = Signal(signed(p.q_width))
+        select = 0
+        for i in full_set:
+            select = select | Mux(winner[i], upds[i].q_new.as_unsigned(), 0)
+        m.d.comb += q_new.eq(select)
+        is_max = Cat(*(Cat(*(ge[i][k] for k in full_set if k != i)).all() for i in full_set))
+        pick_row = first_from(m, is_max, offset, "pick_row")
+        m3s, picks_below, picks_equal = [], [], []
+        for x in full_set:
+            others = [i for i in full_set if i != x]
+            m3_x, _ = max_select(m, q, ge, others, f"excl{x}")
+            below = Cat(*((0 if i == x else
+                           Cat(*(ge[i][k] for k in others if k != i)).all()) for i in full_set))
+            m3s.append(m3_x)
+            picks_below.append(first_from(m, below, offset, f"pick_below{x}"))
+            picks_equal.append(first_from(m, below | (1 << x), offset, f"pick_equal{x}"))
+        m3 = Signal(signed(p.q_width))
+        pick_below = Signal(2)
+        pick_equal = Signal(2)
+        m.d.comb += [m3.eq(Array(m3s)[prev_action]),
+                     pick_below.eq(Array(picks_below)[prev_action]),
+                     pick_equal.eq(Array(picks_equal)[prev_action])]
+        above = Signal()
+        equal = Signal()
+        # compared with m3 once per candidate, then selected like q_new
+        above_any = equal_any = 0
+        for i in full_set:
+            above_any = above_any | (winner[i] & (upds[i].q_new > m3))
+            equal_any = equal_any | (winner[i] & (upds[i].q_new == m3))
+        m.d.comb += [above.eq(above_any), equal.eq(equal_any)]
+        action = Signal(2)
+        chosen_q = Signal(signed(p.q_width))     # the written-back row's entry of the action
+        with m.If(explore):
+            m.d.comb += [action.eq(draw[:2]),
+                         chosen_q.eq(Mux(hit & (draw[:2] == prev_action), q_new,
+                                         Array(q)[draw[:2]]))]
+        with m.Elif(~hit):
+            m.d.comb += [action.eq(pick_row), chosen_q.eq(row_max)]
+        with m.Elif(above):
+            m.d.comb += [action.eq(prev_action), chosen_q.eq(q_new)]
+        with m.Elif(equal):
+            m.d.comb += [action.eq(pick_equal), chosen_q.eq(m3)]
+        with m.Else():
+            m.d.comb += [action.eq(pick_below), chosen_q.eq(m3)]
 
         # Trial end: the controller decides (the contract's step 2).
         mode_n, cursor_n, events = ctl.mode_next, ctl.cursor_next, ctl.events
@@ -196,7 +256,7 @@ class LearnerCore(wiring.Component):
         apply = Signal()          # the TD write and trial-end updates happen
         accept = Signal()
         m.d.comb += [
-            self.action.payload.eq(decide.action),
+            self.action.payload.eq(action),
             self.action.valid.eq(offer & self.trace.ready),
             self.trace.valid.eq(offer & self.action.ready),
             commit.eq(offer & self.action.ready & self.trace.ready),
@@ -207,14 +267,14 @@ class LearnerCore(wiring.Component):
         # so that simulators see it driven from the first clock.
         after = {
             "step": step, "state": s_state, "reward": s_reward, "end": s_end,
-            "action": decide.action, "n_rps": n_rps,
+            "action": action, "n_rps": n_rps,
             "r_count": Mux(s_done, rate.count, Mux(trial_end, rate.count_next, rate.count)),
             "mode": Mux(s_done, mode, Mux(trial_end, mode_n, mode)),
             "cursor": Mux(s_done, cursor, Mux(trial_end, cursor_n, cursor)),
             "q_write": Mux(s_done, t_write, td),
             "q_state": Mux(s_done, t_qstate, prev_state),
             "q_action": Mux(s_done, t_qaction, prev_action),
-            "q_value": Mux(s_done, t_qvalue, Mux(td, upd.q_new, 0)),
+            "q_value": Mux(s_done, t_qvalue, Mux(td, q_new, 0)),
             "events": Mux(s_done, t_events, Mux(trial_end, events, 0)),
         }
         tr = self.trace.payload
@@ -229,12 +289,12 @@ class LearnerCore(wiring.Component):
         # -- the TD write and the trial-end register updates ---------------------------------
         with m.If(apply):
             m.d.comb += [qt.wr_addr.eq(prev_state), qt.wr_en.eq(Const(1, 4) << prev_action)]
-            m.d.comb += [qt.wr_data[a].eq(upd.q_new) for a in range(p.n_actions)]
+            m.d.comb += [qt.wr_data[a].eq(q_new) for a in range(p.n_actions)]
             with m.If(trial_end):
                 m.d.comb += [rate.record.eq(1), rate.clear.eq(burst_load), ctl.trial_end.eq(1)]
             with m.If(burst):
                 m.d.sync += [s_done.eq(1), t_write.eq(1), t_qstate.eq(prev_state),
-                             t_qaction.eq(prev_action), t_qvalue.eq(upd.q_new),
+                             t_qaction.eq(prev_action), t_qvalue.eq(q_new),
                              t_events.eq(events), scan.eq(0)]
 
         # -- commit: the decision is taken ---------------------------------------------------
@@ -242,11 +302,14 @@ class LearnerCore(wiring.Component):
             m.d.comb += [lfsr.draw.eq(1), visits.inc.eq(1), visits.state.eq(s_state),
                          visits.restart.eq(s_end & ~s_first)]
             m.d.sync += [started.eq(1), prev_state.eq(s_state),
-                         prev_action.eq(decide.action), prev_q.eq(fwd[decide.action]),
+                         prev_action.eq(action), prev_q.eq(chosen_q),
                          step.eq(step + 1), s_done.eq(0)]
 
         # -- accepting the next observation -------------------------------------------------
-        with m.FSM(init="CLEAR"):
+        # The read address: the observation's state when one is accepted, a burst's own
+        # otherwise; one mux, so the late observation passes one level.
+        scan_addr = Signal(range(n))
+        with m.FSM(init="CLEAR") as fsm:
             with m.State("CLEAR"):
                 # The Q-table is cleared by logic, one row per clock; the configuration
                 # and the seed are sampled meanwhile.
@@ -262,7 +325,7 @@ class LearnerCore(wiring.Component):
                 m.d.comb += [offer.eq(full & ~(td & burst)), accept.eq(~full | commit),
                              self.obs.ready.eq(accept), self.idle.eq(~full)]
                 with m.If(self.obs.valid & accept):
-                    m.d.comb += [qt.rd_addr.eq(self.obs.payload.state), qt.rd_en.eq(1)]
+                    m.d.comb += qt.rd_en.eq(1)
                     m.d.sync += [full.eq(1), s_state.eq(self.obs.payload.state),
                                  s_reward.eq(self.obs.payload.reward),
                                  s_end.eq(self.obs.payload.end),
@@ -294,7 +357,7 @@ class LearnerCore(wiring.Component):
                     m.next = "RESUME"
 
             with m.State("PPC"):
-                m.d.comb += [qt.rd_addr.eq(scan), qt.rd_en.eq(scan < n)]
+                m.d.comb += [scan_addr.eq(scan), qt.rd_en.eq(scan < n)]
                 with m.If((scan != 0) & visits.over.bit_select(last, 1)):
                     m.d.comb += [qt.wr_addr.eq(last),
                                  qt.wr_en.eq(Const(1, 4) << row_stats.greedy)]
@@ -304,7 +367,7 @@ class LearnerCore(wiring.Component):
                     m.next = "RESUME"
 
             with m.State("CORRELATE"):
-                m.d.comb += [qt.rd_addr.eq(scan), qt.rd_en.eq(scan < n), rpm.rd_addr.eq(scan),
+                m.d.comb += [scan_addr.eq(scan), qt.rd_en.eq(scan < n), rpm.rd_addr.eq(scan),
                              rpm.rd_en.eq(scan < n), corr.n_rps.eq(n_rps),
                              corr.pi.eq(row_stats.greedy),
                              corr.rps.eq(rpm.rd_data),
@@ -320,7 +383,7 @@ class LearnerCore(wiring.Component):
                         m.next = "RESUME"
 
             with m.State("ADD"):
-                m.d.comb += [qt.rd_addr.eq(scan), qt.rd_en.eq(scan < n)]
+                m.d.comb += [scan_addr.eq(scan), qt.rd_en.eq(scan < n)]
                 with m.If(scan != 0):
                     m.d.comb += [rpm.wr_addr.eq(last), rpm.wr_slot.eq(ctl.write_slot),
                                  rpm.wr_action.eq(row_stats.greedy), rpm.wr_en.eq(1)]
@@ -332,9 +395,11 @@ class LearnerCore(wiring.Component):
 
             with m.State("RESUME"):
                 # Read the observed state's row again, as the burst left it.
-                m.d.comb += [qt.rd_addr.eq(s_state), qt.rd_en.eq(1)]
+                m.d.comb += [scan_addr.eq(s_state), qt.rd_en.eq(1)]
                 m.next = "RUN"
 
+        m.d.comb += qt.rd_addr.eq(Mux(fsm.ongoing("RUN") & self.obs.valid & accept,
+                                      self.obs.payload.state, scan_addr))
         return m
 
     def _load_value(self):

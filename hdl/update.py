@@ -4,7 +4,7 @@ from amaranth.hdl import Module, Mux, Signal, signed
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-__all__ = ["UpdateDatapath"]
+__all__ = ["UpdateDatapath", "const_mul"]
 
 
 class UpdateDatapath(wiring.Component):
@@ -56,8 +56,9 @@ class UpdateDatapath(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         cf, shift = self.coef_frac, 2 * self.coef_frac
-        lo = -(1 << (self.q_width - 1))
-        hi = (1 << (self.q_width - 1)) - 1
+        w = self.q_width
+        lo = -(1 << (w - 1))
+        hi = (1 << (w - 1)) - 1
 
         def exact(name, expr, low, high):
             # A signal for every value in [low, high], the range of expr over all inputs.
@@ -65,17 +66,56 @@ class UpdateDatapath(wiring.Component):
             m.d.comb += sig.eq(expr)
             return sig
 
+        def span(k):
+            # The range of k * x over the q_width-bit signed x.
+            return min(k * lo, k * hi), max(k * lo, k * hi)
+
         g, a, one = self.g, self.a, 1 << self.q_frac
-        bootstrap = exact("bootstrap", Mux(self.end, 0, self.max_next * g),
-                          min(0, g * lo), max(0, g * hi))
-        target = exact("target", (self.reward << (self.q_frac + cf)) + bootstrap,
-                       min(0, g * lo), (one << cf) + max(0, g * hi))
-        diff_lo = min(0, g * lo) - (hi << cf)
-        diff_hi = (one << cf) + max(0, g * hi) - (lo << cf)
-        delta = exact("delta", (target - (self.q << cf)) * a, a * diff_lo, a * diff_hi)
-        step_lo = (a * diff_lo + self.half) >> shift
-        step_hi = (a * diff_hi + self.half) >> shift
-        step = exact("step", (delta + self.half) >> shift, step_lo, step_hi)
-        total = exact("total", self.q + step, lo + step_lo, hi + step_hi)
-        m.d.comb += self.q_new.eq(Mux(total < lo, lo, Mux(total > hi, hi, total)))
+        # The same value reordered (exact in integers): q + floor((d + h) / 2**(2cf)) is
+        # floor((K*m + C) / 2**(2cf)) with K = a*g, m = max_next (0 on an end) and
+        # C = q*(2**(2cf) - a*2**cf) + a*r*2**(q_frac+cf) + h, which needs only q and r,
+        # registers, so it is ready while the row is read; the row maximum enters last.
+        kq = (1 << shift) - (a << cf)
+        c_lo, c_hi = span(kq)
+        c_hi += a * (one << cf) + self.half
+        c_lo += self.half
+        qk = exact("q_scaled", const_mul(self.q, kq), *span(kq))
+        const = exact("const", qk + Mux(self.reward, a * (one << cf) + self.half, self.half),
+                      c_lo, c_hi)
+        k = a * g
+        k_lo, k_hi = span(k)
+        bootstrap = exact("bootstrap", Mux(self.end, 0, const_mul(self.max_next, k)),
+                          min(0, k_lo), max(0, k_hi))
+        s_lo, s_hi = min(0, k_lo) + c_lo, max(0, k_hi) + c_hi
+        total = exact("total", (bootstrap + const) >> shift, s_lo >> shift, s_hi >> shift)
+        # Saturation: the bits from the sign bit up agree unless the value is out of range.
+        if len(total) <= w:
+            m.d.comb += self.q_new.eq(total)
+        else:
+            top = total[w - 1:]
+            fits = Signal()
+            m.d.comb += [fits.eq(top.all() | ~top.any()),
+                         self.q_new.eq(Mux(fits, total[:w], Mux(total[-1], lo, hi)))]
         return m
+
+
+def const_mul(x, k):
+    """``x * k`` for a constant ``k`` as shifts and adds of ``x`` (canonical signed digits),
+    so that synthesis builds adders rather than a multiplier block."""
+    if k == 0:
+        return 0
+    if k < 0:
+        return -const_mul(x, -k)
+    terms = []
+    i = 0
+    while k:
+        if k & 1:
+            digit = 2 - (k & 3)        # +1 or -1, so that the next bit is 0
+            terms.append((digit, i))
+            k -= digit
+        k >>= 1
+        i += 1
+    acc = 0
+    for digit, i in terms:
+        acc = acc + (x << i) if digit > 0 else acc - (x << i)
+    return acc

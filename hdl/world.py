@@ -213,7 +213,9 @@ class MazeWorld(wiring.Component):
             for k, s1 in enumerate(mz.transitions()):
                 table[(i << (sb + 2)) | k] = s1
         m.submodules.moves = moves = memory.Memory(shape=sb, depth=len(table), init=table)
-        move = moves.read_port(domain="comb")
+        # one read port per action: the four candidate moves are looked up from the
+        # registers alone, side by side with the core's decision
+        move_ports = [moves.read_port(domain="comb") for _ in range(4)]
 
         starts = Array(Const(mz.start, sb) for mz in self.mazes)
         goals = Array(Const(mz.goal, sb) for mz in self.mazes)
@@ -237,25 +239,38 @@ class MazeWorld(wiring.Component):
         held_end = Signal()
         m.d.comb += self.maze.eq(maze)
 
-        # The step, combinational from the registers and the action.
-        s1 = Signal(sb)
-        walls_next = Signal(p.n_states)
-        goal = Signal()
-        end = Signal()
+        # The step, combinational from the registers and the action: the outcome of each
+        # of the four actions is computed from the registers, the action picks one.
         switch = Signal()
-        relocate = Signal()
-        s_next = Signal(sb)
-        m.d.comb += [
-            move.addr.eq(Cat(self.action.payload, state, maze)),
-            s1.eq(move.data),
-            goal.eq(s1 == goals[maze]),
-            end.eq(goal | (trial_steps == p.trial_limit - 1)),
-            switch.eq(phase == self.nc - 1),
-            walls_next.eq(walls[next_maze]),
-            relocate.eq(walls_next.bit_select(s1, 1) | (s1 == goals[next_maze])),
-            s_next.eq(Mux(switch & (end | relocate), starts[next_maze],
-                          Mux(end, starts[maze], s1))),
-        ]
+        m.d.comb += switch.eq(phase == self.nc - 1)
+        at_limit = trial_steps == p.trial_limit - 1
+        walls_next = walls[next_maze]
+        goal_next = goals[next_maze]
+        goal_cur = goals[maze]
+        start_next = starts[next_maze]
+        start_cur = starts[maze]
+        cands = []
+        for a, port in enumerate(move_ports):
+            s1_a = Signal(sb, name=f"s1_{a}")
+            goal_a = Signal(name=f"goal_{a}")
+            end_a = Signal(name=f"end_{a}")
+            relocate_a = Signal(name=f"relocate_{a}")
+            s_next_a = Signal(sb, name=f"s_next_{a}")
+            m.d.comb += [
+                port.addr.eq(Cat(Const(a, 2), state, maze)),
+                s1_a.eq(port.data),
+                goal_a.eq(s1_a == goal_cur),
+                end_a.eq(goal_a | at_limit),
+                relocate_a.eq(walls_next.bit_select(s1_a, 1) | (s1_a == goal_next)),
+                s_next_a.eq(Mux(switch & (end_a | relocate_a), start_next,
+                                Mux(end_a, start_cur, s1_a))),
+            ]
+            cands.append(Cat(s_next_a, goal_a, end_a))
+        outcome = Signal(sb + 2)
+        m.d.comb += outcome.eq(Array(cands)[self.action.payload])
+        s_next = outcome[:sb]
+        goal = outcome[sb]
+        end = outcome[sb + 1]
 
         running = init == 3
         take = Signal()
