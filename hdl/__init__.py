@@ -1,1 +1,1 @@
-"""Amaranth learner core (issue 3)."""
+"""The Amaranth learner core: one component per file, each generated from model.params.Params."""

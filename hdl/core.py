@@ -31,7 +31,7 @@ from .rp_memory import RpMemory
 from .update import UpdateDatapath
 from .visits import VisitCounters
 
-__all__ = ["LearnerCore", "obs_layout", "trace_layout", "LEARNER_CODES", "BURST_CYCLES"]
+__all__ = ["LearnerCore", "obs_layout", "trace_layout", "LEARNER_CODES", "burst_cycles"]
 
 def obs_layout(params):
     """An observation: the robot's cell, the reward, whether the trial ended."""
@@ -45,7 +45,7 @@ def trace_layout(params):
         for name, width, is_signed, core, _ in FIELDS if core})
 
 
-def BURST_CYCLES(params):
+def burst_cycles(params):
     """Clocks each burst adds to a step (the stream stalls for them): the clock that starts
     it, the scan (one state per clock, plus one for the read latency), the re-read of the
     observed row."""

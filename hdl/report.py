@@ -11,7 +11,7 @@ import sys
 
 from model.params import Params, ParamError
 
-from .core import BURST_CYCLES
+from .core import burst_cycles
 from .generate import core_verilog
 
 __all__ = ["state_bits", "main"]
@@ -60,7 +60,7 @@ def main(argv=None):
     reg = sum(bits["registers"].values())
     print(f"\nmemory {mem} bits, registers {reg} bits, total {mem + reg} bits")
     print("\n| burst | extra clocks |\n|---|---:|")
-    for name, c in BURST_CYCLES(params).items():
+    for name, c in burst_cycles(params).items():
         print(f"| {name} | {c} |")
     return 0
 

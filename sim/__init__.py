@@ -1,1 +1,1 @@
-"""cocotb testbenches (issue 4)."""
+"""cocotb cosimulation of the generated Verilog against the golden model."""

@@ -11,7 +11,7 @@ from amaranth.sim import Simulator
 
 from hdl import synth
 from hdl.closed_loop import ClosedLoop
-from hdl.core import BURST_CYCLES, LEARNER_CODES
+from hdl.core import burst_cycles, LEARNER_CODES
 from hdl.world import WorldReference, world_seed_state
 from model.learner import Learner
 from model.lfsr import seed_state
@@ -75,7 +75,7 @@ def test_closed_loop_trace_is_the_golden_run(kind, params, nc, seed, steps):
     if kind == "rp":
         assert all(agent.event_counts), agent.event_counts
     # one step per clock after the clear and the world's start, but for the bursts
-    bursts = sum(BURST_CYCLES(params)["correlate, add"] for r in want if r.events)
+    bursts = sum(burst_cycles(params)["correlate, add"] for r in want if r.events)
     assert params.n_states + steps <= clocks <= params.n_states + 4 + steps + bursts
 
 

@@ -7,7 +7,7 @@ import pytest
 from amaranth.back import verilog
 from amaranth.sim import Simulator
 
-from hdl.core import BURST_CYCLES, LEARNER_CODES, LearnerCore
+from hdl.core import burst_cycles, LEARNER_CODES, LearnerCore
 from model.learner import Learner
 from model.lfsr import seed_state
 from model.params import Params, ParamError
@@ -99,7 +99,7 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None):
 
 def extra_clocks(params, model):
     """Clocks the bursts of a run add, from the events the model recorded."""
-    costs = BURST_CYCLES(params)
+    costs = burst_cycles(params)
     extra = 0
     for rec in model.records:
         ev = rec[FIELD_NAMES.index("events")]
