@@ -13,7 +13,7 @@ the RP memory does the TD write and the register updates on clock B, then runs a
 the states and offers the action afterwards.
 """
 
-from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -21,14 +21,14 @@ from model.lfsr import WIDTH as LFSR_WIDTH
 from model.params import ParamError
 from model.trace import CORE_FIELDS, FIELDS, Event
 
-from .argmax import Argmax, first_from, max_select, pairwise_ge
+from .argmax import Argmax
 from .controller import LEARNER_CODES, Controller
 from .correlator import Correlator
 from .lfsr import Lfsr
 from .qtable import QTable, row_layout
 from .rate_counter import RateCounter
 from .rp_memory import RpMemory
-from .update import UpdateDatapath
+from .step import StepDatapath
 from .visits import VisitCounters
 
 __all__ = ["LearnerCore", "obs_layout", "trace_layout", "LEARNER_CODES", "burst_cycles"]
@@ -121,11 +121,7 @@ class LearnerCore(wiring.Component):
         m.submodules.rp_memory = rpm = RpMemory(p)
         m.submodules.lfsr = lfsr = Lfsr(p)
         m.submodules.row_stats = row_stats = Argmax(p)  # max and greedy of the row as read
-        # The TD step once per entry as the row maximum, side by side with the comparisons
-        # that tell which entry the maximum is; the one-hot winner selects the result.
-        upds = [UpdateDatapath(p) for _ in range(p.n_actions)]
-        for i, u in enumerate(upds):
-            m.submodules[f"update{i}"] = u
+        m.submodules.step = stepper = StepDatapath(p)
         m.submodules.rate = rate = RateCounter(p)
         m.submodules.correlator = corr = Correlator(p)
         m.submodules.visits = visits = VisitCounters(p)
@@ -172,70 +168,15 @@ class LearnerCore(wiring.Component):
             trial_end.eq(td & s_end),
             row_stats.row.eq(row),
         ]
-        for i, u in enumerate(upds):
-            m.d.comb += [u.q.eq(prev_q), u.reward.eq(s_reward), u.max_next.eq(row[i]),
-                         u.end.eq(s_end)]
-        # The decision on the row as written back: the row as read, but when the TD write
-        # hits it (the robot stayed), with entry prev_action replaced by q_new. It is made
-        # from the row as read, side by side with the TD step: for each prev_action, the
-        # maximum of the other three entries (m3) and the tie choices with q_new below or
-        # equal to m3; each TD candidate is compared with m3, and the late values only
-        # drive that compare and a few muxes. Same choices as Argmax on the written-back
-        # row (model.learner.select_action).
+        # The TD update and the decision on the row as that update leaves it.
         hit = Signal()
-        m.d.comb += hit.eq(td & (prev_state == s_state))
-        q = [row[i] for i in range(p.n_actions)]
-        draw = lfsr.value
-        offset = draw[2:4]
-        explore = Signal()
-        m.d.comb += explore.eq(draw[4:] < p.epsilon_count)
-        ge = pairwise_ge(m, q, "dge")
-        full_set = range(p.n_actions)
-        row_max, winner = max_select(m, q, ge, full_set, "drow")
-        q_new = Signal(signed(p.q_width))
-        select = 0
-        for i in full_set:
-            select = select | Mux(winner[i], upds[i].q_new.as_unsigned(), 0)
-        m.d.comb += q_new.eq(select)
-        is_max = Cat(*(Cat(*(ge[i][k] for k in full_set if k != i)).all() for i in full_set))
-        pick_row = first_from(m, is_max, offset, "pick_row")
-        m3s, picks_below, picks_equal = [], [], []
-        for x in full_set:
-            others = [i for i in full_set if i != x]
-            m3_x, _ = max_select(m, q, ge, others, f"excl{x}")
-            below = Cat(*((0 if i == x else
-                           Cat(*(ge[i][k] for k in others if k != i)).all()) for i in full_set))
-            m3s.append(m3_x)
-            picks_below.append(first_from(m, below, offset, f"pick_below{x}"))
-            picks_equal.append(first_from(m, below | (1 << x), offset, f"pick_equal{x}"))
-        m3 = Signal(signed(p.q_width))
-        pick_below = Signal(2)
-        pick_equal = Signal(2)
-        m.d.comb += [m3.eq(Array(m3s)[prev_action]),
-                     pick_below.eq(Array(picks_below)[prev_action]),
-                     pick_equal.eq(Array(picks_equal)[prev_action])]
-        above = Signal()
-        equal = Signal()
-        # compared with m3 once per candidate, then selected like q_new
-        above_any = equal_any = 0
-        for i in full_set:
-            above_any = above_any | (winner[i] & (upds[i].q_new > m3))
-            equal_any = equal_any | (winner[i] & (upds[i].q_new == m3))
-        m.d.comb += [above.eq(above_any), equal.eq(equal_any)]
-        action = Signal(2)
-        chosen_q = Signal(signed(p.q_width))     # the written-back row's entry of the action
-        with m.If(explore):
-            m.d.comb += [action.eq(draw[:2]),
-                         chosen_q.eq(Mux(hit & (draw[:2] == prev_action), q_new,
-                                         Array(q)[draw[:2]]))]
-        with m.Elif(~hit):
-            m.d.comb += [action.eq(pick_row), chosen_q.eq(row_max)]
-        with m.Elif(above):
-            m.d.comb += [action.eq(prev_action), chosen_q.eq(q_new)]
-        with m.Elif(equal):
-            m.d.comb += [action.eq(pick_equal), chosen_q.eq(m3)]
-        with m.Else():
-            m.d.comb += [action.eq(pick_below), chosen_q.eq(m3)]
+        m.d.comb += [
+            hit.eq(td & (prev_state == s_state)),
+            stepper.row.eq(row), stepper.draw.eq(lfsr.value), stepper.hit.eq(hit),
+            stepper.prev_action.eq(prev_action), stepper.prev_q.eq(prev_q),
+            stepper.reward.eq(s_reward), stepper.end.eq(s_end),
+        ]
+        q_new, action, chosen_q = stepper.q_new, stepper.action, stepper.chosen_q
 
         # Trial end: the controller decides (the contract's step 2).
         mode_n, cursor_n, events = ctl.mode_next, ctl.cursor_next, ctl.events
