@@ -44,9 +44,3 @@ class Lfsr:
         self.state = ((r << k) | new) & MASK
         return new
 
-
-def next_state(state, k):
-    """The register after a draw of ``k`` bits (for tests and the hardware reference)."""
-    lfsr = Lfsr(state)
-    lfsr.draw(k)
-    return lfsr.state

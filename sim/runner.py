@@ -56,8 +56,8 @@ def _use_verilator():
 
 def build(simulator, params, root="build/sim", waves=False):
     """Generate the core's Verilog for ``params`` and build it for ``simulator``; the build
-    is kept (by parameters, simulator and waves) and reused. Returns the runner and the
-    build time in seconds (0 when reused)."""
+    is kept (by parameters, simulator and waves) and reused. Returns the runner, the build
+    folder and the build time in seconds (0 when reused)."""
     if simulator not in SIMULATORS:
         raise ParamError(f"simulator {simulator!r}: must be one of {', '.join(SIMULATORS)}")
     text = core_verilog(params, TOPLEVEL)
