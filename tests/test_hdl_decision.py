@@ -1,0 +1,70 @@
+"""hdl.decision.Decision, fed by hdl.row_stats.RowStats, against the model: the TD update
+(FixedArith.update) and the decision (select_action) on the row as that update leaves it."""
+
+import random
+
+import pytest
+from amaranth.hdl import Module
+from amaranth.sim import Simulator
+
+from hdl.decision import Decision
+from hdl.row_stats import RowStats
+from model.arith import FixedArith
+from model.learner import select_action
+from model.params import Params
+
+PARAMS = {
+    "default": Params(),
+    "eps2_q16": Params(eps_bits=2, epsilon=0.25, q_width=16, q_frac=14),
+    "floor": Params(rounding="floor", alpha=0.25, gamma=0.75),
+}
+
+
+@pytest.mark.parametrize("name", PARAMS)
+def test_matches_model(name):
+    p = PARAMS[name]
+    arith = FixedArith(p)
+    m = Module()
+    m.submodules.stats = stats = RowStats(p)
+    m.submodules.decision = dec = Decision(p)
+    for port in ("row_max", "max_mask", "m3", "below_mask"):
+        m.d.comb += getattr(dec, port).eq(getattr(stats, port))
+    m.d.comb += [dec.row.eq(stats.row_out), stats.excl.eq(dec.prev_action), stats.patch.eq(0)]
+    rng = random.Random(name)
+    one = arith.one
+
+    def value():
+        return rng.choice((0, 0, one // 8, one // 4, one // 2, one, -1, rng.randrange(one)))
+
+    async def bench(ctx):
+        cases = {"explore": 0, "hit": 0, "hit_tie": 0, "hit_above": 0}
+        for _ in range(3000):
+            row = [value() for _ in range(4)]
+            draw = rng.randrange(1 << p.random_bits)
+            hit = rng.random() < 0.5
+            prev_action = rng.randrange(4)
+            end = rng.random() < 0.2
+            reward = int(end and rng.random() < 0.5)
+            prev_q = row[prev_action] if hit else value()
+            q_new = arith.update(prev_q, reward, max(row), end)
+            back = list(row)
+            if hit:
+                back[prev_action] = q_new
+            action = select_action(back, draw, p.epsilon_count)
+            for sig, v in ((stats.row, row), (dec.draw, draw), (dec.hit, hit),
+                           (dec.prev_action, prev_action), (dec.prev_q, prev_q),
+                           (dec.reward, reward), (dec.end, end)):
+                ctx.set(sig, v)
+            assert ctx.get(dec.q_new) == q_new
+            assert ctx.get(dec.action) == action, (row, draw, hit, prev_action, q_new)
+            assert ctx.get(dec.chosen_q) == back[action]
+            cases["explore"] += (draw >> 4) < p.epsilon_count
+            cases["hit"] += hit
+            cases["hit_tie"] += hit and back.count(max(back)) > 1
+            cases["hit_above"] += hit and q_new > max(back[i] for i in range(4)
+                                                      if i != prev_action)
+        assert all(n > 50 for n in cases.values()), cases
+
+    sim = Simulator(m)
+    sim.add_testbench(bench)
+    sim.run()
