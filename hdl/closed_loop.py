@@ -2,7 +2,10 @@
 
 The core's action stream feeds :class:`hdl.world.MazeWorld`, whose observation stream feeds
 the core back in the same cycle (the world answers combinationally, the core accepts the
-next observation on the clock it commits an action). The trace stream is always ready.
+next observation on the clock it commits an action). The core reads ahead
+(``lookahead=True``): the world's ``preview``, the state each action leads to, names the
+rows it reads while it decides, so the decision does not wait for the world's answer and
+the world's answer does not wait for a row read. The trace stream is always ready.
 The golden-model equivalent is :class:`model.learner.Learner` (fixed point) stepping
 :class:`hdl.world.WorldReference` (``tests/test_hdl_closed_loop.py``).
 """
@@ -63,13 +66,13 @@ class ClosedLoop(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        m.submodules.core = core = LearnerCore(self.params)
+        m.submodules.core = core = LearnerCore(self.params, lookahead=True)
         m.submodules.world = world = MazeWorld(self.params, self.nc, self.mazes)
         wiring.connect(m, core.action, world.action)
         wiring.connect(m, world.obs, core.obs)
         m.d.comb += [
             core.learner.eq(self.learner), core.seed.eq(self.seed),
-            world.seed.eq(self.world_seed),
+            world.seed.eq(self.world_seed), core.preview.eq(world.preview),
             core.trace.ready.eq(1),
             self.trace.valid.eq(core.trace.valid),
             self.trace.payload.maze.eq(world.maze),

@@ -13,7 +13,7 @@ the RP memory does the TD write and the register updates on clock B, then runs a
 the states and offers the action afterwards.
 """
 
-from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal, Value, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -24,9 +24,11 @@ from model.trace import CORE_FIELDS, FIELDS, Event
 from .argmax import Argmax
 from .controller import LEARNER_CODES, Controller
 from .correlator import Correlator
+from .decision import Decision
 from .lfsr import Lfsr
 from .qtable import QTable, row_layout
 from .rate_counter import RateCounter
+from .row_stats import RowStats
 from .rp_memory import RpMemory
 from .step import StepDatapath
 from .visits import VisitCounters
@@ -45,13 +47,14 @@ def trace_layout(params):
         for name, width, is_signed, core, _ in FIELDS if core})
 
 
-def burst_cycles(params):
+def burst_cycles(params, lookahead=False):
     """Clocks each burst adds to a step (the stream stalls for them): the clock that starts
     it, the scan (one state per clock, plus one for the read latency), the re-read of the
-    observed row."""
+    observed row, and with ``lookahead`` one more to take that row's figures."""
     n = params.n_states
-    return {"clear (after reset)": n, "load RP": n + 3, "PPC": n + 3,
-            "correlate, eliminate": n + 4, "correlate, add": 2 * n + 5}
+    extra = 1 if lookahead else 0
+    return {"clear (after reset)": n, "load RP": n + 3 + extra, "PPC": n + 3 + extra,
+            "correlate, eliminate": n + 4 + extra, "correlate, add": 2 * n + 5 + extra}
 
 
 class LearnerCore(wiring.Component):
@@ -61,6 +64,8 @@ class LearnerCore(wiring.Component):
     ----------
     params : model.params.Params
         The shared parameter object; it must hold in fixed point and have ``rp_slots >= 1``.
+    lookahead : bool
+        Read ahead (see "Look-ahead" below and ``preview``).
 
     Attributes
     ----------
@@ -82,9 +87,22 @@ class LearnerCore(wiring.Component):
         Read-back of the Q-table and the RP memory (one clock of latency).
     cursor, n_rps, mode : Out
         The learner's RP cursor, RPs stored and mode.
+    preview : In(ArrayLayout(unsigned(state_bits), 4))
+        With ``lookahead`` only: on the clock an action is transferred, ``preview[b]`` is
+        the state the next observation holds if the action is ``b``.
+
+    Look-ahead. Without it, the row of an observation is read after the observation
+    arrives, so in a closed loop the path runs decision -> environment -> row read in one
+    clock. With it, while the core decides on clock B, it reads the four rows ``preview``
+    names and takes their figures (:class:`hdl.row_stats.RowStats`, with the TD write of
+    clock B forwarded in); the action picks one set into registers, and the next decision
+    (:class:`hdl.decision.Decision`) starts from them. The environment's answer is then only
+    registered. An observation accepted without a commit on the same clock (the first one,
+    or one that comes late) and the end of a burst take one clock to read the row and one
+    to take its figures.
     """
 
-    def __init__(self, params):
+    def __init__(self, params, lookahead=False):
         try:
             params.check_fixed()
             if params.rp_slots < 1:
@@ -95,8 +113,12 @@ class LearnerCore(wiring.Component):
             self._MustUse__silence = True   # refused: not an unused design
             raise
         self.params = params
+        self.lookahead = lookahead
         n = params.n_states
-        super().__init__({
+        ahead = {}
+        if lookahead:
+            ahead = {"preview": In(data.ArrayLayout(unsigned(params.state_bits), 4))}
+        super().__init__({**ahead,
             "obs": In(stream.Signature(obs_layout(params))),
             "action": Out(stream.Signature(2)),
             "trace": Out(stream.Signature(trace_layout(params))),
@@ -117,11 +139,10 @@ class LearnerCore(wiring.Component):
         n = p.n_states
         m = Module()
 
-        m.submodules.qtable = qt = QTable(p)
+        m.submodules.qtable = qt = QTable(p, ahead=4 if self.lookahead else 0)
         m.submodules.rp_memory = rpm = RpMemory(p)
         m.submodules.lfsr = lfsr = Lfsr(p)
         m.submodules.row_stats = row_stats = Argmax(p)  # max and greedy of the row as read
-        m.submodules.step = stepper = StepDatapath(p)
         m.submodules.rate = rate = RateCounter(p)
         m.submodules.correlator = corr = Correlator(p)
         m.submodules.visits = visits = VisitCounters(p)
@@ -163,20 +184,58 @@ class LearnerCore(wiring.Component):
         # -- stage 2, combinational ---------------------------------------------------------
         td = Signal()               # this step writes a TD update
         trial_end = Signal()
+        running = Signal()          # in RUN: the observed row and its figures are there
         m.d.comb += [
-            td.eq(full & ~s_first & ~s_done),
+            td.eq(running & full & ~s_first & ~s_done),
             trial_end.eq(td & s_end),
             row_stats.row.eq(row),
         ]
         # The TD update and the decision on the row as that update leaves it.
         hit = Signal()
+        m.d.comb += hit.eq(td & (prev_state == s_state))
+        if self.lookahead:
+            m.submodules.decision = stepper = Decision(p)
+            # the observed row's figures, taken the clock before
+            figures = {"row": Signal(row_layout(p), name="cur_row"),
+                       "row_max": Signal(signed(p.q_width), name="cur_row_max"),
+                       "max_mask": Signal(4, name="cur_max_mask"),
+                       "m3": Signal(signed(p.q_width), name="cur_m3"),
+                       "below_mask": Signal(4, name="cur_below_mask")}
+            m.d.comb += [getattr(stepper, name).eq(sig) for name, sig in figures.items()]
+        else:
+            m.submodules.step = stepper = StepDatapath(p)
+            m.d.comb += stepper.row.eq(row)
         m.d.comb += [
-            hit.eq(td & (prev_state == s_state)),
-            stepper.row.eq(row), stepper.draw.eq(lfsr.value), stepper.hit.eq(hit),
+            stepper.draw.eq(lfsr.value), stepper.hit.eq(hit),
             stepper.prev_action.eq(prev_action), stepper.prev_q.eq(prev_q),
             stepper.reward.eq(s_reward), stepper.end.eq(s_end),
         ]
         q_new, action, chosen_q = stepper.q_new, stepper.action, stepper.chosen_q
+
+        if self.lookahead:
+            # The rows the next observation may name, with this clock's TD write forwarded.
+            ahead = []
+            for b in range(p.n_actions):
+                m.submodules[f"ahead{b}"] = st = RowStats(p)
+                m.d.comb += [
+                    qt.ahead_addr[b].eq(self.preview[b]),
+                    st.row.eq(qt.ahead_data[b]),
+                    st.patch.eq(td & (self.preview[b] == prev_state)),
+                    st.patch_entry.eq(prev_action), st.patch_value.eq(q_new),
+                    st.excl.eq(b),
+                ]
+                ahead.append(st)
+            # The observed row's, after a re-read.
+            m.submodules.refill = refill = RowStats(p)
+            m.d.comb += [refill.row.eq(row), refill.patch.eq(0), refill.excl.eq(prev_action)]
+
+            def output(stats, name):
+                return Value.cast(getattr(stats, "row_out" if name == "row" else name))
+
+            # the figures for the action taken, and for a re-read row
+            take_ahead = [sig.eq(Array(output(st, name) for st in ahead)[action])
+                          for name, sig in figures.items()]
+            take_refill = [sig.eq(output(refill, name)) for name, sig in figures.items()]
 
         # Trial end: the controller decides (the contract's step 2).
         mode_n, cursor_n, events = ctl.mode_next, ctl.cursor_next, ctl.events
@@ -245,6 +304,8 @@ class LearnerCore(wiring.Component):
             m.d.sync += [started.eq(1), prev_state.eq(s_state),
                          prev_action.eq(action), prev_q.eq(chosen_q),
                          step.eq(step + 1), s_done.eq(0)]
+            if self.lookahead:
+                m.d.sync += take_ahead
 
         # -- accepting the next observation -------------------------------------------------
         # The read address: the observation's state when one is accepted, a burst's own
@@ -263,10 +324,14 @@ class LearnerCore(wiring.Component):
                     m.next = "RUN"
 
             with m.State("RUN"):
-                m.d.comb += [offer.eq(full & ~(td & burst)), accept.eq(~full | commit),
+                m.d.comb += [running.eq(1), offer.eq(full & ~(td & burst)), accept.eq(~full | commit),
                              self.obs.ready.eq(accept), self.idle.eq(~full)]
                 with m.If(self.obs.valid & accept):
-                    m.d.comb += qt.rd_en.eq(1)
+                    if self.lookahead:
+                        with m.If(~commit):
+                            m.next = "RESUME"       # no figures for it: read its row
+                    else:
+                        m.d.comb += qt.rd_en.eq(1)
                     m.d.sync += [full.eq(1), s_state.eq(self.obs.payload.state),
                                  s_reward.eq(self.obs.payload.reward),
                                  s_end.eq(self.obs.payload.end),
@@ -337,10 +402,18 @@ class LearnerCore(wiring.Component):
             with m.State("RESUME"):
                 # Read the observed state's row again, as the burst left it.
                 m.d.comb += [scan_addr.eq(s_state), qt.rd_en.eq(1)]
-                m.next = "RUN"
+                m.next = "REFILL" if self.lookahead else "RUN"
 
-        m.d.comb += qt.rd_addr.eq(Mux(fsm.ongoing("RUN") & self.obs.valid & accept,
-                                      self.obs.payload.state, scan_addr))
+            if self.lookahead:
+                with m.State("REFILL"):
+                    m.d.sync += take_refill
+                    m.next = "RUN"
+
+        if self.lookahead:
+            m.d.comb += qt.rd_addr.eq(scan_addr)
+        else:
+            m.d.comb += qt.rd_addr.eq(Mux(fsm.ongoing("RUN") & self.obs.valid & accept,
+                                          self.obs.payload.state, scan_addr))
         return m
 
     def _load_value(self):

@@ -1,6 +1,6 @@
 """The Q-table memory: one row of four action values read at once."""
 
-from amaranth.hdl import Module, signed
+from amaranth.hdl import Module, signed, unsigned
 from amaranth.lib import data, memory, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -33,13 +33,27 @@ class QTable(wiring.Component):
     wr_data : In(row_layout)
     rb_addr, rb_data : In, Out
         Read-back port for inspection (synchronous, always enabled).
+    ahead_addr, ahead_data : In, Out
+        ``ahead`` combinational read ports (present when ``ahead > 0``): ``ahead_data[i]``
+        is row ``ahead_addr[i]`` as the table holds it on this clock, before its write.
+
+    Parameters
+    ----------
+    params : model.params.Params
+    ahead : int
+        Combinational read ports, for the core's look-ahead reads.
     """
 
-    def __init__(self, params):
+    def __init__(self, params, ahead=0):
         self.n_states = params.n_states
         self.q_width = params.q_width
+        self.ahead = ahead
         row = row_layout(params)
-        super().__init__({
+        ports = {}
+        if ahead:
+            ports = {"ahead_addr": In(data.ArrayLayout(unsigned(params.state_bits), ahead)),
+                     "ahead_data": Out(data.ArrayLayout(row, ahead))}
+        super().__init__({**ports,
             "rd_addr": In(range(self.n_states)),
             "rd_en": In(1),
             "rd_data": Out(row),
@@ -63,4 +77,8 @@ class QTable(wiring.Component):
                 rp.addr.eq(self.rd_addr), rp.en.eq(self.rd_en), self.rd_data[a].eq(rp.data),
                 rb.addr.eq(self.rb_addr), self.rb_data[a].eq(rb.data),
             ]
+            for i in range(self.ahead):
+                port = bank.read_port(domain="comb")
+                m.d.comb += [port.addr.eq(self.ahead_addr[i]),
+                             self.ahead_data[i][a].eq(port.data)]
         return m

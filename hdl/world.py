@@ -23,7 +23,7 @@ moves, goal, step limit, switching and relocation (``tests/test_hdl_world.py``).
 import types
 
 from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal
-from amaranth.lib import memory, stream, wiring
+from amaranth.lib import data, memory, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from model.lfsr import WIDTH as LFSR_WIDTH
@@ -181,6 +181,9 @@ class MazeWorld(wiring.Component):
         The LFSR's seed (nonzero), sampled on the first clock after reset.
     maze : Out(range(n_mazes))
         The active maze (before the step of this clock).
+    preview : Out(ArrayLayout(unsigned(state_bits), 4))
+        The state each action leads to, from the registers alone: when an action ``b`` is
+        taken, ``obs.payload.state`` is ``preview[b]`` (for a look-ahead core).
     """
 
     def __init__(self, params, nc, mazes=None):
@@ -198,6 +201,7 @@ class MazeWorld(wiring.Component):
             "obs": Out(stream.Signature(obs_layout(params))),
             "seed": In(LFSR_WIDTH),
             "maze": Out(range(len(self.mazes))),
+            "preview": Out(data.ArrayLayout(params.state_bits, 4)),
         })
 
     def elaborate(self, platform):
@@ -266,6 +270,7 @@ class MazeWorld(wiring.Component):
                                 Mux(end_a, start_cur, s1_a))),
             ]
             cands.append(Cat(s_next_a, goal_a, end_a))
+            m.d.comb += self.preview[a].eq(s_next_a)
         outcome = Signal(sb + 2)
         m.d.comb += outcome.eq(Array(cands)[self.action.payload])
         s_next = outcome[:sb]

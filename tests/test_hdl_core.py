@@ -1,6 +1,7 @@
 """The whole learner core under Amaranth's simulator against the golden model: every step's
 trace record, the Q-table and the RP memory, for each learner."""
 
+import copy
 import random
 
 import pytest
@@ -21,16 +22,22 @@ WRAP = Params(trial_limit=30, success_run=2, rp_slots=1, corr_threshold=1.0, q_w
               q_frac=14, rounding="floor")
 
 
-def cosimulate(params, kind, nc, seed, steps, stalls=None):
+def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False):
     """Run the core and the model side by side in the model's world; check every step's
     record, then the Q-table and the RP memory. Return the clocks taken and the model.
 
     With ``stalls`` (a :class:`random.Random`), the environment holds each observation back
-    for 0 to 3 clocks and refuses the action and the trace record at random."""
-    dut = LearnerCore(params)
+    for 0 to 3 clocks and refuses the action and the trace record at random. With
+    ``lookahead``, the core is built so and is given the state each action leads to."""
+    dut = LearnerCore(params, lookahead=lookahead)
     model = Learner(params, kind, "fixed", seed, trace=True)
     world = World(nc, seed, params.trial_limit)
     out = {}
+
+    def preview(ctx):
+        # the state each action leads to, from copies of the world
+        if lookahead:
+            ctx.set(dut.preview, [copy.deepcopy(world).step(b)[0] for b in range(4)])
 
     def offer(ctx, obs, on):
         ctx.set(dut.obs.valid, on)
@@ -43,8 +50,12 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None):
         clocks = t = hold = 0
         obs = world.observe()
         expect = model.step(*obs)
+        moved = True
         pending = True                   # an observation waits to be taken
         while t < steps:
+            if moved:   # the preview of the step after a transfer, from the next clock on
+                preview(ctx)
+                moved = False
             ctx.set(dut.action.ready, not stalls or stalls.random() < 0.7)
             ctx.set(dut.trace.ready, not stalls or stalls.random() < 0.8)
             offer(ctx, obs, pending and hold == 0)
@@ -58,6 +69,7 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None):
                     assert getattr(rec, f) == want[f], (t, f, getattr(rec, f), want[f])
                 assert ctx.get(dut.action.payload) == expect
                 obs = world.step(expect)
+                moved = True
                 t += 1
                 pending = t < steps
                 if pending:
@@ -97,9 +109,9 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None):
     return out["clocks"], model
 
 
-def extra_clocks(params, model):
+def extra_clocks(params, model, lookahead=False):
     """Clocks the bursts of a run add, from the events the model recorded."""
-    costs = burst_cycles(params)
+    costs = burst_cycles(params, lookahead)
     extra = 0
     for rec in model.records:
         ev = rec[FIELD_NAMES.index("events")]
@@ -114,21 +126,32 @@ def extra_clocks(params, model):
     return extra
 
 
+def first_clocks(lookahead):
+    """Clocks from the first observation's transfer to its decision: the read, and with
+    look-ahead the read again and the figures."""
+    return 3 if lookahead else 1
+
+
+@pytest.mark.parametrize("lookahead", [False, True], ids=["plain", "lookahead"])
 @pytest.mark.parametrize("kind", ["q", "ppc", "rp"])
-def test_core_matches_model_step_by_step(kind):
+def test_core_matches_model_step_by_step(kind, lookahead):
     steps = 1500
-    clocks, model = cosimulate(Params(), kind, nc=250, seed=3, steps=steps)
+    clocks, model = cosimulate(Params(), kind, nc=250, seed=3, steps=steps,
+                               lookahead=lookahead)
     # one step per clock, but for the bursts; plus clearing the table and the first read
     p = Params()
-    assert clocks == p.n_states + 1 + steps + extra_clocks(p, model)
+    assert clocks == (p.n_states + first_clocks(lookahead) + steps
+                      + extra_clocks(p, model, lookahead))
 
 
-def test_core_matches_model_through_every_rp_event():
+@pytest.mark.parametrize("lookahead", [False, True], ids=["plain", "lookahead"])
+def test_core_matches_model_through_every_rp_event(lookahead):
     steps = 3000
-    clocks, model = cosimulate(BUSY, "rp", nc=200, seed=2, steps=steps)
+    clocks, model = cosimulate(BUSY, "rp", nc=200, seed=2, steps=steps, lookahead=lookahead)
     seen = {name for name, n in zip(Event.NAMES, model.event_counts) if n}
     assert seen == set(Event.NAMES), seen
-    assert clocks == BUSY.n_states + 1 + steps + extra_clocks(BUSY, model)
+    assert clocks == (BUSY.n_states + first_clocks(lookahead) + steps
+                      + extra_clocks(BUSY, model, lookahead))
 
 
 def test_core_matches_model_when_a_full_memory_replaces_its_oldest():
@@ -136,10 +159,12 @@ def test_core_matches_model_when_a_full_memory_replaces_its_oldest():
     assert model.rps_built >= 3 and model.n_rps == 1
 
 
-def test_core_with_stalls_gives_the_same_records():
+@pytest.mark.parametrize("lookahead", [False, True], ids=["plain", "lookahead"])
+def test_core_with_stalls_gives_the_same_records(lookahead):
     clocks, model = cosimulate(BUSY, "rp", nc=200, seed=2, steps=1500,
-                               stalls=random.Random(7))
-    assert clocks > 1.5 * (1500 + extra_clocks(BUSY, model))    # the stalls did stall
+                               stalls=random.Random(7), lookahead=lookahead)
+    # the stalls did stall
+    assert clocks > 1.5 * (1500 + extra_clocks(BUSY, model, lookahead))
 
 
 def test_core_refuses_parameters_it_cannot_build():
