@@ -33,7 +33,8 @@ from .rp_memory import RpMemory
 from .step import StepDatapath
 from .visits import VisitCounters
 
-__all__ = ["LearnerCore", "obs_layout", "trace_layout", "LEARNER_CODES", "burst_cycles"]
+__all__ = ["LearnerCore", "obs_layout", "trace_layout", "LEARNER_CODES", "burst_cycles",
+           "step_burst_cycles"]
 
 def obs_layout(params):
     """An observation: the robot's cell, the reward, whether the trial ended."""
@@ -55,6 +56,20 @@ def burst_cycles(params, lookahead=False):
     extra = 1 if lookahead else 0
     return {"clear (after reset)": n, "load RP": n + 3 + extra, "PPC": n + 3 + extra,
             "correlate, eliminate": n + 4 + extra, "correlate, add": 2 * n + 5 + extra}
+
+
+def step_burst_cycles(params, events, lookahead=False):
+    """Clocks the burst of a step whose trace record holds ``events`` adds (0 for none)."""
+    costs = burst_cycles(params, lookahead)
+    if events & Event.LOAD:
+        return costs["load RP"]
+    if events & Event.PPC:
+        return costs["PPC"]
+    if events & Event.ADD:
+        return costs["correlate, add"]
+    if events & Event.ELIMINATE:
+        return costs["correlate, eliminate"]
+    return 0
 
 
 class LearnerCore(wiring.Component):

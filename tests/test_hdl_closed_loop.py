@@ -11,7 +11,7 @@ from amaranth.sim import Simulator
 
 from hdl import synth
 from hdl.closed_loop import ClosedLoop
-from hdl.core import burst_cycles, LEARNER_CODES
+from hdl.core import LEARNER_CODES, step_burst_cycles
 from hdl.world import WorldReference, world_seed_state
 from model.learner import Learner
 from model.lfsr import seed_state
@@ -74,9 +74,10 @@ def test_closed_loop_trace_is_the_golden_run(kind, params, nc, seed, steps):
     assert len({r.maze for r in want}) > 1
     if kind == "rp":
         assert all(agent.event_counts), agent.event_counts
-    # one step per clock after the clear and the world's start, but for the bursts
-    bursts = sum(burst_cycles(params)["correlate, add"] for r in want if r.events)
-    assert params.n_states + steps <= clocks <= params.n_states + 4 + steps + bursts
+    # one step per clock after the clear (the world starts meanwhile), but for the first
+    # observation's read and figures and the bursts
+    bursts = sum(step_burst_cycles(params, r.events, lookahead=True) for r in want)
+    assert clocks == params.n_states + 3 + steps + bursts
 
 
 # -- synthesis helpers (no tools run) -------------------------------------------------------

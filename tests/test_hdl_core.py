@@ -8,7 +8,7 @@ import pytest
 from amaranth.back import verilog
 from amaranth.sim import Simulator
 
-from hdl.core import burst_cycles, LEARNER_CODES, LearnerCore
+from hdl.core import LEARNER_CODES, LearnerCore, step_burst_cycles
 from model.learner import Learner
 from model.lfsr import seed_state
 from model.params import Params, ParamError
@@ -111,19 +111,8 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False):
 
 def extra_clocks(params, model, lookahead=False):
     """Clocks the bursts of a run add, from the events the model recorded."""
-    costs = burst_cycles(params, lookahead)
-    extra = 0
-    for rec in model.records:
-        ev = rec[FIELD_NAMES.index("events")]
-        if ev & Event.LOAD:
-            extra += costs["load RP"]
-        elif ev & Event.PPC:
-            extra += costs["PPC"]
-        elif ev & Event.ADD:
-            extra += costs["correlate, add"]
-        elif ev & Event.ELIMINATE:
-            extra += costs["correlate, eliminate"]
-    return extra
+    events = FIELD_NAMES.index("events")
+    return sum(step_burst_cycles(params, rec[events], lookahead) for rec in model.records)
 
 
 def first_clocks(lookahead):
