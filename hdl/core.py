@@ -13,7 +13,7 @@ the RP memory does the TD write and the register updates on clock B, then runs a
 the states and offers the action afterwards.
 """
 
-from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal, Value, signed, unsigned
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -28,7 +28,7 @@ from .decision import Decision
 from .lfsr import Lfsr
 from .qtable import QTable, row_layout
 from .rate_counter import RateCounter
-from .row_stats import RowStats
+from .row_stats import RowStats, figures_layout
 from .rp_memory import RpMemory
 from .step import StepDatapath
 from .visits import VisitCounters
@@ -110,9 +110,9 @@ class LearnerCore(wiring.Component):
     arrives, so in a closed loop the path runs decision -> environment -> row read in one
     clock. With it, while the core decides on clock B, it reads the four rows ``preview``
     names and takes their figures (:class:`hdl.row_stats.RowStats`, with the TD write of
-    clock B forwarded in); the action picks one set into registers, and the next decision
-    (:class:`hdl.decision.Decision`) starts from them. The environment's answer is then only
-    registered. An observation accepted without a commit on the same clock (the first one,
+    clock B forwarded in) into registers; the next decision
+    (:class:`hdl.decision.Decision`) starts from the set of the action taken. The
+    environment's answer is then only registered. An observation accepted without a commit on the same clock (the first one,
     or one that comes late) and the end of a burst take one clock to read the row and one
     to take its figures.
     """
@@ -210,13 +210,12 @@ class LearnerCore(wiring.Component):
         m.d.comb += hit.eq(td & (prev_state == s_state))
         if self.lookahead:
             m.submodules.decision = stepper = Decision(p)
-            # the observed row's figures, taken the clock before
-            figures = {"row": Signal(row_layout(p), name="cur_row"),
-                       "row_max": Signal(signed(p.q_width), name="cur_row_max"),
-                       "max_mask": Signal(4, name="cur_max_mask"),
-                       "m3": Signal(signed(p.q_width), name="cur_m3"),
-                       "below_mask": Signal(4, name="cur_below_mask")}
-            m.d.comb += [getattr(stepper, name).eq(sig) for name, sig in figures.items()]
+            # The figures of the rows each action led to, taken the clock before; the
+            # action taken (prev_action) picks the observed row's. All four are registered,
+            # so that no synthesis tool shares the four reads as one behind the action.
+            figures = [Signal(figures_layout(p), name=f"ahead{b}_figures")
+                       for b in range(p.n_actions)]
+            m.d.comb += [stepper.sets[b].eq(f) for b, f in enumerate(figures)]
         else:
             m.submodules.step = stepper = StepDatapath(p)
             m.d.comb += stepper.row.eq(row)
@@ -244,13 +243,9 @@ class LearnerCore(wiring.Component):
             m.submodules.refill = refill = RowStats(p)
             m.d.comb += [refill.row.eq(row), refill.patch.eq(0), refill.excl.eq(prev_action)]
 
-            def output(stats, name):
-                return Value.cast(getattr(stats, "row_out" if name == "row" else name))
-
-            # the figures for the action taken, and for a re-read row
-            take_ahead = [sig.eq(Array(output(st, name) for st in ahead)[action])
-                          for name, sig in figures.items()]
-            take_refill = [sig.eq(output(refill, name)) for name, sig in figures.items()]
+            # the figures of every candidate row, and of a re-read row (in every set)
+            take_ahead = [f.eq(st.figures) for st, f in zip(ahead, figures)]
+            take_refill = [f.eq(refill.figures) for f in figures]
 
         # Trial end: the controller decides (the contract's step 2).
         mode_n, cursor_n, events = ctl.mode_next, ctl.cursor_next, ctl.events

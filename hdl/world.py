@@ -2,7 +2,7 @@
 
 :class:`MazeWorld` is the world of ``docs/hardware-contract.md`` ("The world") as a
 component beside the core: it takes an action and answers with the next observation in the
-same cycle, combinationally from its registers. It differs from :class:`model.world.World`
+same cycle, from registers that hold the outcome of each action. It differs from :class:`model.world.World`
 in one respect only, the maze draws, which come from an LFSR of its own instead of
 Python's :class:`random.Random`:
 
@@ -158,8 +158,10 @@ class MazeWorld(wiring.Component):
     After reset it takes 3 clocks (load the seed, draw the first maze, draw the next), then
     offers the first observation ``(start, 0, 0)``. From then on, an action transferred on a
     clock is answered on that clock: ``obs.valid`` follows ``action.valid`` and the payload
-    is combinational from the registers and the action. An observation the consumer does
-    not take on that clock is held (and no action is taken) until it is.
+    is the action's pick of four registers, the outcome of each action (``preview``). A
+    step computes the outcomes of the step after it, for each action, from those registers,
+    so no path runs from the action through the maze logic. An observation the consumer
+    does not take on that clock is held (and no action is taken) until it is.
 
     Parameters
     ----------
@@ -208,28 +210,52 @@ class MazeWorld(wiring.Component):
         p = self.params
         n_mazes = len(self.mazes)
         sb = p.state_bits
-        mb = max(1, (n_mazes - 1).bit_length())
         m = Module()
 
-        # Transitions of every maze, one ROM read combinationally at (maze, state, action).
-        table = [0] * (1 << (mb + sb + 2))
+        # The moves of every maze: at (maze, state), the cell each action leads to and
+        # whether it is the goal, for the four actions in one word.
+        field = sb + 1
+        table = [0] * (n_mazes << sb)
         for i, mz in enumerate(self.mazes):
-            for k, s1 in enumerate(mz.transitions()):
-                table[(i << (sb + 2)) | k] = s1
-        m.submodules.moves = moves = memory.Memory(shape=sb, depth=len(table), init=table)
-        # one read port per action: the four candidate moves are looked up from the
-        # registers alone, side by side with the core's decision
-        move_ports = [moves.read_port(domain="comb") for _ in range(4)]
-
+            moves_i = mz.transitions()
+            for s in range(mz.n_states):
+                table[(i << sb) | s] = sum(
+                    (moves_i[s * 4 + a] | (moves_i[s * 4 + a] == mz.goal) << sb) << (a * field)
+                    for a in range(4))
+        m.submodules.moves = moves = memory.Memory(shape=4 * field, depth=len(table),
+                                                   init=table)
         starts = Array(Const(mz.start, sb) for mz in self.mazes)
-        goals = Array(Const(mz.goal, sb) for mz in self.mazes)
-        walls = Array(Const(sum(1 << w for w in mz.walls), p.n_states) for mz in self.mazes)
+        # cells a switch to the maze relocates the robot from: its walls and its goal
+        bads = Array(Const(sum(1 << w for w in mz.walls) | 1 << mz.goal, p.n_states)
+                     for mz in self.mazes)
 
         m.submodules.lfsr = lfsr = Lfsr(types.SimpleNamespace(random_bits=DRAW_BITS))
         drawn = Signal(range(n_mazes))
         # u * n_mazes as shifts and adds (a constant multiplier would take a DSP block)
         product = sum(lfsr.value << i for i in range(n_mazes.bit_length()) if n_mazes >> i & 1)
         m.d.comb += drawn.eq(product >> DRAW_BITS)
+
+        def outcomes(name, state, trial_steps, phase, maze, next_maze):
+            """The next observation ``(state, goal, end)`` of each action, from a world
+            state (the model's step, with ``bads`` for the relocation test)."""
+            port = moves.read_port(domain="comb")
+            m.d.comb += port.addr.eq(Cat(state, maze))
+            switch = phase == self.nc - 1
+            at_limit = trial_steps == p.trial_limit - 1
+            result = []
+            for a in range(4):
+                s1 = port.data[a * field:a * field + sb]
+                goal = Signal(name=f"{name}_goal{a}")
+                end = Signal(name=f"{name}_end{a}")
+                s_next = Signal(sb, name=f"{name}_state{a}")
+                m.d.comb += [
+                    goal.eq(port.data[a * field + sb]),
+                    end.eq(goal | at_limit),
+                    s_next.eq(Mux(switch & (end | bads[next_maze].bit_select(s1, 1)),
+                                  starts[next_maze], Mux(end, starts[maze], s1))),
+                ]
+                result.append((s_next, goal, end))
+            return result
 
         # Registers.
         init = Signal(range(4))           # 0 load seed, 1 draw maze, 2 draw next, 3 run
@@ -241,41 +267,32 @@ class MazeWorld(wiring.Component):
         held = Signal()                   # an observation waits for its consumer
         held_reward = Signal()
         held_end = Signal()
+        # The outcome of each action from the registers above: for each action ``last``
+        # might have been, the outcomes of the four actions after it, in registers (all
+        # sixteen, so that no synthesis tool shares their logic behind the action taken).
+        last = Signal(2)                  # the action taken last
+        outs = [[(Signal(sb, name=f"outcome{x}{a}_state"), Signal(name=f"outcome{x}{a}_goal"),
+                  Signal(name=f"outcome{x}{a}_end")) for a in range(4)] for x in range(4)]
+        preview = []
+        for a in range(4):
+            sel = Array(Cat(*outs[x][a]) for x in range(4))[last]
+            preview.append((sel[:sb], sel[sb], sel[sb + 1]))
         m.d.comb += self.maze.eq(maze)
+        m.d.comb += [self.preview[a].eq(preview[a][0]) for a in range(4)]
 
-        # The step, combinational from the registers and the action: the outcome of each
-        # of the four actions is computed from the registers, the action picks one.
+        # The registers after a step, for each action: the outcomes of the step after.
         switch = Signal()
         m.d.comb += switch.eq(phase == self.nc - 1)
-        at_limit = trial_steps == p.trial_limit - 1
-        walls_next = walls[next_maze]
-        goal_next = goals[next_maze]
-        goal_cur = goals[maze]
-        start_next = starts[next_maze]
-        start_cur = starts[maze]
-        cands = []
-        for a, port in enumerate(move_ports):
-            s1_a = Signal(sb, name=f"s1_{a}")
-            goal_a = Signal(name=f"goal_{a}")
-            end_a = Signal(name=f"end_{a}")
-            relocate_a = Signal(name=f"relocate_{a}")
-            s_next_a = Signal(sb, name=f"s_next_{a}")
-            m.d.comb += [
-                port.addr.eq(Cat(Const(a, 2), state, maze)),
-                s1_a.eq(port.data),
-                goal_a.eq(s1_a == goal_cur),
-                end_a.eq(goal_a | at_limit),
-                relocate_a.eq(walls_next.bit_select(s1_a, 1) | (s1_a == goal_next)),
-                s_next_a.eq(Mux(switch & (end_a | relocate_a), start_next,
-                                Mux(end_a, start_cur, s1_a))),
-            ]
-            cands.append(Cat(s_next_a, goal_a, end_a))
-            m.d.comb += self.preview[a].eq(s_next_a)
-        outcome = Signal(sb + 2)
-        m.d.comb += outcome.eq(Array(cands)[self.action.payload])
-        s_next = outcome[:sb]
-        goal = outcome[sb]
-        end = outcome[sb + 1]
+        phase_after = Mux(switch, 0, phase + 1)
+        maze_after = Mux(switch, next_maze, maze)
+        next_after = Mux(switch, drawn, next_maze)
+        after = [outcomes(f"after{a}", preview[a][0], Mux(preview[a][2], 0, trial_steps + 1),
+                          phase_after, maze_after, next_after) for a in range(4)]
+        first = outcomes("first", state, trial_steps, phase, maze, drawn)
+
+        action = self.action.payload
+        taken = Array(Cat(*preview[a]) for a in range(4))[action]
+        s_next, goal, end = taken[:sb], taken[sb], taken[sb + 1]
 
         running = init == 3
         take = Signal()
@@ -286,6 +303,9 @@ class MazeWorld(wiring.Component):
             self.obs.payload.eq(Mux(held, Cat(state, held_reward, held_end),
                                     Cat(s_next, goal, end))),
         ]
+
+        def load(x, outcomes):
+            return [Cat(*reg).eq(Cat(*out)) for reg, out in zip(outs[x], outcomes)]
 
         with m.Switch(init):
             with m.Case(0):
@@ -298,14 +318,17 @@ class MazeWorld(wiring.Component):
                 m.d.comb += lfsr.draw.eq(1)
                 # the first observation (start, 0, 0) is held until it is taken
                 m.d.sync += [next_maze.eq(drawn), init.eq(3), held.eq(1)]
+                m.d.sync += [load(x, first) for x in range(4)]
 
         with m.If(take):
             m.d.sync += [
                 state.eq(s_next),
                 trial_steps.eq(Mux(end, 0, trial_steps + 1)),
-                phase.eq(Mux(switch, 0, phase + 1)),
+                phase.eq(phase_after),
                 held.eq(~self.obs.ready), held_reward.eq(goal), held_end.eq(end),
             ]
+            m.d.sync += last.eq(action)
+            m.d.sync += [load(x, after[x]) for x in range(4)]
             with m.If(switch):
                 m.d.comb += lfsr.draw.eq(1)
                 m.d.sync += [maze.eq(next_maze), next_maze.eq(drawn)]

@@ -25,11 +25,14 @@ def test_matches_model(name):
     p = PARAMS[name]
     arith = FixedArith(p)
     m = Module()
-    m.submodules.stats = stats = RowStats(p)
     m.submodules.decision = dec = Decision(p)
-    for port in ("row_max", "max_mask", "m3", "below_mask"):
-        m.d.comb += getattr(dec, port).eq(getattr(stats, port))
-    m.d.comb += [dec.row.eq(stats.row_out), stats.excl.eq(dec.prev_action), stats.patch.eq(0)]
+    # one RowStats per set: the observed row's figures in set prev_action, another row's
+    # in the others
+    stats = []
+    for x in range(4):
+        m.submodules[f"stats{x}"] = st = RowStats(p)
+        m.d.comb += [dec.sets[x].eq(st.figures), st.excl.eq(x), st.patch.eq(0)]
+        stats.append(st)
     rng = random.Random(name)
     one = arith.one
 
@@ -51,7 +54,9 @@ def test_matches_model(name):
             if hit:
                 back[prev_action] = q_new
             action = select_action(back, draw, p.epsilon_count)
-            for sig, v in ((stats.row, row), (dec.draw, draw), (dec.hit, hit),
+            for x in range(4):
+                ctx.set(stats[x].row, row if x == prev_action else [value() for _ in row])
+            for sig, v in ((dec.draw, draw), (dec.hit, hit),
                            (dec.prev_action, prev_action), (dec.prev_q, prev_q),
                            (dec.reward, reward), (dec.end, end)):
                 ctx.set(sig, v)

@@ -50,8 +50,9 @@ def test_matches_reference(name):
             for sig, x in ((dut.row, row), (dut.patch, patch), (dut.patch_entry, entry),
                            (dut.patch_value, v), (dut.excl, excl)):
                 ctx.set(sig, x)
-            got = {name: ctx.get(getattr(dut, name)) for name in want}
-            got["row_out"] = [got["row_out"][i] for i in range(4)]
+            fig = ctx.get(dut.figures)
+            got = {"row_out": [fig.row[i] for i in range(4)], "row_max": fig.row_max,
+                   "max_mask": fig.max_mask, "m3": fig.m3, "below_mask": fig.below_mask}
             assert got == want, (row, patch, entry, v, excl)
             seen["patch"] += patch
             seen["patch_is_max"] += patch and want["max_mask"] >> entry & 1

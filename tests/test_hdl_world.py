@@ -1,6 +1,7 @@
 """The hardware maze world: its Python reference against the model's world, the component
 against its reference under Amaranth's simulator."""
 
+import copy
 import random
 from collections import Counter
 
@@ -92,6 +93,9 @@ def simulate_world(params, nc, seed, steps, mazes=None, stalls=None):
             elif not stalls or stalls.random() < 0.7:
                 a = acts.randrange(4)
                 assert ctx.get(dut.maze) == ref.maze
+                # the state each action leads to, before it is taken
+                ahead = [copy.deepcopy(ref).step(b)[0] for b in range(4)]
+                assert list(ctx.get(dut.preview)) == ahead, (t, ahead)
                 ctx.set(dut.action.valid, 1)
                 ctx.set(dut.action.payload, a)
                 assert ctx.get(dut.action.ready) and ctx.get(dut.obs.valid)
@@ -118,6 +122,12 @@ def test_world_matches_reference_one_step_per_clock():
     clocks, ref = simulate_world(p, nc=7, seed=4, steps=600)
     assert clocks == 3 + 1 + 600     # 3 to start, the first observation, one per step
     assert len(ref.switches) > 50 and ref.total_reward > 0
+
+
+def test_world_matches_reference_switching_every_step():
+    p = Params(trial_limit=6)
+    clocks, ref = simulate_world(p, nc=1, seed=5, steps=300)
+    assert len(ref.switches) == 301
 
 
 def test_world_matches_reference_with_stalls():
