@@ -154,7 +154,8 @@ class LearnerCore(wiring.Component):
         n = p.n_states
         m = Module()
 
-        m.submodules.qtable = qt = QTable(p, ahead=4 if self.lookahead else 0)
+        # look-ahead: a read per action, and the previous state's row
+        m.submodules.qtable = qt = QTable(p, ahead=5 if self.lookahead else 0)
         m.submodules.rp_memory = rpm = RpMemory(p)
         m.submodules.lfsr = lfsr = Lfsr(p)
         m.submodules.row_stats = row_stats = Argmax(p)  # max and greedy of the row as read
@@ -227,7 +228,10 @@ class LearnerCore(wiring.Component):
         q_new, action, chosen_q = stepper.q_new, stepper.action, stepper.chosen_q
 
         if self.lookahead:
-            # The rows the next observation may name, with this clock's TD write forwarded.
+            # The rows the next observation may name, with this clock's TD write forwarded:
+            # a row it lands in is the previous state's, read once more for the comparisons.
+            m.d.comb += [qt.ahead_addr[p.n_actions].eq(prev_state),
+                         stepper.target_row.eq(qt.ahead_data[p.n_actions])]
             ahead = []
             for b in range(p.n_actions):
                 m.submodules[f"ahead{b}"] = st = RowStats(p)
@@ -236,6 +240,7 @@ class LearnerCore(wiring.Component):
                     st.row.eq(qt.ahead_data[b]),
                     st.patch.eq(td & (self.preview[b] == prev_state)),
                     st.patch_entry.eq(prev_action), st.patch_value.eq(q_new),
+                    st.v_ge.eq(stepper.v_ge), st.ge_v.eq(stepper.ge_v),
                     st.excl.eq(b),
                 ]
                 ahead.append(st)

@@ -1,11 +1,12 @@
 """The step from a row's figures taken a clock ahead: the TD update of the previous
 decision's entry and the epsilon-greedy decision on the row as that update leaves it."""
 
-from amaranth.hdl import Array, Module, Mux, Signal, signed
+from amaranth.hdl import Array, Cat, Module, Mux, Signal, signed
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from .argmax import first_from
+from .qtable import row_layout
 from .row_stats import figures_layout
 from .update import UpdateDatapath
 
@@ -25,17 +26,23 @@ class Decision(wiring.Component):
     (``tests/test_hdl_decision.py``).
 
     With the figures in registers, the path is the TD step (one per set, from the
-    registers, then the pick), one compare of ``q_new`` with ``m3`` and a mux; the tie
-    choices come from the masks and the draw alone.
+    registers), one compare with ``m3`` per set and the pick; the tie choices come from the
+    masks and the draw alone. ``v_ge`` and ``ge_v`` compare ``q_new`` with ``target_row``,
+    the row it is written to, for :class:`hdl.row_stats.RowStats` of the rows that read it
+    on this clock; they too are made per set and picked.
 
     Attributes
     ----------
     sets : In(ArrayLayout(figures_layout, 4))
+    target_row : In(row_layout)
+        The row ``q_new`` is written to, as read on this clock.
     draw : In(random_bits)
     hit : In(1)
         The TD write goes to this row.
     prev_action, prev_q, reward, end : In
     q_new, action, chosen_q : Out
+    v_ge, ge_v : Out(4)
+        Bit ``k``: ``q_new >= target_row[k]``, ``target_row[k] >= q_new``.
     """
 
     def __init__(self, params):
@@ -43,6 +50,7 @@ class Decision(wiring.Component):
         w = params.q_width
         super().__init__({
             "sets": In(data.ArrayLayout(figures_layout(params), 4)),
+            "target_row": In(row_layout(params)),
             "draw": In(params.random_bits),
             "hit": In(1),
             "prev_action": In(2),
@@ -52,6 +60,8 @@ class Decision(wiring.Component):
             "q_new": Out(signed(w)),
             "action": Out(2),
             "chosen_q": Out(signed(w)),
+            "v_ge": Out(4),
+            "ge_v": Out(4),
         })
 
     def elaborate(self, platform):
@@ -65,6 +75,11 @@ class Decision(wiring.Component):
                          upd.max_next.eq(self.sets[x].row_max), upd.end.eq(self.end)]
             tds.append(upd.q_new)
         m.d.comb += self.q_new.eq(Array(tds)[pa])
+        target = [self.target_row[k] for k in range(4)]
+        m.d.comb += [
+            self.v_ge.eq(Array(Cat(*(td >= x for x in target)) for td in tds)[pa]),
+            self.ge_v.eq(Array(Cat(*(x >= td for x in target)) for td in tds)[pa]),
+        ]
         f = self.sets[pa]
         row = [Signal(signed(p.q_width), name=f"row{i}") for i in range(4)]
         row_max = Signal(signed(p.q_width))

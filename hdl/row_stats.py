@@ -29,15 +29,19 @@ class RowStats(wiring.Component):
 
     Everything but the late value's part comes from the row as read: its pairwise
     comparisons, and for every entry left out (and every pair) the maximum of the rest and
-    the mask of its maxima. The late value then meets eight comparators (it against each
-    entry, each entry against it) and one level of logic: the new maximum is the value or
-    the maximum of the others, whichever the comparators say.
+    the mask of its maxima. The late value comes with its comparisons against the row's
+    entries, made elsewhere (:class:`hdl.decision.Decision`, once for every row it lands
+    in), and meets one level of logic: the new maximum is the value or the maximum of the
+    others, whichever the comparisons say.
 
     Attributes
     ----------
     row : In(row_layout)
     patch, patch_entry, patch_value : In
         The late replacement (a TD write landing on this row).
+    v_ge, ge_v : In(4)
+        Bit ``k``: ``patch_value >= row[k]``, ``row[k] >= patch_value`` (used when
+        ``patch``).
     excl : In(2)
         The entry left out of ``m3`` and ``below_mask``.
     figures : Out(figures_layout)
@@ -50,6 +54,8 @@ class RowStats(wiring.Component):
             "patch": In(1),
             "patch_entry": In(2),
             "patch_value": In(signed(params.q_width)),
+            "v_ge": In(4),
+            "ge_v": In(4),
             "excl": In(2),
             "figures": Out(figures_layout(params)),
         })
@@ -102,11 +108,7 @@ class RowStats(wiring.Component):
         other = Signal()            # the patch lands on an entry that m3 counts
         m.d.comb += other.eq(patch & (j != b))
 
-        # The late value against every entry.
-        v_ge = Signal(n)
-        ge_v = Signal(n)
-        m.d.comb += [v_ge.eq(Cat(*(v >= q[k] for k in range(n)))),
-                     ge_v.eq(Cat(*(q[k] >= v for k in range(n))))]
+        v_ge, ge_v = self.v_ge, self.ge_v
         # v at least every entry outside j (outside j and b)
         v_top = Signal()
         v_top2 = Signal()

@@ -56,13 +56,16 @@ def test_matches_model(name):
             action = select_action(back, draw, p.epsilon_count)
             for x in range(4):
                 ctx.set(stats[x].row, row if x == prev_action else [value() for _ in row])
-            for sig, v in ((dec.draw, draw), (dec.hit, hit),
+            target = [value() for _ in range(4)]
+            for sig, v in ((dec.target_row, target), (dec.draw, draw), (dec.hit, hit),
                            (dec.prev_action, prev_action), (dec.prev_q, prev_q),
                            (dec.reward, reward), (dec.end, end)):
                 ctx.set(sig, v)
             assert ctx.get(dec.q_new) == q_new
             assert ctx.get(dec.action) == action, (row, draw, hit, prev_action, q_new)
             assert ctx.get(dec.chosen_q) == back[action]
+            assert ctx.get(dec.v_ge) == sum((q_new >= x) << k for k, x in enumerate(target))
+            assert ctx.get(dec.ge_v) == sum((x >= q_new) << k for k, x in enumerate(target))
             cases["explore"] += (draw >> 4) < p.epsilon_count
             cases["hit"] += hit
             cases["hit_tie"] += hit and back.count(max(back)) > 1

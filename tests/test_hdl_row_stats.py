@@ -48,7 +48,9 @@ def test_matches_reference(name):
             v = value()
             want = reference(row, patch, entry, v, excl)
             for sig, x in ((dut.row, row), (dut.patch, patch), (dut.patch_entry, entry),
-                           (dut.patch_value, v), (dut.excl, excl)):
+                           (dut.patch_value, v), (dut.excl, excl),
+                           (dut.v_ge, sum((v >= x) << k for k, x in enumerate(row))),
+                           (dut.ge_v, sum((x >= v) << k for k, x in enumerate(row)))):
                 ctx.set(sig, x)
             fig = ctx.get(dut.figures)
             got = {"row_out": [fig.row[i] for i in range(4)], "row_max": fig.row_max,
