@@ -1,7 +1,9 @@
 """The figures that matter, in one table: learning steps per second on each FPGA target
-(Fmax from ``make synth`` times the steps per clock measured in cosimulation over the
-Fig. 3 run, stalls off), the core's state in bits, cosimulation steps per second per
-simulator, and the model's steps per second. Writes ``build/bench/summary.json`` and
+(Fmax from ``make synth`` times the steps per clock over the Fig. 3 run, stalls off: for
+the core, measured in cosimulation; for the closed loop, counted from its golden run's
+events with :func:`hdl.closed_loop.loop_cycles`, which the tests hold to the simulated
+clock count), the core's state in bits, cosimulation steps per second per simulator, and
+the model's steps per second. Writes ``build/bench/summary.json`` and
 ``build/bench/summary.md``; asserts nothing.
 
     python benchmarks/summary.py [--synth build/synth/summary.json]
@@ -18,11 +20,27 @@ sys.path.insert(0, os.path.dirname(__file__))
 
 from model_speed import steps_per_second  # noqa: E402
 
+from hdl.closed_loop import loop_cycles  # noqa: E402
 from hdl.generate import core_verilog  # noqa: E402
+from hdl.world import WorldReference  # noqa: E402
+from model.learner import Learner  # noqa: E402
+from model.trace import FIELD_NAMES  # noqa: E402
 from hdl.report import state_bits  # noqa: E402
 from model import LEARNERS, Params  # noqa: E402
 from sim.config import CosimConfig  # noqa: E402
 from sim.runner import cosimulate  # noqa: E402
+
+
+def loop_steps_per_clock(cfg):
+    """Steps per clock of the closed loop over the run ``cfg`` names (its world's draws)."""
+    params = Params()
+    agent = Learner(params, cfg.learner, "fixed", cfg.seed, trace=True)
+    world = WorldReference(cfg.nc, cfg.seed, params.trial_limit)
+    obs = world.observe()
+    for _ in range(cfg.steps):
+        obs = world.step(agent.step(*obs))
+    events = FIELD_NAMES.index("events")
+    return cfg.steps / loop_cycles(params, [r[events] for r in agent.records])
 
 
 def main():
@@ -40,8 +58,9 @@ def main():
                                 "steps_per_s": s["steps_per_s"], "mismatches": s["mismatches"]}
             print(f"cosimulation on {simulator}: {s['steps_per_s']:,} steps/s", file=sys.stderr)
     fig3 = cosim["verilator"]
-    steps_per_clock = fig3["steps"] / fig3["cycles"]
-    out["steps_per_clock"] = round(steps_per_clock, 4)
+    per_clock = {"core": fig3["steps"] / fig3["cycles"],
+                 "closed_loop": loop_steps_per_clock(CosimConfig(steps=20000))}
+    out["steps_per_clock"] = {k: round(v, 4) for k, v in per_clock.items()}
     out["cosim_steps_per_s"] = {k: v["steps_per_s"] for k, v in cosim.items()}
     bits = state_bits(core_verilog(Params()))
     out["state_bits"] = {"memory": sum(w * d for w, d in bits["memories"].values()),
@@ -55,7 +74,8 @@ def main():
             if e.get("fmax_mhz"):
                 targets.append({"design": e["design"], "device": e["device"],
                                 "fmax_mhz": e["fmax_mhz"],
-                                "steps_per_s": round(e["fmax_mhz"] * 1e6 * steps_per_clock)})
+                                "steps_per_s": round(e["fmax_mhz"] * 1e6
+                                                     * per_clock[e["design"]])})
     else:
         print(f"{args.synth} not found: run make synth for the FPGA figures", file=sys.stderr)
     out["fpga"] = targets
@@ -64,7 +84,10 @@ def main():
     for t in targets:
         lines.append(f"| learning steps/s, {t['design']}, {t['device']} ({t['fmax_mhz']} MHz) "
                      f"| {t['steps_per_s'] / 1e6:.1f} M |")
-    lines.append(f"| steps per clock (Fig. 3 run, cosimulated) | {steps_per_clock:.3f} |")
+    lines.append(f"| steps per clock, core (Fig. 3 run, cosimulated) "
+                 f"| {per_clock['core']:.3f} |")
+    lines.append(f"| steps per clock, closed loop (Fig. 3 run, its own world) "
+                 f"| {per_clock['closed_loop']:.3f} |")
     sb = out["state_bits"]
     lines.append(f"| core state, bits (memory + registers) | {sb['memory'] + sb['registers']:,} "
                  f"({sb['memory']:,} + {sb['registers']}) |")

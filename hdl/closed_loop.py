@@ -17,10 +17,23 @@ from amaranth.lib.wiring import In, Out
 from model.lfsr import WIDTH as LFSR_WIDTH
 from model.trace import FIELDS
 
-from .core import LearnerCore
+from .core import LearnerCore, step_burst_cycles
 from .world import MazeWorld
 
-__all__ = ["ClosedLoop", "loop_trace_layout"]
+__all__ = ["ClosedLoop", "loop_trace_layout", "START_CYCLES", "loop_cycles"]
+
+#: Clocks from reset to the first step's record: the core clears the Q-table (one row per
+#: clock; the world starts meanwhile), then reads the first observation's row and takes its
+#: figures.
+START_CYCLES = 3
+
+
+def loop_cycles(params, events):
+    """Clocks the closed loop takes for steps whose trace records hold ``events``, from
+    reset: ``n_states + START_CYCLES``, one per step, and each burst's
+    (``tests/test_hdl_closed_loop.py`` holds it to the simulated count)."""
+    return (params.n_states + START_CYCLES + len(events)
+            + sum(step_burst_cycles(params, e, lookahead=True) for e in events))
 
 
 def loop_trace_layout(params):

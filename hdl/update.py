@@ -4,7 +4,7 @@ from amaranth.hdl import Module, Mux, Signal, signed
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-__all__ = ["UpdateDatapath", "const_mul"]
+__all__ = ["UpdateDatapath", "const_mul", "csd_terms"]
 
 
 class UpdateDatapath(wiring.Component):
@@ -79,15 +79,39 @@ class UpdateDatapath(wiring.Component):
         c_lo, c_hi = span(kq)
         c_hi += a * (one << cf) + self.half
         c_lo += self.half
-        qk = exact("q_scaled", const_mul(self.q, kq), *span(kq))
-        const = exact("const", qk + Mux(self.reward, a * (one << cf) + self.half, self.half),
-                      c_lo, c_hi)
         k = a * g
         k_lo, k_hi = span(k)
-        bootstrap = exact("bootstrap", Mux(self.end, 0, const_mul(self.max_next, k)),
-                          min(0, k_lo), max(0, k_hi))
         s_lo, s_hi = min(0, k_lo) + c_lo, max(0, k_hi) + c_hi
-        total = exact("total", (bootstrap + const) >> shift, s_lo >> shift, s_hi >> shift)
+        # K*m + C as a carry-save sum: the terms of K*m (canonical signed digits; a
+        # negative term -x as ~x, its +1 folded into C), each masked by the trial end, and
+        # C, reduced three to two with one level of logic, then one carry-propagate adder.
+        width = max(s_lo.bit_length(), s_hi.bit_length(), c_lo.bit_length(),
+                    c_hi.bit_length()) + 2
+        terms = csd_terms(k)
+        negs = sum(1 for digit, _ in terms if digit < 0)
+        qk = exact("q_scaled", const_mul(self.q, kq), *span(kq))
+        const = exact("const", qk + Mux(self.reward, a * (one << cf) + self.half, self.half)
+                      + Mux(self.end, 0, negs), c_lo, c_hi + negs)
+        const_w = Signal(signed(width), name="const_w")
+        m.d.comb += const_w.eq(const)
+        ops = [const_w]
+        for n, (digit, i) in enumerate(terms):
+            op = Signal(signed(width), name=f"term{n}")
+            shifted = self.max_next << i
+            m.d.comb += op.eq(Mux(self.end, 0, shifted if digit > 0 else ~shifted))
+            ops.append(op)
+        ops = [op.as_unsigned() for op in ops]
+        n = 0
+        while len(ops) > 2:
+            x, y, z = ops[:3]
+            s_n = Signal(width, name=f"csa{n}_sum")
+            c_n = Signal(width, name=f"csa{n}_carry")
+            m.d.comb += [s_n.eq(x ^ y ^ z), c_n.eq(((x & y) | (x & z) | (y & z)) << 1)]
+            ops = ops[3:] + [s_n, c_n]
+            n += 1
+        full = Signal(width)
+        m.d.comb += full.eq(sum(ops))
+        total = exact("total", full.as_signed() >> shift, s_lo >> shift, s_hi >> shift)
         # Saturation: the bits from the sign bit up agree unless the value is out of range.
         if len(total) <= w:
             m.d.comb += self.q_new.eq(total)
@@ -99,13 +123,9 @@ class UpdateDatapath(wiring.Component):
         return m
 
 
-def const_mul(x, k):
-    """``x * k`` for a constant ``k`` as shifts and adds of ``x`` (canonical signed digits),
-    so that synthesis builds adders rather than a multiplier block."""
-    if k == 0:
-        return 0
-    if k < 0:
-        return -const_mul(x, -k)
+def csd_terms(k):
+    """The canonical signed digits of ``k >= 0``: ``(digit, shift)`` pairs, digit +1 or -1,
+    with ``k == sum(digit << shift)``."""
     terms = []
     i = 0
     while k:
@@ -115,7 +135,17 @@ def const_mul(x, k):
             k -= digit
         k >>= 1
         i += 1
+    return terms
+
+
+def const_mul(x, k):
+    """``x * k`` for a constant ``k`` as shifts and adds of ``x`` (canonical signed digits),
+    so that synthesis builds adders rather than a multiplier block."""
+    if k == 0:
+        return 0
+    if k < 0:
+        return -const_mul(x, -k)
     acc = 0
-    for digit, i in terms:
+    for digit, i in csd_terms(k):
         acc = acc + (x << i) if digit > 0 else acc - (x << i)
     return acc

@@ -10,7 +10,7 @@ from amaranth.hdl import Const, Module, Signal
 from amaranth.sim import Simulator
 
 from hdl import synth
-from hdl.closed_loop import ClosedLoop
+from hdl.closed_loop import ClosedLoop, loop_cycles
 from hdl.core import LEARNER_CODES, step_burst_cycles
 from hdl.world import WorldReference, world_seed_state
 from model.learner import Learner
@@ -78,6 +78,7 @@ def test_closed_loop_trace_is_the_golden_run(kind, params, nc, seed, steps):
     # observation's read and figures and the bursts
     bursts = sum(step_burst_cycles(params, r.events, lookahead=True) for r in want)
     assert clocks == params.n_states + 3 + steps + bursts
+    assert clocks == loop_cycles(params, [r.events for r in want])
 
 
 # -- synthesis helpers (no tools run) -------------------------------------------------------
