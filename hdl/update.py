@@ -35,6 +35,11 @@ class UpdateDatapath(wiring.Component):
         Trial end: the target is the reward alone.
     q_new : Out(signed(q_width))
         The updated value.
+    unclamped : Out(signed)
+        The value before the clamp (``q_new`` is it clamped to the ``q_width``-bit range),
+        for comparisons that need not wait for the clamp: against an in-range ``x``,
+        ``q_new >= x`` is ``x == min or unclamped >= x``, and ``x >= q_new`` is
+        ``x == max or x >= unclamped``.
     """
 
     def __init__(self, params):
@@ -45,13 +50,33 @@ class UpdateDatapath(wiring.Component):
         self.a = params.fixed_coefficient("alpha")
         self.g = params.fixed_coefficient("gamma")
         self.half = 1 << (2 * params.coef_frac - 1) if params.rounding == "nearest" else 0
+        t_lo, t_hi = self._bounds()["total"]
         super().__init__({
+            "unclamped": Out(range(t_lo, t_hi + 1)),
             "q": In(signed(params.q_width)),
             "reward": In(1),
             "max_next": In(signed(params.q_width)),
             "end": In(1),
             "q_new": Out(signed(params.q_width)),
         })
+
+    def _bounds(self):
+        """The ranges of the intermediate values over all inputs."""
+        cf, shift = self.coef_frac, 2 * self.coef_frac
+        lo, hi = -(1 << (self.q_width - 1)), (1 << (self.q_width - 1)) - 1
+
+        def span(k):
+            return min(k * lo, k * hi), max(k * lo, k * hi)
+
+        a, g, one = self.a, self.g, 1 << self.q_frac
+        kq = (1 << shift) - (a << cf)
+        c_lo, c_hi = span(kq)
+        c_hi += a * (one << cf) + self.half
+        c_lo += self.half
+        k_lo, k_hi = span(a * g)
+        s_lo, s_hi = min(0, k_lo) + c_lo, max(0, k_hi) + c_hi
+        return {"const": (c_lo, c_hi), "sum": (s_lo, s_hi),
+                "total": (s_lo >> shift, s_hi >> shift)}
 
     def elaborate(self, platform):
         m = Module()
@@ -76,12 +101,10 @@ class UpdateDatapath(wiring.Component):
         # C = q*(2**(2cf) - a*2**cf) + a*r*2**(q_frac+cf) + h, which needs only q and r,
         # registers, so it is ready while the row is read; the row maximum enters last.
         kq = (1 << shift) - (a << cf)
-        c_lo, c_hi = span(kq)
-        c_hi += a * (one << cf) + self.half
-        c_lo += self.half
         k = a * g
-        k_lo, k_hi = span(k)
-        s_lo, s_hi = min(0, k_lo) + c_lo, max(0, k_hi) + c_hi
+        bounds = self._bounds()
+        c_lo, c_hi = bounds["const"]
+        s_lo, s_hi = bounds["sum"]
         # K*m + C as a carry-save sum: the terms of K*m (canonical signed digits; a
         # negative term -x as ~x, its +1 folded into C), each masked by the trial end, and
         # C, reduced three to two with one level of logic, then one carry-propagate adder.
@@ -111,7 +134,8 @@ class UpdateDatapath(wiring.Component):
             n += 1
         full = Signal(width)
         m.d.comb += full.eq(sum(ops))
-        total = exact("total", full.as_signed() >> shift, s_lo >> shift, s_hi >> shift)
+        total = exact("total", full.as_signed() >> shift, *bounds["total"])
+        m.d.comb += self.unclamped.eq(total)
         # Saturation: the bits from the sign bit up agree unless the value is out of range.
         if len(total) <= w:
             m.d.comb += self.q_new.eq(total)

@@ -36,18 +36,23 @@ def test_matches_model(name):
     rng = random.Random(name)
     one = arith.one
 
+    lo, hi = -(1 << (p.q_width - 1)), (1 << (p.q_width - 1)) - 1
+
     def value():
-        return rng.choice((0, 0, one // 8, one // 4, one // 2, one, -1, rng.randrange(one)))
+        # few distinct values, so that ties are common; the range's ends, so that the TD
+        # step clamps and its comparisons meet the ends
+        return rng.choice((0, 0, one // 8, one // 4, one // 2, one, -1, rng.randrange(one),
+                           lo, hi))
 
     async def bench(ctx):
-        cases = {"explore": 0, "hit": 0, "hit_tie": 0, "hit_above": 0}
+        cases = {"explore": 0, "hit": 0, "hit_tie": 0, "hit_above": 0, "clamped": 0}
         for _ in range(3000):
             row = [value() for _ in range(4)]
             draw = rng.randrange(1 << p.random_bits)
             hit = rng.random() < 0.5
             prev_action = rng.randrange(4)
             end = rng.random() < 0.2
-            reward = int(end and rng.random() < 0.5)
+            reward = int(rng.random() < 0.3)     # with or without a trial end
             prev_q = row[prev_action] if hit else value()
             q_new = arith.update(prev_q, reward, max(row), end)
             back = list(row)
@@ -71,7 +76,8 @@ def test_matches_model(name):
             cases["hit_tie"] += hit and back.count(max(back)) > 1
             cases["hit_above"] += hit and q_new > max(back[i] for i in range(4)
                                                       if i != prev_action)
-        assert all(n > 50 for n in cases.values()), cases
+            cases["clamped"] += q_new in (lo, hi)
+        assert all(n > 20 for n in cases.values()), sorted(cases.items())
 
     sim = Simulator(m)
     sim.add_testbench(bench)
