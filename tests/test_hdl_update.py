@@ -71,3 +71,40 @@ def test_every_operand_of_a_tiny_format(rounding):
 def test_converts_to_verilog():
     for params in (Params(), PARAMS["q16"].replace(rounding="floor"), PARAMS["gamma0"]):
         assert "module" in verilog.convert(UpdateDatapath(params), name="update")
+
+
+@pytest.mark.parametrize("name", PARAMS)
+def test_comparisons_match_the_result(name):
+    params = PARAMS[name]
+    dut = UpdateDatapath(params, compares=3)
+    model = FixedArith(params)
+    rng = random.Random(f"cmp-{name}")
+    seen = {"ge": 0, "le": 0, "equal": 0, "clamped": 0}
+
+    async def bench(ctx):
+        for _ in range(1500):
+            q, max_next = operand(rng, params), operand(rng, params)
+            reward, end = rng.randrange(2), rng.randrange(2)
+            expected = model.update(q, reward, max_next, end)
+            # the result itself and its neighbours, so that equality is common
+            xs = [rng.choice((expected, expected - 1, expected + 1, operand(rng, params)))
+                  for _ in range(3)]
+            xs = [min(max(x, model.lo), model.hi) for x in xs]
+            for sig, v in ((dut.q, q), (dut.reward, reward), (dut.max_next, max_next),
+                           (dut.end, end), (dut.cmp_with, xs)):
+                ctx.set(sig, v)
+            assert ctx.get(dut.q_new) == expected
+            ge, le = ctx.get(dut.ge), ctx.get(dut.le)
+            for i, x in enumerate(xs):
+                assert (ge >> i & 1, le >> i & 1) == (expected >= x, x >= expected), (q, x)
+                seen["ge"] += expected > x
+                seen["le"] += expected < x
+                seen["equal"] += expected == x
+            seen["clamped"] += expected in (model.lo, model.hi)
+        assert min(seen["ge"], seen["le"], seen["equal"]) > 5, seen
+        if name == "default":
+            assert seen["clamped"] > 5, seen         # the clamp, where it can happen
+
+    sim = Simulator(dut)
+    sim.add_testbench(bench)
+    sim.run()
