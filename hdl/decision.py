@@ -68,20 +68,28 @@ class Decision(wiring.Component):
         p = self.params
         m = Module()
         pa, draw = self.prev_action, self.draw
-        # the TD step once per set, each also comparing its result with the target row's
-        # entries (0-3) and with its set's m3 (4), in the step's own carry-save sums
-        upds = []
+        lo, hi = -(1 << (p.q_width - 1)), (1 << (p.q_width - 1)) - 1
+        tds = []
+        raw = []
         for x in range(4):
-            m.submodules[f"update{x}"] = upd = UpdateDatapath(p, compares=5)
+            m.submodules[f"update{x}"] = upd = UpdateDatapath(p)
             m.d.comb += [upd.q.eq(self.prev_q), upd.reward.eq(self.reward),
                          upd.max_next.eq(self.sets[x].row_max), upd.end.eq(self.end)]
-            m.d.comb += [upd.cmp_with[k].eq(self.target_row[k]) for k in range(4)]
-            m.d.comb += upd.cmp_with[4].eq(self.sets[x].m3)
-            upds.append(upd)
+            tds.append(upd.q_new)
+            raw.append(upd.unclamped)
+        m.d.comb += self.q_new.eq(Array(tds)[pa])
+
+        # comparisons with q_new, made on the value before its clamp
+        def td_ge(x, y):            # TD result x >= y
+            return (y == lo) | (raw[x] >= y)
+
+        def ge_td(y, x):            # y >= TD result x
+            return (y == hi) | (y >= raw[x])
+
+        target = [self.target_row[k] for k in range(4)]
         m.d.comb += [
-            self.q_new.eq(Array(u.q_new for u in upds)[pa]),
-            self.v_ge.eq(Array(u.ge[:4] for u in upds)[pa]),
-            self.ge_v.eq(Array(u.le[:4] for u in upds)[pa]),
+            self.v_ge.eq(Array(Cat(*(td_ge(x, y) for y in target)) for x in range(4))[pa]),
+            self.ge_v.eq(Array(Cat(*(ge_td(y, x) for y in target)) for x in range(4))[pa]),
         ]
         f = self.sets[pa]
         row = [Signal(signed(p.q_width), name=f"row{i}") for i in range(4)]
@@ -96,8 +104,11 @@ class Decision(wiring.Component):
         # each set's TD result against its m3, then the pick
         above = Signal()
         equal = Signal()
-        m.d.comb += [above.eq(Array(~u.le[4] for u in upds)[pa]),
-                     equal.eq(Array(u.ge[4] & u.le[4] for u in upds)[pa])]
+        m3s = [self.sets[x].m3 for x in range(4)]
+        m.d.comb += [
+            above.eq(Array(~ge_td(m3s[x], x) for x in range(4))[pa]),
+            equal.eq(Array(td_ge(x, m3s[x]) & ge_td(m3s[x], x) for x in range(4))[pa]),
+        ]
         offset = draw[2:4]
         pick_max = first_from(m, max_mask, offset, "pick_max")
         pick_below = first_from(m, below_mask, offset, "pick_below")

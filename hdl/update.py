@@ -1,7 +1,7 @@
 """The fixed-point TD update datapath."""
 
-from amaranth.hdl import Cat, Module, Mux, Signal, signed
-from amaranth.lib import data, wiring
+from amaranth.hdl import Module, Mux, Signal, signed
+from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 __all__ = ["UpdateDatapath", "const_mul", "csd_terms"]
@@ -22,8 +22,6 @@ class UpdateDatapath(wiring.Component):
     ----------
     params : model.params.Params
         Gives ``q_width``, ``q_frac``, ``coef_frac``, ``rounding``, alpha and gamma.
-    compares : int
-        Values to compare ``q_new`` with (``cmp_with``, ``ge``, ``le``).
 
     Attributes
     ----------
@@ -37,29 +35,24 @@ class UpdateDatapath(wiring.Component):
         Trial end: the target is the reward alone.
     q_new : Out(signed(q_width))
         The updated value.
-    cmp_with : In(ArrayLayout(signed(q_width), compares))
-    ge, le : Out(compares)
-        Bit ``i``: ``q_new >= cmp_with[i]``, ``cmp_with[i] >= q_new``. Each is the sign of
-        one more carry-save sum, ``K*m + C - x * 2**(2cf)``, so it does not wait for
-        ``q_new``'s adder or its clamp (the clamp is covered exactly: against the range's
-        minimum ``q_new >= x`` holds, against its maximum ``x >= q_new`` does).
+    unclamped : Out(signed)
+        The value before the clamp (``q_new`` is it clamped to the ``q_width``-bit range),
+        for comparisons that need not wait for the clamp: against an in-range ``x``,
+        ``q_new >= x`` is ``x == min or unclamped >= x``, and ``x >= q_new`` is
+        ``x == max or x >= unclamped``.
     """
 
-    def __init__(self, params, compares=0):
+    def __init__(self, params):
         params.check_fixed()
-        self.compares = compares
         self.q_width = params.q_width
         self.q_frac = params.q_frac
         self.coef_frac = params.coef_frac
         self.a = params.fixed_coefficient("alpha")
         self.g = params.fixed_coefficient("gamma")
         self.half = 1 << (2 * params.coef_frac - 1) if params.rounding == "nearest" else 0
-        ports = {}
-        if compares:
-            ports = {"cmp_with": In(data.ArrayLayout(signed(params.q_width), compares)),
-                     "ge": Out(compares), "le": Out(compares)}
+        t_lo, t_hi = self._bounds()["total"]
         super().__init__({
-            **ports,
+            "unclamped": Out(range(t_lo, t_hi + 1)),
             "q": In(signed(params.q_width)),
             "reward": In(1),
             "max_next": In(signed(params.q_width)),
@@ -115,9 +108,8 @@ class UpdateDatapath(wiring.Component):
         # K*m + C as a carry-save sum: the terms of K*m (canonical signed digits; a
         # negative term -x as ~x, its +1 folded into C), each masked by the trial end, and
         # C, reduced three to two with one level of logic, then one carry-propagate adder.
-        # wide enough for K*m + C less (x+1) * 2**(2cf), for every x in range
-        width = max(v.bit_length() for v in (s_lo - ((hi + 1) << shift), s_hi - (lo << shift),
-                                              c_lo, c_hi)) + 2
+        width = max(s_lo.bit_length(), s_hi.bit_length(), c_lo.bit_length(),
+                    c_hi.bit_length()) + 2
         terms = csd_terms(k)
         negs = sum(1 for digit, _ in terms if digit < 0)
         qk = exact("q_scaled", const_mul(self.q, kq), *span(kq))
@@ -132,44 +124,18 @@ class UpdateDatapath(wiring.Component):
             m.d.comb += op.eq(Mux(self.end, 0, shifted if digit > 0 else ~shifted))
             ops.append(op)
         ops = [op.as_unsigned() for op in ops]
-        def reduce(ops, name, carry_in=0):
-            # three to two until two are left; carry_in goes into a free carry bit (or is
-            # an operand of its own when there is nothing to reduce)
-            if carry_in and len(ops) < 3:
-                ops, carry_in = ops + [carry_in], 0
-            n = 0
-            while len(ops) > 2:
-                x, y, z = ops[:3]
-                s_n = Signal(width, name=f"{name}{n}_sum")
-                c_n = Signal(width, name=f"{name}{n}_carry")
-                m.d.comb += [s_n.eq(x ^ y ^ z),
-                             c_n.eq((((x & y) | (x & z) | (y & z)) << 1) | carry_in)]
-                carry_in = 0
-                ops = ops[3:] + [s_n, c_n]
-                n += 1
-            assert not carry_in
-            return ops
-
-        pair = reduce(ops, "csa")
+        n = 0
+        while len(ops) > 2:
+            x, y, z = ops[:3]
+            s_n = Signal(width, name=f"csa{n}_sum")
+            c_n = Signal(width, name=f"csa{n}_carry")
+            m.d.comb += [s_n.eq(x ^ y ^ z), c_n.eq(((x & y) | (x & z) | (y & z)) << 1)]
+            ops = ops[3:] + [s_n, c_n]
+            n += 1
         full = Signal(width)
-        m.d.comb += full.eq(sum(pair))
+        m.d.comb += full.eq(sum(ops))
         total = exact("total", full.as_signed() >> shift, *bounds["total"])
-
-        # q_new >= x: x is the minimum, or K*m + C - x * 2**(2cf) >= 0;
-        # x >= q_new: x is the maximum, or K*m + C - (x+1) * 2**(2cf) < 0.
-        ge, le = [], []
-        for i in range(self.compares):
-            x = self.cmp_with[i]
-            for name, y, out in (("ge", x, ge), ("le", x + 1, le)):
-                neg = Signal(signed(width), name=f"{name}{i}_term")
-                m.d.comb += neg.eq(~(y << shift))
-                diff = Signal(width, name=f"{name}{i}_diff")
-                m.d.comb += diff.eq(sum(reduce(pair + [neg.as_unsigned()], f"{name}{i}_csa",
-                                               carry_in=1)))
-                sign = diff[-1]
-                out.append((x == lo) | ~sign if name == "ge" else (x == hi) | sign)
-        if self.compares:
-            m.d.comb += [self.ge.eq(Cat(*ge)), self.le.eq(Cat(*le))]
+        m.d.comb += self.unclamped.eq(total)
         # Saturation: the bits from the sign bit up agree unless the value is out of range.
         if len(total) <= w:
             m.d.comb += self.q_new.eq(total)
