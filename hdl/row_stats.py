@@ -90,20 +90,21 @@ class RowStats(wiring.Component):
             m.d.comb += sig.eq(acc)
             return sig
 
-        # From the row as read: the masks for every entry (pair) left out, the ones for j
-        # and b picked, then a value for each picked mask.
+        # From the row as read.
         max0 = top_mask((), "max0")
         without = [top_mask((x,), f"without{x}") for x in range(n)]
         without2 = [[top_mask((x, y), f"without{x}{y}") for y in range(n)] for x in range(n)]
-        without_j = Signal(n)
-        without_b = Signal(n)
-        without_bj = Signal(n)
-        m.d.comb += [without_j.eq(Array(without)[j]), without_b.eq(Array(without)[b]),
-                     without_bj.eq(Array(Array(row) for row in without2)[b][j])]
+        m3_of = [value_of(without[x], f"m3_without{x}") for x in range(n)]
+        m2_of = [[value_of(without2[x][y], f"m2_without{x}{y}") for y in range(n)]
+                 for x in range(n)]
+        without_j = Array(without)[j]
+        without_bj = Array(Array(row) for row in without2)[b][j]
+        m3_j = Signal.like(m3_of[0], name="m3_j")
+        m3_b = Signal.like(m3_of[0], name="m3_b")
+        m2_bj = Signal.like(m3_of[0], name="m2_bj")
+        m.d.comb += [m3_j.eq(Array(m3_of)[j]), m3_b.eq(Array(m3_of)[b]),
+                     m2_bj.eq(Array(Array(row) for row in m2_of)[b][j])]
         row_max0 = value_of(max0, "row_max0")
-        m3_j = value_of(without_j, "m3_j")
-        m3_b = value_of(without_b, "m3_b")
-        m2_bj = value_of(without_bj, "m2_bj")
         other = Signal()            # the patch lands on an entry that m3 counts
         m.d.comb += other.eq(patch & (j != b))
 
@@ -126,7 +127,7 @@ class RowStats(wiring.Component):
                 out.below_mask[i].eq((b != i) & Mux(other,
                                                     Mux(j == i, v_top2,
                                                         without_bj[i] & ge_v[i]),
-                                                    without_b[i])),
+                                                    Array(without)[b][i])),
             ]
         m.d.comb += [
             out.row_max.eq(Mux(patch, Mux(v_top, v, m3_j), row_max0)),
