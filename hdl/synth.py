@@ -337,6 +337,8 @@ def summary_markdown(entries):
         placed = e.get("placed", {}).get("luts")
         placed = f"{placed[0]} / {placed[1]}" if placed else ""
         fmax = "" if e.get("fmax_mhz") is None else f"{e['fmax_mhz']:.1f}"
+        if "does_not_fit" in e:
+            placed, fmax = f"does not fit ({e['does_not_fit']})", ""
         cp = e.get("critical_path")
         path = f"`{cp['from']}` -> `{cp['to']}` ({cp['delay_ns']:.1f} ns)" if cp else ""
         lines.append(f"| {e['design']} | {e['device']} | {size} | {placed} | {e['ffs']} "
@@ -390,6 +392,17 @@ def _nextpnr(folder, family, options, netlist):
     return pnr, log_text
 
 
+def _does_not_fit(path):
+    """nextpnr's reason when placement ran out of cells (from its output), else None."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            text = f.read()
+    except OSError:
+        return None
+    mo = re.search(r"no BELs remaining to implement cell type '(\w+)'", text)
+    return f"no {mo.group(1)} left" if mo else None
+
+
 def _job(out, design, targets, params, nc, report):
     """Synthesize ``design`` once for the family of ``targets`` and place it for each."""
     family, options, _, _ = TARGETS[targets[0]]
@@ -423,9 +436,16 @@ def _job(out, design, targets, params, nc, report):
             entry["synth_seconds"] = round(synth_s, 1)
             entry["pnr_seconds"] = round(time.monotonic() - t1, 1)
         except Exception as e:
-            entry = {"design": design, "target": target, "device": TARGETS[target][3],
-                     "error": str(e)}
-        if "error" in entry:
+            unfit = _does_not_fit(os.path.join(folder, target, "pnr.out"))
+            if unfit:           # a result, not a failure: the census, and what ran out
+                entry = summarize(design, target, stat)
+                entry.update(fmax_mhz=None, does_not_fit=unfit)
+            else:
+                entry = {"design": design, "target": target, "device": TARGETS[target][3],
+                         "error": str(e)}
+        if "does_not_fit" in entry:
+            what = f"does not fit: {entry['does_not_fit']}"
+        elif "error" in entry:
             what = f"failed: {entry['error']}"
         else:
             fmax = entry.get("fmax_mhz")

@@ -176,3 +176,13 @@ def test_yosys_stat_and_summary():
     table = synth.summary_markdown([e, gates])
     assert "| closed_loop | iCE40 UP5K (sg48) | 4 | 5 / 5280 | 2 | 1 | 0 | 20.0 |" in table
     assert "20.0 M steps/s" in table
+
+
+def test_placement_out_of_cells_is_a_result(tmp_path):
+    out = tmp_path / "pnr.out"
+    out.write_text("Warning: No PCF file specified\nERROR: Unable to place cell 'x_LC', no BELs "
+                   "remaining to implement cell type 'ICESTORM_LC'\n1 warning, 1 error\n")
+    assert synth._does_not_fit(str(out)) == "no ICESTORM_LC left"
+    out.write_text("ERROR: something else\n")
+    assert synth._does_not_fit(str(out)) is None
+    assert synth._does_not_fit(str(tmp_path / "missing")) is None
