@@ -112,9 +112,9 @@ class LearnerCore(wiring.Component):
     names and takes their figures (:class:`hdl.row_stats.RowStats`, with the TD write of
     clock B forwarded in) into registers; the next decision
     (:class:`hdl.decision.Decision`) starts from the set of the action taken. The
-    environment's answer is then only registered. An observation accepted without a commit on the same clock (the first one,
-    or one that comes late) and the end of a burst take one clock to read the row and one
-    to take its figures.
+    environment's answer is then only registered. An observation accepted without a
+    commit on the same clock (the first one, or one that comes late) and the end of a burst
+    take one clock to read the row and one to take its figures.
     """
 
     def __init__(self, params, lookahead=False):
@@ -339,8 +339,9 @@ class LearnerCore(wiring.Component):
                     m.next = "RUN"
 
             with m.State("RUN"):
-                m.d.comb += [running.eq(1), offer.eq(full & ~(td & burst)), accept.eq(~full | commit),
-                             self.obs.ready.eq(accept), self.idle.eq(~full)]
+                m.d.comb += [running.eq(1), offer.eq(full & ~(td & burst)),
+                             accept.eq(~full | commit), self.obs.ready.eq(accept),
+                             self.idle.eq(~full)]
                 with m.If(self.obs.valid & accept):
                     if self.lookahead:
                         with m.If(~commit):

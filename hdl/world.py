@@ -2,9 +2,9 @@
 
 :class:`MazeWorld` is the world of ``docs/hardware-contract.md`` ("The world") as a
 component beside the core: it takes an action and answers with the next observation in the
-same cycle, from registers that hold the outcome of each action. It differs from :class:`model.world.World`
-in one respect only, the maze draws, which come from an LFSR of its own instead of
-Python's :class:`random.Random`:
+same cycle, from registers that hold the outcome of each action. It differs from
+:class:`model.world.World` in one respect only, the maze draws, which come from an LFSR of
+its own instead of Python's :class:`random.Random`:
 
 - **Draw rule**: a draw advances a 31-bit LFSR (:mod:`model.lfsr`, the core's kind, with a
   seed of its own, :func:`world_seed_state`) by ``DRAW_BITS`` = 16 bits, ``u``, and picks
@@ -158,7 +158,7 @@ class MazeWorld(wiring.Component):
     After reset it takes 3 clocks (load the seed, draw the first maze, draw the next), then
     offers the first observation ``(start, 0, 0)``. From then on, an action transferred on a
     clock is answered on that clock: ``obs.valid`` follows ``action.valid`` and the payload
-    is the action's pick of four registers, the outcome of each action (``preview``). A
+    is the action's pick of registers that hold the outcome of each action (``preview``). A
     step computes the outcomes of the step after it, for each action, from those registers,
     so no path runs from the action through the maze logic. An observation the consumer
     does not take on that clock is held (and no action is taken) until it is.
