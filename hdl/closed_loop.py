@@ -86,6 +86,7 @@ class ClosedLoop(wiring.Component):
         m.d.comb += [
             core.learner.eq(self.learner), core.seed.eq(self.seed),
             world.seed.eq(self.world_seed), core.preview.eq(world.preview),
+            core.preview_end.eq(world.preview_end),
             core.trace.ready.eq(1),
             self.trace.valid.eq(core.trace.valid),
             self.trace.payload.maze.eq(world.maze),

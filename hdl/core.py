@@ -102,9 +102,10 @@ class LearnerCore(wiring.Component):
         Read-back of the Q-table and the RP memory (one clock of latency).
     cursor, n_rps, mode : Out
         The learner's RP cursor, RPs stored and mode.
-    preview : In(ArrayLayout(unsigned(state_bits), 4))
-        With ``lookahead`` only: on the clock an action is transferred, ``preview[b]`` is
-        the state the next observation holds if the action is ``b``.
+    preview, preview_end : In(ArrayLayout(unsigned(state_bits), 4)), In(4)
+        With ``lookahead`` only: on the clock an action is transferred, ``preview[b]`` and
+        bit ``b`` of ``preview_end`` are the state and the trial end the next observation
+        holds if the action is ``b``.
 
     Look-ahead. Without it, the row of an observation is read after the observation
     arrives, so in a closed loop the path runs decision -> environment -> row read in one
@@ -132,7 +133,8 @@ class LearnerCore(wiring.Component):
         n = params.n_states
         ahead = {}
         if lookahead:
-            ahead = {"preview": In(data.ArrayLayout(unsigned(params.state_bits), 4))}
+            ahead = {"preview": In(data.ArrayLayout(unsigned(params.state_bits), 4)),
+                     "preview_end": In(4)}
         super().__init__({**ahead,
             "obs": In(stream.Signature(obs_layout(params))),
             "action": Out(stream.Signature(2)),
@@ -216,15 +218,22 @@ class LearnerCore(wiring.Component):
             # so that no synthesis tool shares the four reads as one behind the action.
             figures = [Signal(figures_layout(p), name=f"ahead{b}_figures")
                        for b in range(p.n_actions)]
+            # and each row's maximum as the TD step takes it: 0 where its observation ends
+            # a trial (the world tells that a step ahead too)
+            bootstraps = [Signal(signed(p.q_width), name=f"ahead{b}_bootstrap")
+                          for b in range(p.n_actions)]
             m.d.comb += [stepper.sets[b].eq(f) for b, f in enumerate(figures)]
+            m.d.comb += [stepper.bootstraps[b].eq(x) for b, x in enumerate(bootstraps)]
         else:
             m.submodules.step = stepper = StepDatapath(p)
             m.d.comb += stepper.row.eq(row)
         m.d.comb += [
             stepper.draw.eq(lfsr.value), stepper.hit.eq(hit),
             stepper.prev_action.eq(prev_action), stepper.prev_q.eq(prev_q),
-            stepper.reward.eq(s_reward), stepper.end.eq(s_end),
+            stepper.reward.eq(s_reward),
         ]
+        if not self.lookahead:
+            m.d.comb += stepper.end.eq(s_end)
         q_new, action, chosen_q = stepper.q_new, stepper.action, stepper.chosen_q
 
         if self.lookahead:
@@ -250,7 +259,10 @@ class LearnerCore(wiring.Component):
 
             # the figures of every candidate row, and of a re-read row (in every set)
             take_ahead = [f.eq(st.figures) for st, f in zip(ahead, figures)]
+            take_ahead += [x.eq(Mux(self.preview_end[b], 0, st.figures.row_max))
+                           for b, (st, x) in enumerate(zip(ahead, bootstraps))]
             take_refill = [f.eq(refill.figures) for f in figures]
+            take_refill += [x.eq(Mux(s_end, 0, refill.figures.row_max)) for x in bootstraps]
 
         # Trial end: the controller decides (the contract's step 2).
         mode_n, cursor_n, events = ctl.mode_next, ctl.cursor_next, ctl.events

@@ -19,7 +19,9 @@ class Decision(wiring.Component):
 
     The figures come in four sets, one per action the previous decision might have taken;
     ``prev_action`` picks the observed row's (its ``m3`` and ``below_mask`` leave out
-    entry ``prev_action``). Reference, with ``f = sets[prev_action]``: ``q_new`` is
+    entry ``prev_action``), and ``bootstraps`` the TD step's maximum for each: the row's
+    maximum, or 0 where the observation ends a trial (so the step needs no trial-end input).
+    Reference, with ``f = sets[prev_action]``: ``q_new`` is
     ``FixedArith.update(prev_q, reward, f.row_max, end)``; the written-back row is ``f.row``
     with entry ``prev_action`` replaced by ``q_new`` when ``hit``; ``action`` is
     ``select_action`` on it and ``chosen_q`` its entry of the action
@@ -34,12 +36,14 @@ class Decision(wiring.Component):
     Attributes
     ----------
     sets : In(ArrayLayout(figures_layout, 4))
+    bootstraps : In(ArrayLayout(signed(q_width), 4))
+        ``0 if end else sets[x].row_max``, for each set ``x``.
     target_row : In(row_layout)
         The row ``q_new`` is written to, as read on this clock.
     draw : In(random_bits)
     hit : In(1)
         The TD write goes to this row.
-    prev_action, prev_q, reward, end : In
+    prev_action, prev_q, reward : In
     q_new, action, chosen_q : Out
     v_ge, ge_v : Out(4)
         Bit ``k``: ``q_new >= target_row[k]``, ``target_row[k] >= q_new``.
@@ -50,13 +54,13 @@ class Decision(wiring.Component):
         w = params.q_width
         super().__init__({
             "sets": In(data.ArrayLayout(figures_layout(params), 4)),
+            "bootstraps": In(data.ArrayLayout(signed(w), 4)),
             "target_row": In(row_layout(params)),
             "draw": In(params.random_bits),
             "hit": In(1),
             "prev_action": In(2),
             "prev_q": In(signed(w)),
             "reward": In(1),
-            "end": In(1),
             "q_new": Out(signed(w)),
             "action": Out(2),
             "chosen_q": Out(signed(w)),
@@ -74,7 +78,7 @@ class Decision(wiring.Component):
         for x in range(4):
             m.submodules[f"update{x}"] = upd = UpdateDatapath(p)
             m.d.comb += [upd.q.eq(self.prev_q), upd.reward.eq(self.reward),
-                         upd.max_next.eq(self.sets[x].row_max), upd.end.eq(self.end)]
+                         upd.max_next.eq(self.bootstraps[x]), upd.end.eq(0)]
             tds.append(upd.q_new)
             raw.append(upd.unclamped)
         m.d.comb += self.q_new.eq(Array(tds)[pa])

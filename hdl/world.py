@@ -183,9 +183,10 @@ class MazeWorld(wiring.Component):
         The LFSR's seed (nonzero), sampled on the first clock after reset.
     maze : Out(range(n_mazes))
         The active maze (before the step of this clock).
-    preview : Out(ArrayLayout(unsigned(state_bits), 4))
-        The state each action leads to, from the registers alone: when an action ``b`` is
-        taken, ``obs.payload.state`` is ``preview[b]`` (for a look-ahead core).
+    preview, preview_end : Out(ArrayLayout(unsigned(state_bits), 4)), Out(4)
+        The state each action leads to and whether it ends the trial, from the registers
+        alone: when an action ``b`` is taken, ``obs.payload`` holds ``preview[b]`` and bit
+        ``b`` of ``preview_end`` (for a look-ahead core).
     """
 
     def __init__(self, params, nc, mazes=None):
@@ -204,6 +205,7 @@ class MazeWorld(wiring.Component):
             "seed": In(LFSR_WIDTH),
             "maze": Out(range(len(self.mazes))),
             "preview": Out(data.ArrayLayout(params.state_bits, 4)),
+            "preview_end": Out(4),
         })
 
     def elaborate(self, platform):
@@ -279,6 +281,7 @@ class MazeWorld(wiring.Component):
             preview.append((sel[:sb], sel[sb], sel[sb + 1]))
         m.d.comb += self.maze.eq(maze)
         m.d.comb += [self.preview[a].eq(preview[a][0]) for a in range(4)]
+        m.d.comb += [self.preview_end[a].eq(preview[a][2]) for a in range(4)]
 
         # The registers after a step, for each action: the outcomes of the step after.
         switch = Signal()

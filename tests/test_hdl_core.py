@@ -37,7 +37,9 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False):
     def preview(ctx):
         # the state each action leads to, from copies of the world
         if lookahead:
-            ctx.set(dut.preview, [copy.deepcopy(world).step(b)[0] for b in range(4)])
+            outcomes = [copy.deepcopy(world).step(b) for b in range(4)]
+            ctx.set(dut.preview, [s for s, _, _ in outcomes])
+            ctx.set(dut.preview_end, sum(end << b for b, (_, _, end) in enumerate(outcomes)))
 
     def offer(ctx, obs, on):
         ctx.set(dut.obs.valid, on)

@@ -4,7 +4,7 @@
 import random
 
 import pytest
-from amaranth.hdl import Module
+from amaranth.hdl import Module, Mux, Signal
 from amaranth.sim import Simulator
 
 from hdl.decision import Decision
@@ -28,10 +28,13 @@ def test_matches_model(name):
     m.submodules.decision = dec = Decision(p)
     # one RowStats per set: the observed row's figures in set prev_action, another row's
     # in the others
+    # and each set's TD maximum, 0 on a trial end
     stats = []
+    trial_end = Signal()
     for x in range(4):
         m.submodules[f"stats{x}"] = st = RowStats(p)
-        m.d.comb += [dec.sets[x].eq(st.figures), st.excl.eq(x), st.patch.eq(0)]
+        m.d.comb += [dec.sets[x].eq(st.figures), st.excl.eq(x), st.patch.eq(0),
+                     dec.bootstraps[x].eq(Mux(trial_end, 0, st.figures.row_max))]
         stats.append(st)
     rng = random.Random(name)
     one = arith.one
@@ -64,7 +67,7 @@ def test_matches_model(name):
             target = [value() for _ in range(4)]
             for sig, v in ((dec.target_row, target), (dec.draw, draw), (dec.hit, hit),
                            (dec.prev_action, prev_action), (dec.prev_q, prev_q),
-                           (dec.reward, reward), (dec.end, end)):
+                           (dec.reward, reward), (trial_end, end)):
                 ctx.set(sig, v)
             assert ctx.get(dec.q_new) == q_new
             assert ctx.get(dec.action) == action, (row, draw, hit, prev_action, q_new)

@@ -94,8 +94,10 @@ def simulate_world(params, nc, seed, steps, mazes=None, stalls=None):
                 a = acts.randrange(4)
                 assert ctx.get(dut.maze) == ref.maze
                 # the state each action leads to, before it is taken
-                ahead = [copy.deepcopy(ref).step(b)[0] for b in range(4)]
-                assert list(ctx.get(dut.preview)) == ahead, (t, ahead)
+                ahead = [copy.deepcopy(ref).step(b) for b in range(4)]
+                assert list(ctx.get(dut.preview)) == [s for s, _, _ in ahead], (t, ahead)
+                assert ctx.get(dut.preview_end) == sum(e << b for b, (_, _, e) in
+                                                       enumerate(ahead)), (t, ahead)
                 ctx.set(dut.action.valid, 1)
                 ctx.set(dut.action.payload, a)
                 assert ctx.get(dut.action.ready) and ctx.get(dut.obs.valid)
