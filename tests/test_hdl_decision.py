@@ -10,14 +10,7 @@ from amaranth.sim import Simulator
 from hdl.decision import Decision
 from hdl.row_stats import RowStats
 from model.arith import FixedArith
-from model.learner import select_action
-from model.params import Params
-
-PARAMS = {
-    "default": Params(),
-    "eps2_q16": Params(eps_bits=2, epsilon=0.25, q_width=16, q_frac=14),
-    "floor": Params(rounding="floor", alpha=0.25, gamma=0.75),
-}
+from step_reference import PARAMS, step_reference
 
 
 @pytest.mark.parametrize("name", PARAMS)
@@ -57,11 +50,8 @@ def test_matches_model(name):
             end = rng.random() < 0.2
             reward = int(rng.random() < 0.3)     # with or without a trial end
             prev_q = row[prev_action] if hit else value()
-            q_new = arith.update(prev_q, reward, max(row), end)
-            back = list(row)
-            if hit:
-                back[prev_action] = q_new
-            action = select_action(back, draw, p.epsilon_count)
+            q_new, back, action = step_reference(arith, p, row, draw, hit, prev_action,
+                                                 prev_q, reward, end)
             for x in range(4):
                 ctx.set(stats[x].row, row if x == prev_action else [value() for _ in row])
             target = [value() for _ in range(4)]

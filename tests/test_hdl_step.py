@@ -8,14 +8,7 @@ from amaranth.sim import Simulator
 
 from hdl.step import StepDatapath
 from model.arith import FixedArith
-from model.learner import select_action
-from model.params import Params
-
-PARAMS = {
-    "default": Params(),
-    "eps2_q16": Params(eps_bits=2, epsilon=0.25, q_width=16, q_frac=14),
-    "floor": Params(rounding="floor", alpha=0.25, gamma=0.75),
-}
+from step_reference import PARAMS, step_reference
 
 
 @pytest.mark.parametrize("name", PARAMS)
@@ -41,11 +34,8 @@ def test_matches_model(name):
             reward = int(end and rng.random() < 0.5)
             # prev_q: the entry's value before the write (the row's entry when hit)
             prev_q = row[prev_action] if hit else value()
-            q_new = arith.update(prev_q, reward, max(row), end)
-            back = list(row)
-            if hit:
-                back[prev_action] = q_new
-            action = select_action(back, draw, p.epsilon_count)
+            q_new, back, action = step_reference(arith, p, row, draw, hit, prev_action,
+                                                 prev_q, reward, end)
             for sig, v in ((dut.row, row), (dut.draw, draw), (dut.hit, hit),
                            (dut.prev_action, prev_action), (dut.prev_q, prev_q),
                            (dut.reward, reward), (dut.end, end)):
