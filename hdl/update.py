@@ -61,22 +61,19 @@ class UpdateDatapath(wiring.Component):
         })
 
     def _bounds(self):
-        """The ranges of the intermediate values over all inputs."""
+        """``kq`` (the previous value's coefficient, see :meth:`elaborate`) and the ranges
+        of the intermediate values over all inputs."""
         cf, shift = self.coef_frac, 2 * self.coef_frac
-        lo, hi = -(1 << (self.q_width - 1)), (1 << (self.q_width - 1)) - 1
-
-        def span(k):
-            return min(k * lo, k * hi), max(k * lo, k * hi)
-
+        w = self.q_width
         a, g, one = self.a, self.g, 1 << self.q_frac
         kq = (1 << shift) - (a << cf)
-        c_lo, c_hi = span(kq)
+        c_lo, c_hi = _span(kq, w)
         c_hi += a * (one << cf) + self.half
         c_lo += self.half
-        k_lo, k_hi = span(a * g)
+        k_lo, k_hi = _span(a * g, w)
         s_lo, s_hi = min(0, k_lo) + c_lo, max(0, k_hi) + c_hi
-        return {"const": (c_lo, c_hi), "sum": (s_lo, s_hi),
-                "total": (s_lo >> shift, s_hi >> shift)}
+        return {"kq": kq, "q_scaled": _span(kq, w), "const": (c_lo, c_hi),
+                "sum": (s_lo, s_hi), "total": (s_lo >> shift, s_hi >> shift)}
 
     def elaborate(self, platform):
         m = Module()
@@ -91,18 +88,14 @@ class UpdateDatapath(wiring.Component):
             m.d.comb += sig.eq(expr)
             return sig
 
-        def span(k):
-            # The range of k * x over the q_width-bit signed x.
-            return min(k * lo, k * hi), max(k * lo, k * hi)
-
         g, a, one = self.g, self.a, 1 << self.q_frac
         # The same value reordered (exact in integers): q + floor((d + h) / 2**(2cf)) is
         # floor((K*m + C) / 2**(2cf)) with K = a*g, m = max_next (0 on an end) and
         # C = q*(2**(2cf) - a*2**cf) + a*r*2**(q_frac+cf) + h, which needs only q and r,
         # registers, so it is ready while the row is read; the row maximum enters last.
-        kq = (1 << shift) - (a << cf)
         k = a * g
         bounds = self._bounds()
+        kq = bounds["kq"]
         c_lo, c_hi = bounds["const"]
         s_lo, s_hi = bounds["sum"]
         # K*m + C as a carry-save sum: the terms of K*m (canonical signed digits; a
@@ -112,7 +105,7 @@ class UpdateDatapath(wiring.Component):
                     c_hi.bit_length()) + 2
         terms = csd_terms(k)
         negs = sum(1 for digit, _ in terms if digit < 0)
-        qk = exact("q_scaled", const_mul(self.q, kq), *span(kq))
+        qk = exact("q_scaled", const_mul(self.q, kq), *bounds["q_scaled"])
         const = exact("const", qk + Mux(self.reward, a * (one << cf) + self.half, self.half)
                       + Mux(self.end, 0, negs), c_lo, c_hi + negs)
         const_w = Signal(signed(width), name="const_w")
@@ -145,6 +138,12 @@ class UpdateDatapath(wiring.Component):
             m.d.comb += [fits.eq(top.all() | ~top.any()),
                          self.q_new.eq(Mux(fits, total[:w], Mux(total[-1], lo, hi)))]
         return m
+
+
+def _span(k, width):
+    """The range of ``k * x`` over the ``width``-bit signed ``x``."""
+    lo, hi = -(1 << (width - 1)), (1 << (width - 1)) - 1
+    return min(k * lo, k * hi), max(k * lo, k * hi)
 
 
 def csd_terms(k):
