@@ -12,11 +12,11 @@ from pathlib import Path
 from cocotb_tools.runner import get_runner
 from cocotb_tools.check_results import get_results
 
+from eda.verilator import verilator_env
 from hdl.generate import core_verilog
 from model.params import ParamError
 
 from .config import SIMULATORS, CosimConfig
-from .tools import verilator_env
 
 __all__ = ["default_simulator", "icarus_compatible", "build", "cosimulate"]
 

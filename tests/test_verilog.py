@@ -3,7 +3,7 @@ import subprocess
 
 from hdl.generate import WAIVERS, core_verilog, main
 from model.params import Params
-from sim.tools import verilator_bin, verilator_env
+from eda.verilator import verilator_bin, verilator_env
 
 def test_verilog_is_deterministic_and_carries_no_source_paths():
     a = core_verilog(Params())
