@@ -12,14 +12,21 @@ work is the contract's (``docs/hardware-contract.md``):
    count of ``state``.
 """
 
+import operator
+
 from .arith import make_arith
 from .lfsr import Lfsr, seed_state
 from .params import LEARNERS, ParamError
 from .rate import RateCounter
 from .trace import Event
 
-__all__ = ["Learner", "LEARN", "TRY", "HOLD", "greedy_lowest", "select_action",
-           "correlation_matches"]
+__all__ = ["Learner", "ObservationError", "LEARN", "TRY", "HOLD", "greedy_lowest",
+           "select_action", "correlation_matches"]
+
+
+class ObservationError(ValueError):
+    """An observation outside the contract (a state outside the grid, a reward or an end
+    that is not 0 or 1): refused before it changes anything, as the core refuses it."""
 
 LEARN, TRY, HOLD = 0, 1, 2
 
@@ -81,6 +88,7 @@ class Learner:
         self.tracing = trace
         self._random_bits = params.random_bits
         self._eps_count = params.epsilon_count
+        self._n_states = params.n_states
         self.records = []
         n = params.n_states
         self.q = [self.arith.zero] * (n * 4)
@@ -103,7 +111,13 @@ class Learner:
     # -- one core step ---------------------------------------------------------------------
 
     def step(self, state, reward, end):
-        """Take an observation and return the action (see the module docstring)."""
+        """Take an observation and return the action (see the module docstring).
+
+        Raises :class:`ObservationError`, changing nothing, if the observation is outside
+        the contract."""
+        if state.__class__ is not int or not 0 <= state < self._n_states \
+                or reward not in (0, 1) or end not in (0, 1):
+            state = self._refuse(state, reward, end)
         p = self.params
         q = self.q
         events = 0
@@ -130,6 +144,24 @@ class Learner:
             self.records.append(self._record(state, reward, end, action, written, events))
         self.steps += 1
         return action
+
+    def _refuse(self, state, reward, end):
+        """The state as an int if the observation holds (an integer type other than
+        ``int``, numpy's say); otherwise raise :class:`ObservationError`."""
+        n = self._n_states
+        try:
+            index = None if isinstance(state, bool) else operator.index(state)
+        except TypeError:
+            index = None
+        if index is None:
+            raise ObservationError(f"observation state={state!r}: must be an integer")
+        if not 0 <= index < n:
+            raise ObservationError(f"observation state={state!r}: outside the grid "
+                                   f"({n} states, 0 to {n - 1})")
+        for name, value in (("reward", reward), ("end", end)):
+            if value not in (0, 1):
+                raise ObservationError(f"observation {name}={value!r}: must be 0 or 1")
+        return index
 
     def _record(self, state, reward, end, action, written, events):
         w = written or (0, 0, self.arith.zero)

@@ -3,7 +3,7 @@ scripted observation sequences."""
 
 import pytest
 
-from model.learner import HOLD, LEARN, TRY, Learner, select_action
+from model.learner import HOLD, LEARN, TRY, Learner, ObservationError, select_action
 from model.params import Params
 from model.trace import Event
 
@@ -212,3 +212,22 @@ def test_select_action_rotates_the_tie_offset_and_explores_below_epsilon():
     assert [select_action(row, (1 << 4) | (o << 2), 1) for o in range(4)] == [1, 1, 2, 1]
     assert select_action(row, 0b0000_00_10, 1) == 2      # u=0 < 1: random action 2
     assert select_action([0, 0, 0, 0], (3 << 4) | (3 << 2), 1) == 3
+
+
+@pytest.mark.parametrize("obs,message", [
+    ((25, 0, False), r"state=25: outside the grid \(25 states, 0 to 24\)"),
+    ((31, 1, True), r"state=31: outside the grid"),
+    ((-1, 0, False), r"state=-1: outside the grid"),
+    ((2.0, 0, False), r"state=2.0: must be an integer"),
+    ((True, 0, False), r"state=True: must be an integer"),
+    ((4, 2, False), r"reward=2: must be 0 or 1"),
+    ((4, 0, 3), r"end=3: must be 0 or 1"),
+])
+def test_an_observation_outside_the_contract_is_refused_and_changes_nothing(obs, message):
+    lr = Learner(Params(), "rp", "fixed", seed=1, trace=True)
+    for t in range(40):
+        lr.step(t % 25, int(t % 7 == 6), t % 7 == 6)
+    before = lr.snapshot()
+    with pytest.raises(ObservationError, match=message):
+        lr.step(*obs)
+    assert lr.snapshot() == before and lr.steps == 40 and len(lr.records) == 40
