@@ -28,10 +28,13 @@ verilog: $(STAMP)
 	$(PY) -m hdl.generate --out build/verilog --lint
 
 # make sim [LEARNER=q|ppc|rp] [NC=1000] [SEED=0] [STEPS=20000] [SIM=verilator|icarus]
-#          [STALLS=1] [WAVES=1]
+#          [STALLS=1] [ACTION_RX=mode] [TRACE_RX=mode] [WAVES=1]
+#   receiver modes: ready, random, after-valid, stretches, toggle
 SIM_OPTS := $(if $(LEARNER),--learner $(LEARNER)) $(if $(NC),--nc $(NC)) \
             $(if $(SEED),--seed $(SEED)) $(if $(STEPS),--steps $(STEPS)) \
-            $(if $(SIM),--sim $(SIM)) $(if $(STALLS),--stalls) $(if $(WAVES),--waves)
+            $(if $(SIM),--sim $(SIM)) $(if $(STALLS),--stalls) $(if $(WAVES),--waves) \
+            $(if $(ACTION_RX),--action-receiver $(ACTION_RX)) \
+            $(if $(TRACE_RX),--trace-receiver $(TRACE_RX))
 
 sim: $(STAMP)
 	$(PY) -m sim $(SIM_OPTS)

@@ -10,7 +10,7 @@ The golden-model equivalent is :class:`model.learner.Learner` (fixed point) step
 :class:`hdl.world.WorldReference` (``tests/test_hdl_closed_loop.py``).
 """
 
-from amaranth.hdl import Module, signed, unsigned
+from amaranth.hdl import Module, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -22,10 +22,10 @@ from .world import MazeWorld
 
 __all__ = ["ClosedLoop", "loop_trace_layout", "START_CYCLES", "loop_cycles"]
 
-#: Clocks from reset to the first step's record: the core clears the Q-table (one row per
-#: clock; the world starts meanwhile), then reads the first observation's row and takes its
-#: figures.
-START_CYCLES = 3
+#: Clocks from reset to the first step's record, but for the Q-table's clear (one row per
+#: clock; the world starts meanwhile): the core reads the first observation's row and takes
+#: its figures, decides, and the record leaves the trace buffer on the next clock.
+START_CYCLES = 4
 
 
 def loop_cycles(params, events):
@@ -83,13 +83,18 @@ class ClosedLoop(wiring.Component):
         m.submodules.world = world = MazeWorld(self.params, self.nc, self.mazes)
         wiring.connect(m, core.action, world.action)
         wiring.connect(m, world.obs, core.obs)
+        # The record leaves the core's buffer the clock after its step (the trace is
+        # always taken, so it holds no more than one): the step's maze is kept as long.
+        maze = Signal.like(world.maze)
+        with m.If(core.action.valid & core.action.ready):
+            m.d.sync += maze.eq(world.maze)
         m.d.comb += [
             core.learner.eq(self.learner), core.seed.eq(self.seed),
             world.seed.eq(self.world_seed), core.preview.eq(world.preview),
             core.preview_end.eq(world.preview_end),
             core.trace.ready.eq(1),
             self.trace.valid.eq(core.trace.valid),
-            self.trace.payload.maze.eq(world.maze),
+            self.trace.payload.maze.eq(maze),
         ]
         for name in core.trace.payload.shape().members:
             m.d.comb += getattr(self.trace.payload, name).eq(getattr(core.trace.payload, name))

@@ -67,6 +67,12 @@ class Controller(wiring.Component):
             "correlate": Out(1),
             "events": Out(Event.WIDTH),
         })
+        # Registers of the detection episode and the success run (internal; named here so
+        # that a formal harness can check them).
+        self.in_episode = Signal()
+        self.tries = Signal(range(slots + 1))
+        self.ppc_done = Signal()
+        self.consec = Signal(range(params.success_run + 1))
 
     def elaborate(self, platform):
         p = self.params
@@ -74,10 +80,8 @@ class Controller(wiring.Component):
         slots = p.rp_slots
         m = Module()
 
-        in_episode = Signal()
-        tries = Signal(range(slots + 1))
-        ppc_done = Signal()
-        consec = Signal(range(s_max + 1))
+        in_episode, tries, ppc_done, consec = (self.in_episode, self.tries, self.ppc_done,
+                                               self.consec)
         mode, cursor, n_rps = self.mode, self.cursor, self.n_rps
         success = self.success
         detect = self.learner != LEARNER_CODES["q"]

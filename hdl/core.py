@@ -13,8 +13,10 @@ the RP memory does the TD write and the register updates on clock B, then runs a
 the states and offers the action afterwards.
 """
 
-from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
-from amaranth.lib import data, stream, wiring
+from types import SimpleNamespace
+
+from amaranth.hdl import Cat, Const, Module, Mux, ResetSignal, Signal, signed, unsigned
+from amaranth.lib import data, enum, fifo, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from model.lfsr import WIDTH as LFSR_WIDTH
@@ -33,8 +35,22 @@ from .rp_memory import RpMemory
 from .step import StepDatapath
 from .visits import VisitCounters
 
-__all__ = ["LearnerCore", "obs_layout", "trace_layout", "LEARNER_CODES", "burst_cycles",
-           "step_burst_cycles"]
+__all__ = ["LearnerCore", "ErrorCode", "obs_layout", "trace_layout", "LEARNER_CODES",
+           "burst_cycles", "step_burst_cycles", "TRACE_DEPTH"]
+
+#: Records the trace stream holds while its receiver is not ready; two let the core commit
+#: a step on every clock with no valid depending on a ready.
+TRACE_DEPTH = 2
+
+
+class ErrorCode(enum.Enum, shape=2):
+    """Why the core stopped (the ``error_code`` output; ``error`` is high for any but NONE).
+
+    The first error is kept until reset."""
+    NONE = 0
+    STATE = 1       # an observation named a state outside the grid (it was not taken)
+    LEARNER = 2     # the learner input held no learner's code when it was sampled
+    SEED = 3        # the seed input was zero when it was sampled (the LFSR would stick)
 
 def obs_layout(params):
     """An observation: the robot's cell, the reward, whether the trial ended."""
@@ -81,21 +97,29 @@ class LearnerCore(wiring.Component):
         The shared parameter object; it must hold in fixed point and have ``rp_slots >= 1``.
     lookahead : bool
         Read ahead (see "Look-ahead" below and ``preview``).
+    trace : bool
+        Build the trace stream; without it the core has no ``trace`` port and no record
+        buffer.
 
     Attributes
     ----------
     obs : In(stream.Signature(obs_layout))
-        Observations. The first after reset starts the run and updates nothing.
+        Observations. The first after reset starts the run and updates nothing. One whose
+        state is outside the grid is not taken (``ready`` stays low) and raises ``error``.
     action : Out(stream.Signature(2))
-        One action per observation.
+        One action per observation; its transfer commits the step.
     trace : Out(stream.Signature(trace_layout))
-        One trace record per step. A step's action and trace record are transferred on the
-        same clock: ``action.valid`` waits for ``trace.ready`` and ``trace.valid`` for
-        ``action.ready``.
+        One trace record per step, from a :data:`TRACE_DEPTH`-record buffer that the step's
+        commit writes: the record follows its action by one clock or more. A step commits
+        only when the buffer has room, so a trace receiver that lags stalls the actions and
+        changes no record.
     learner : In(2)
         :data:`LEARNER_CODES`; sampled while the Q-table is cleared after reset.
     seed : In(31)
         LFSR seed (nonzero), sampled likewise.
+    error, error_code : Out(1), Out(ErrorCode)
+        Sticky until reset: the core met an input outside its contract and takes no more
+        observations (a pending action and the buffered records still go out).
     idle : Out(1)
         Running and waiting for an observation (no step in flight, no burst).
     q_rb_addr, q_rb_data, rp_rb_addr, rp_rb_data : In, Out
@@ -106,6 +130,14 @@ class LearnerCore(wiring.Component):
         With ``lookahead`` only: on the clock an action is transferred, ``preview[b]`` and
         bit ``b`` of ``preview_end`` are the state and the trial end the next observation
         holds if the action is ``b``.
+
+    Streams. No ``valid`` depends on a ``ready``; once raised, it stays up with its payload
+    until the transfer. ``obs.ready`` depends on ``action.ready`` (the next observation is
+    taken on the clock the action goes) and on ``obs.payload.state``. While the reset is
+    high no ``valid`` and no ``ready`` is raised.
+
+    After :meth:`elaborate`, :attr:`internals` holds the registers a formal harness checks
+    (the controller's state, the counters).
 
     Look-ahead. Without it, the row of an observation is read after the observation
     arrives, so in a closed loop the path runs decision -> environment -> row read in one
@@ -118,7 +150,7 @@ class LearnerCore(wiring.Component):
     take one clock to read the row and one to take its figures.
     """
 
-    def __init__(self, params, lookahead=False):
+    def __init__(self, params, lookahead=False, trace=True):
         try:
             params.check_fixed()
             if params.rp_slots < 1:
@@ -130,17 +162,23 @@ class LearnerCore(wiring.Component):
             raise
         self.params = params
         self.lookahead = lookahead
+        self.has_trace = trace
+        self.internals = None
         n = params.n_states
-        ahead = {}
+        extra = {}
         if lookahead:
-            ahead = {"preview": In(data.ArrayLayout(unsigned(params.state_bits), 4)),
+            extra = {"preview": In(data.ArrayLayout(unsigned(params.state_bits), 4)),
                      "preview_end": In(4)}
-        super().__init__({**ahead,
+        if trace:
+            extra["trace"] = Out(stream.Signature(trace_layout(params)))
+        super().__init__({
             "obs": In(stream.Signature(obs_layout(params))),
             "action": Out(stream.Signature(2)),
-            "trace": Out(stream.Signature(trace_layout(params))),
+            **extra,
             "learner": In(2),
             "seed": In(LFSR_WIDTH),
+            "error": Out(1),
+            "error_code": Out(ErrorCode),
             "idle": Out(1),
             "q_rb_addr": In(range(n)),
             "q_rb_data": Out(row_layout(params)),
@@ -277,16 +315,19 @@ class LearnerCore(wiring.Component):
         ]
         burst = burst_load | burst_ppc | burst_corr
 
-        # The step's handshake: action and trace together.
+        # The step's handshake. The action's transfer commits the step and writes its trace
+        # record into the buffer; the step is offered only when the buffer has room (a
+        # register), so no valid waits for a ready.
+        in_reset = ResetSignal(allow_reset_less=True)
         offer = Signal()
         commit = Signal()
         apply = Signal()          # the TD write and trial-end updates happen
         accept = Signal()
+        room = Signal()
         m.d.comb += [
             self.action.payload.eq(action),
-            self.action.valid.eq(offer & self.trace.ready),
-            self.trace.valid.eq(offer & self.action.ready),
-            commit.eq(offer & self.action.ready & self.trace.ready),
+            self.action.valid.eq(offer & room & ~in_reset),
+            commit.eq(self.action.valid & self.action.ready),
             apply.eq(td & (commit | burst)),
         ]
 
@@ -304,14 +345,33 @@ class LearnerCore(wiring.Component):
             "q_value": Mux(s_done, t_qvalue, Mux(td, q_new, 0)),
             "events": Mux(s_done, t_events, Mux(trial_end, events, 0)),
         }
-        tr = self.trace.payload
-        fields = sorted(tr.shape(), key=lambda item: item[1].offset)
-        parts = []
-        for name, f in fields:
-            parts.append(Signal(f.shape, name=f"trace_{name}"))
-            m.d.comb += parts[-1].eq(after[name])
-        m.d.comb += tr.as_value().eq(Cat(parts))
-        assert set(tr.shape().members) == set(CORE_FIELDS)
+        if self.has_trace:
+            layout = trace_layout(p)
+            assert set(layout.members) == set(CORE_FIELDS)
+            m.submodules.trace_buffer = buf = fifo.SyncFIFO(width=layout.size,
+                                                            depth=TRACE_DEPTH)
+            parts = []
+            for name, f in sorted(layout, key=lambda item: item[1].offset):
+                parts.append(Signal(f.shape, name=f"trace_{name}"))
+                m.d.comb += parts[-1].eq(after[name])
+            m.d.comb += [
+                room.eq(buf.w_rdy), buf.w_en.eq(commit), buf.w_data.eq(Cat(parts)),
+                self.trace.valid.eq(buf.r_rdy & ~in_reset),
+                self.trace.payload.as_value().eq(buf.r_data),
+                buf.r_en.eq(self.trace.ready & ~in_reset),
+            ]
+        else:
+            m.d.comb += room.eq(1)
+
+        # Inputs outside the contract: the observation is refused and the core stops taking
+        # observations until reset.
+        error_code = Signal(ErrorCode)
+        bad_state = Signal()
+        m.d.comb += [self.error.eq(error_code != ErrorCode.NONE),
+                     self.error_code.eq(error_code),
+                     bad_state.eq(self.obs.valid & (self.obs.payload.state >= n))]
+        with m.If(~self.error & bad_state):
+            m.d.sync += error_code.eq(ErrorCode.STATE)
 
         # -- the TD write and the trial-end register updates ---------------------------------
         with m.If(apply):
@@ -349,11 +409,17 @@ class LearnerCore(wiring.Component):
                 with m.If(scan == n - 1):
                     m.d.sync += scan.eq(0)
                     m.next = "RUN"
+                    with m.If(~self.error):
+                        with m.If(self.learner >= len(LEARNER_CODES)):
+                            m.d.sync += error_code.eq(ErrorCode.LEARNER)
+                        with m.Elif(self.seed == 0):
+                            m.d.sync += error_code.eq(ErrorCode.SEED)
 
             with m.State("RUN"):
                 m.d.comb += [running.eq(1), offer.eq(full & ~(td & burst)),
-                             accept.eq(~full | commit), self.obs.ready.eq(accept),
-                             self.idle.eq(~full)]
+                             accept.eq((~full | commit) & ~self.error & ~bad_state
+                                       & ~in_reset),
+                             self.obs.ready.eq(accept), self.idle.eq(~full)]
                 with m.If(self.obs.valid & accept):
                     if self.lookahead:
                         with m.If(~commit):
@@ -442,6 +508,10 @@ class LearnerCore(wiring.Component):
         else:
             m.d.comb += qt.rd_addr.eq(Mux(fsm.ongoing("RUN") & self.obs.valid & accept,
                                           self.obs.payload.state, scan_addr))
+        self.internals = SimpleNamespace(
+            fsm_state=fsm.state, fsm_encoding=dict(fsm.encoding), scan=scan, full=full,
+            started=started, step=step, kind=kind, controller=ctl, rate=rate,
+            visits=visits, trace_buffer=m.submodules.trace_buffer if self.has_trace else None)
         return m
 
     def _load_value(self):

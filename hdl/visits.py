@@ -31,11 +31,13 @@ class VisitCounters(wiring.Component):
             "restart": In(1),
             "over": Out(self.n_states),
         })
+        # The counters (internal; named here so that a formal harness can check them).
+        self.counts = [Signal(range(self.v + 1), name=f"count{s}")
+                       for s in range(self.n_states)]
 
     def elaborate(self, platform):
         m = Module()
-        for s in range(self.n_states):
-            count = Signal(range(self.v + 1), name=f"count{s}")
+        for s, count in enumerate(self.counts):
             hit = self.inc & (self.state == s)
             with m.If(self.restart):
                 m.d.sync += count.eq(hit)

@@ -15,6 +15,7 @@ from model.params import LEARNERS, Params, ParamError
 from .config import SIMULATORS, CosimConfig
 from .plot import plot_cosim
 from .runner import cosimulate, default_simulator
+from .streams import RECEIVER_MODES
 
 
 def main(argv=None):
@@ -27,6 +28,14 @@ def main(argv=None):
                     help="simulator (default: $SIM, else Verilator where it works)")
     ap.add_argument("--stalls", action="store_true",
                     help="hold observations back and refuse actions at random")
+    ap.add_argument("--action-receiver", choices=RECEIVER_MODES, default=None,
+                    help="how the action's receiver raises ready (default: random with "
+                         "--stalls, else ready)")
+    ap.add_argument("--trace-receiver", choices=RECEIVER_MODES, default=None,
+                    help="how the trace's receiver raises ready (likewise)")
+    ap.add_argument("--bad-state-at", type=int, default=None, metavar="STEP",
+                    help="offer a state outside the grid at this step: the core must "
+                         "refuse it and raise error")
     ap.add_argument("--waves", action="store_true", help="record a waveform")
     ap.add_argument("--out", default="build/sim")
     ap.add_argument("--set", action="append", metavar="NAME=VALUE", default=[],
@@ -38,7 +47,10 @@ def main(argv=None):
         overrides = dict(Params.parse_assignment(a) for a in args.set)
         cfg = CosimConfig(learner=args.learner, nc=args.nc, seed=args.seed, steps=args.steps,
                           stalls=args.stalls, out_dir=args.out, params=overrides,
-                          corrupt_step=args.corrupt_step)
+                          corrupt_step=args.corrupt_step,
+                          action_receiver=args.action_receiver,
+                          trace_receiver=args.trace_receiver,
+                          bad_state_at=args.bad_state_at)
     except ParamError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

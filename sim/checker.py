@@ -22,7 +22,9 @@ class Checker:
     The world answers the core's actions; the learner, given the same observations, says
     what the core's trace record must be. :meth:`check` compares one record; the first
     difference raises :class:`Mismatch` naming the step, the field, both values and the last
-    ``history`` records of both sides.
+    ``history`` records of both sides. The core's actions and records are independent
+    streams, so they are checked apart: :meth:`act` for an action, :meth:`record` for a
+    record (which may come later).
 
     Parameters
     ----------
@@ -45,41 +47,64 @@ class Checker:
 
     @property
     def steps(self):
+        """Records checked."""
         return len(self.hw_records)
 
-    def check(self, hw, action):
-        """Step the model with the observation the core was given, compare the core's record
-        (a tuple in ``CORE_FIELDS`` order) and action with the model's, then step the world
-        with the action; return the next observation for the core."""
-        t = self.steps
+    @property
+    def actions(self):
+        """Actions checked."""
+        return len(self.model_records)
+
+    def act(self, action):
+        """Step the model with the observation the core was given and compare the core's
+        action with the model's, then step the world with it; return the next observation
+        for the core. The model's record waits for the core's (:meth:`record`)."""
+        t = self.actions
         expected_action = self.model.step(*self.obs)
         want = list(self.model.records[t])
         want[FIELD_NAMES.index("maze")] = self._maze
         if t == self.corrupt_step:
             want[FIELD_NAMES.index("q_value")] ^= 1
         want = TraceRecord(*want)
-        hw_full = list(want)
-        for i, v in zip(_CORE_INDEX, hw):
-            hw_full[i] = v
-        hw_full = TraceRecord(*hw_full)
-        self.hw_records.append(hw_full)
         self.model_records.append(want)
-        self._recent.append((hw_full, want))
-        for name in CORE_FIELDS:
-            if getattr(hw_full, name) != getattr(want, name):
-                raise Mismatch(self._report(t, name, getattr(hw_full, name),
-                                            getattr(want, name)))
         if action != expected_action:
+            self._recent.append((None, want))
             raise Mismatch(self._report(t, "action (stream)", action, expected_action))
         self.obs = self.world.step(action)
         self._maze = self.world.maze
         return self.obs
 
+    def record(self, hw):
+        """Compare the core's next trace record (a tuple in ``CORE_FIELDS`` order) with the
+        model's."""
+        t = self.steps
+        if t >= self.actions:
+            raise Mismatch(f"trace record {t} came before its step's action: {hw}")
+        want = self.model_records[t]
+        hw_full = list(want)
+        for i, v in zip(_CORE_INDEX, hw):
+            hw_full[i] = v
+        hw_full = TraceRecord(*hw_full)
+        self.hw_records.append(hw_full)
+        self._recent.append((hw_full, want))
+        for name in CORE_FIELDS:
+            if getattr(hw_full, name) != getattr(want, name):
+                raise Mismatch(self._report(t, name, getattr(hw_full, name),
+                                            getattr(want, name)))
+
+    def check(self, hw, action):
+        """:meth:`act` then :meth:`record`, for a step whose action and record are both
+        there; returns the next observation."""
+        obs = self.act(action)
+        self.record(hw)
+        return obs
+
     def _report(self, step, field, hw, model):
         lines = [f"first mismatch at step {step}, field {field}: core {hw}, model {model}",
                  "last records (core, then model):", "  " + "\t".join(FIELD_NAMES)]
         for hw_rec, model_rec in self._recent:
-            lines.append("  " + "\t".join(map(str, hw_rec)))
+            if hw_rec is not None:
+                lines.append("  " + "\t".join(map(str, hw_rec)))
             lines.append("  " + "\t".join(map(str, model_rec)))
         return "\n".join(lines)
 

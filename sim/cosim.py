@@ -14,26 +14,30 @@ import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import FallingEdge, RisingEdge, Timer
 
-from hdl.core import LEARNER_CODES
+from hdl.core import LEARNER_CODES, ErrorCode
+from model.learner import ObservationError
 from model.lfsr import seed_state
 from model.trace import Event, FIELD_NAMES
 from sim.checker import Checker
 from sim.codec import Codec
 from sim.config import CosimConfig
+from sim.streams import Receiver, StreamMonitor
 
 _EVENTS = FIELD_NAMES.index("events")
 
 
-def _summary(cfg, checker, cycles, wall, mismatch):
+def _summary(cfg, checker, cycles, wall, mismatch, error):
     hw = checker.hw_records
     return {
         "simulator": os.environ.get("RP_COSIM_SIMULATOR", cocotb.SIM_NAME),
         "learner": cfg.learner, "nc": cfg.nc, "seed": cfg.seed, "steps": len(hw),
         "steps_requested": cfg.steps, "stalls": cfg.stalls,
+        "receivers": dict(zip(("action", "trace"), cfg.receivers())),
         "total_reward": checker.world.total_reward,
         "rps": sum(1 for r in hw if r[_EVENTS] & Event.ADD),
         "cycles": cycles, "mismatches": int(mismatch is not None),
         "first_mismatch": str(mismatch).splitlines()[0] if mismatch else None,
+        "error": error,
         "wall_s": round(wall, 3), "steps_per_s": round(len(hw) / wall) if wall else None,
     }
 
@@ -53,6 +57,12 @@ async def start_core(dut, learner, seed):
     dut.rst.value = 0
 
 
+def _bad_state(params, seed):
+    """A state the observation's field holds and the grid does not."""
+    spare = (1 << params.state_bits) - params.n_states
+    return params.n_states + seed % spare
+
+
 @cocotb.test()
 async def six_maze_run(dut):
     """The core against the golden model over a whole run."""
@@ -61,75 +71,119 @@ async def six_maze_run(dut):
     codec = Codec(params)
     checker = Checker(params, cfg.learner, cfg.nc, cfg.seed, corrupt_step=cfg.corrupt_step)
     rng = random.Random(cfg.stall_seed)
+    action_rx, trace_rx = (Receiver(mode, random.Random(rng.random()))
+                           for mode in cfg.receivers())
+    action_mon, trace_mon = StreamMonitor("action"), StreamMonitor("trace")
+    timeout = cfg.timeout_clocks(params)
 
     await start_core(dut, cfg.learner, cfg.seed)
 
     obs_valid, obs_ready, obs_payload = dut.obs__valid, dut.obs__ready, dut.obs__payload
-    action_valid, action_payload, trace_payload = (dut.action__valid, dut.action__payload,
-                                                   dut.trace__payload)
+    action_valid, action_ready, action_payload = (dut.action__valid, dut.action__ready,
+                                                  dut.action__payload)
+    trace_valid, trace_ready, trace_payload = (dut.trace__valid, dut.trace__ready,
+                                               dut.trace__payload)
     obs = checker.obs
     shown = None                # the observation on the payload lines
     valid = False               # what obs.valid is driven to
+    readies = (True, True)      # what action.ready and trace.ready are driven to
     pending = True              # the observation is yet to be taken by the core
     hold = 0                    # clocks the environment still holds it back
+    refused = None              # the cycle the bad observation was first offered
     cycles = 0
     model_s = 0.0               # time spent in the model, the world and the checker
     last_step_cycle = 0
-    mismatch = None
+    mismatch = error = None
     falling = FallingEdge(dut.clk)
+    settle = Timer(1, unit="ns")
     start = time.perf_counter()
     try:
         while checker.steps < cfg.steps:
             await falling
             cycles += 1
-            if cycles - last_step_cycle > cfg.timeout_clocks_per_step:
+            if cycles - last_step_cycle > timeout:
                 raise AssertionError(
-                    f"the core gave no action for {cfg.timeout_clocks_per_step} clocks at "
-                    f"step {checker.steps} (controller state {dut.fsm_state.value})")
-            if cfg.stalls:
-                ready = rng.random() < 0.7
-                dut.action__ready.value = ready
-                dut.trace__ready.value = rng.random() < 0.8
-                await Timer(1, unit="ns")
-            else:
-                ready = True
-            offered = pending and hold == 0
+                    f"no step completed for {timeout} clocks at step {checker.steps} "
+                    f"(controller state {dut.fsm_state.value})")
+            if refused is not None:
+                if dut.error.value != 1 or dut.error_code.value != ErrorCode.STATE.value:
+                    raise AssertionError(f"the observation with state {obs[0]} was refused "
+                                         f"but error is {dut.error.value}, code "
+                                         f"{dut.error_code.value}")
+                if cycles > refused + timeout:
+                    error = ErrorCode.STATE.name
+                    break       # refused for good; no step came of it
+            elif dut.error.value == 1:
+                raise AssertionError(f"error rose (code {dut.error_code.value}) with no bad "
+                                     f"input")
+            now = (action_rx.ready(), trace_rx.ready())
+            # obs.ready depends on action.ready and, for a bad state, on the payload: after
+            # writing either, let the core's logic settle before reading it
+            wait = now[0] != readies[0]
+            if now != readies:
+                action_ready.value, trace_ready.value = readies = now
             # `== 1`: before the first clocks after power-up some outputs are still X.
-            taken = offered and obs_ready.value == 1
-            if action_valid.value == 1 and ready:
-                raw = trace_payload.value
-                if not raw.is_resolvable:
-                    raise AssertionError(f"step {checker.steps}: the trace record has X or Z "
-                                         f"bits: {raw}")
-                action = int(action_payload.value)
+            a_valid = action_valid.value == 1
+            a_payload = int(action_payload.value) if a_valid else None
+            a_moved = action_mon.clock(a_valid, readies[0], a_payload)
+            action_rx.clock(a_valid, a_moved)
+            if a_moved:
                 t0 = time.perf_counter()
-                obs = checker.check(codec.unpack_trace(raw.to_unsigned()), action)
+                obs = checker.act(a_payload)
+                model_s += time.perf_counter() - t0
+                pending = checker.actions < cfg.steps
+                hold = rng.randrange(4) if cfg.stalls else 0
+                if checker.actions == cfg.bad_state_at:
+                    obs = (_bad_state(params, cfg.seed), obs[1], obs[2])
+            t_valid = trace_valid.value == 1
+            raw = trace_payload.value if t_valid else None
+            if t_valid and not raw.is_resolvable:
+                raise AssertionError(f"step {checker.steps}: the trace record has X or Z "
+                                     f"bits: {raw}")
+            t_payload = raw.to_unsigned() if t_valid else None
+            t_moved = trace_mon.clock(t_valid, readies[1], t_payload)
+            trace_rx.clock(t_valid, t_moved)
+            if t_moved:
+                t0 = time.perf_counter()
+                checker.record(codec.unpack_trace(t_payload))
                 model_s += time.perf_counter() - t0
                 last_step_cycle = cycles
                 if checker.steps % 5000 == 0:
                     dut._log.info(f"{checker.steps} of {cfg.steps} steps checked")
-                assert not taken, "an observation was taken while the step was in flight"
-                pending = checker.steps < cfg.steps
-                hold = rng.randrange(4) if cfg.stalls else 0
-                offered = pending and hold == 0
-                taken = offered and obs_ready.value == 1
+            offered = pending and hold == 0
             if offered and shown is not obs:
+                wait |= obs[0] >= params.n_states
                 obs_payload.value = codec.pack_obs(*obs)
                 shown = obs
-            if taken:
-                pending = False
             if offered != valid:
                 obs_valid.value = int(offered)
                 valid = offered
+            if offered:
+                if wait:
+                    await settle
+                if obs_ready.value == 1:
+                    if obs[0] >= params.n_states:
+                        raise AssertionError(f"the core took an observation with state "
+                                             f"{obs[0]}, outside the grid")
+                    pending = False
+                elif obs[0] >= params.n_states and refused is None:
+                    refused = cycles
+                    try:
+                        checker.model.step(*obs)
+                    except ObservationError:
+                        pass
+                    else:
+                        raise AssertionError(f"the model took the observation with state "
+                                             f"{obs[0]}, outside the grid")
             if hold:
                 hold -= 1
-    except Exception as e:      # a mismatch, or the core stopped: report, then fail
+    except Exception as e:      # a mismatch, a broken stream rule, or the core stopped
         mismatch = e
     wall = time.perf_counter() - start
     os.makedirs(cfg.out_dir, exist_ok=True)
     checker.write_traces(os.path.join(cfg.out_dir, "trace_core.tsv"),
                          os.path.join(cfg.out_dir, "trace_model.tsv"))
-    summary = _summary(cfg, checker, cycles, wall, mismatch)
+    summary = _summary(cfg, checker, cycles, wall, mismatch, error)
     summary["model_and_checker_s"] = round(model_s, 3)
     with open(os.path.join(cfg.out_dir, "summary.json"), "w", encoding="utf-8") as f:
         json.dump(summary, f, indent=1)

@@ -7,6 +7,7 @@ import pytest
 
 from hdl.core import obs_layout, trace_layout
 from model import Params, run
+from model.params import ParamError
 from model.learner import Learner
 from model.trace import CORE_FIELDS, FIELD_NAMES
 from sim.checker import Checker, Mismatch
@@ -62,6 +63,33 @@ def test_each_learner_on_icarus_with_stalls(learner, tmp_path):
     assert (s["mismatches"], s["steps"], s["simulator"]) == (0, 3000, "icarus")
     assert s["cycles"] > 1.5 * 3000                        # the stalls did stall
     assert s["total_reward"] == run(learner, 250, 4, 3000).total_reward
+
+
+@pytest.mark.parametrize("learner,action_rx,trace_rx", [
+    ("rp", "after-valid", "after-valid"),   # receivers that wait for valid
+    ("ppc", "stretches", "toggle"),         # ready low for long stretches; every other clock
+    ("rp", "toggle", "stretches"),
+])
+def test_receivers_that_wait_or_lag_get_the_same_run(learner, action_rx, trace_rx, tmp_path):
+    # the testbench's stream monitors fail on a valid that falls or a payload that changes
+    cfg = CosimConfig(learner=learner, nc=250, seed=5, steps=2000, action_receiver=action_rx,
+                      trace_receiver=trace_rx, out_dir=str(tmp_path))
+    s = cosimulate(cfg, "icarus", root="build/sim")
+    assert (s["mismatches"], s["steps"]) == (0, 2000), s["first_mismatch"]
+    assert s["receivers"] == {"action": action_rx, "trace": trace_rx}
+    assert s["cycles"] > 1.8 * 2000                        # the receivers did hold back
+    assert s["total_reward"] == run(learner, 250, 5, 2000).total_reward
+
+
+def test_a_state_outside_the_grid_is_refused_by_core_and_model(tmp_path):
+    # 5x5: states 25 to 31 fit the 5-bit field; the testbench fails unless the core never
+    # takes it, raises error with code STATE and keeps it, and the model refuses it too
+    cfg = CosimConfig(learner="rp", nc=250, seed=6, steps=3000, bad_state_at=1234,
+                      stalls=True, out_dir=str(tmp_path))
+    s = cosimulate(cfg, "icarus", root="build/sim")
+    assert (s["mismatches"], s["steps"], s["error"]) == (0, 1234, "STATE"), s["first_mismatch"]
+    with pytest.raises(ParamError, match="bad_state_at=5: every 4-bit state is in the 4x4"):
+        CosimConfig(bad_state_at=5, params={"rows": 4, "cols": 4})
 
 
 def test_fig3_run_on_verilator_with_stalls(tmp_path):

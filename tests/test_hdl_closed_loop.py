@@ -75,9 +75,9 @@ def test_closed_loop_trace_is_the_golden_run(kind, params, nc, seed, steps):
     if kind == "rp":
         assert all(agent.event_counts), agent.event_counts
     # one step per clock after the clear (the world starts meanwhile), but for the first
-    # observation's read and figures and the bursts
+    # observation's read and figures, the bursts, and the trace buffer's clock
     bursts = sum(step_burst_cycles(params, r.events, lookahead=True) for r in want)
-    assert clocks == params.n_states + 3 + steps + bursts
+    assert clocks == params.n_states + 4 + steps + bursts
     assert clocks == loop_cycles(params, [r.events for r in want])
 
 

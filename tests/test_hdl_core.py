@@ -8,12 +8,13 @@ import pytest
 from amaranth.back import verilog
 from amaranth.sim import Simulator
 
-from hdl.core import LEARNER_CODES, LearnerCore, step_burst_cycles
-from model.learner import Learner
+from hdl.core import LEARNER_CODES, ErrorCode, LearnerCore, step_burst_cycles
+from model.learner import ObservationError
 from model.lfsr import seed_state
 from model.params import Params, ParamError
 from model.trace import CORE_FIELDS, FIELD_NAMES, Event
-from model.world import World
+from sim.checker import Checker
+from sim.streams import Receiver, StreamMonitor
 
 # Short trials and short success runs make every RP event happen in a short run.
 BUSY = Params(trial_limit=30, success_run=2, rp_slots=2)
@@ -22,22 +23,29 @@ WRAP = Params(trial_limit=30, success_run=2, rp_slots=1, corr_threshold=1.0, q_w
               q_frac=14, rounding="floor")
 
 
-def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False):
+def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
+               receivers=("ready", "ready"), trace=True, bad_state_at=None):
     """Run the core and the model side by side in the model's world; check every step's
-    record, then the Q-table and the RP memory. Return the clocks taken and the model.
+    action and record (:class:`sim.checker.Checker`) and the stream rules
+    (:class:`sim.streams.StreamMonitor`), then the Q-table and the RP memory. Return the
+    clocks taken (to the last record) and the model.
 
     With ``stalls`` (a :class:`random.Random`), the environment holds each observation back
-    for 0 to 3 clocks and refuses the action and the trace record at random. With
-    ``lookahead``, the core is built so and is given the state each action leads to."""
-    dut = LearnerCore(params, lookahead=lookahead)
-    model = Learner(params, kind, "fixed", seed, trace=True)
-    world = World(nc, seed, params.trial_limit)
+    for 0 to 3 clocks. ``receivers`` are the modes (:data:`sim.streams.RECEIVER_MODES`) of
+    the action's and the trace's receivers. With ``lookahead``, the core is built so and is
+    given the state each action leads to. With ``bad_state_at``, that step's observation
+    names a state outside the grid: the core must refuse it and raise ``error``."""
+    dut = LearnerCore(params, lookahead=lookahead, trace=trace)
+    checker = Checker(params, kind, nc, seed)
+    action_rx = Receiver(receivers[0], random.Random(seed * 2 + 1))
+    trace_rx = Receiver(receivers[1], random.Random(seed * 2 + 2))
+    action_mon, trace_mon = StreamMonitor("action"), StreamMonitor("trace")
     out = {}
 
     def preview(ctx):
         # the state each action leads to, from copies of the world
         if lookahead:
-            outcomes = [copy.deepcopy(world).step(b) for b in range(4)]
+            outcomes = [copy.deepcopy(checker.world).step(b) for b in range(4)]
             ctx.set(dut.preview, [s for s, _, _ in outcomes])
             ctx.set(dut.preview_end, sum(end << b for b, (_, _, end) in enumerate(outcomes)))
 
@@ -46,51 +54,71 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False):
         if on:
             ctx.set(dut.obs.payload, {"state": obs[0], "reward": obs[1], "end": obs[2]})
 
+    def done():
+        return checker.steps if trace else checker.actions
+
+    bad_state = params.n_states + seed % ((1 << params.state_bits) - params.n_states or 1)
+
     async def bench(ctx):
         ctx.set(dut.learner, LEARNER_CODES[kind])
         ctx.set(dut.seed, seed_state(seed))
-        clocks = t = hold = 0
-        obs = world.observe()
-        expect = model.step(*obs)
+        clocks = hold = 0
+        obs = checker.obs
         moved = True
         pending = True                   # an observation waits to be taken
-        while t < steps:
+        refused = None                   # the clock the bad observation was first offered
+        while done() < steps:
             if moved:   # the preview of the step after a transfer, from the next clock on
                 preview(ctx)
                 moved = False
-            ctx.set(dut.action.ready, not stalls or stalls.random() < 0.7)
-            ctx.set(dut.trace.ready, not stalls or stalls.random() < 0.8)
+            if checker.actions == bad_state_at and pending:
+                obs = (bad_state, obs[1], obs[2])
+            a_ready, t_ready = action_rx.ready(), trace_rx.ready()
+            ctx.set(dut.action.ready, a_ready)
+            if trace:
+                ctx.set(dut.trace.ready, t_ready)
             offer(ctx, obs, pending and hold == 0)
-            if pending and hold == 0 and ctx.get(dut.obs.ready):
-                pending = False
-            if ctx.get(dut.action.valid) and ctx.get(dut.action.ready):
-                assert ctx.get(dut.trace.valid) and ctx.get(dut.trace.ready)
-                rec = ctx.get(dut.trace.payload)
-                want = dict(zip(FIELD_NAMES, model.records[t]))
-                for f in CORE_FIELDS:
-                    assert getattr(rec, f) == want[f], (t, f, getattr(rec, f), want[f])
-                assert ctx.get(dut.action.payload) == expect
-                obs = world.step(expect)
+            a_valid = ctx.get(dut.action.valid)
+            a_moved = action_mon.clock(a_valid, a_ready, ctx.get(dut.action.payload))
+            action_rx.clock(a_valid, a_moved)
+            if a_moved:         # the step commits; the environment answers in the same cycle
+                obs = checker.act(ctx.get(dut.action.payload))
+                if checker.actions == bad_state_at:
+                    obs = (bad_state, obs[1], obs[2])
                 moved = True
-                t += 1
-                pending = t < steps
-                if pending:
-                    expect = model.step(*obs)
-                    hold = stalls.randrange(4) if stalls else 0
-                    # the environment answers in the same cycle
-                    offer(ctx, obs, hold == 0)
-                    if hold == 0 and ctx.get(dut.obs.ready):
-                        pending = False
-                else:
-                    offer(ctx, obs, False)
-            elif stalls:
-                assert not (ctx.get(dut.trace.valid) and ctx.get(dut.trace.ready))
+                pending = checker.actions < steps
+                hold = stalls.randrange(4) if stalls else 0
+                offer(ctx, obs, pending and hold == 0)
+            if pending and hold == 0:
+                if ctx.get(dut.obs.ready):
+                    assert refused is None, "the core took an observation outside the grid"
+                    pending = False
+                elif refused is None and obs[0] >= params.n_states:
+                    refused = clocks
+                    with pytest.raises(ObservationError, match="outside the grid"):
+                        checker.model.step(*obs)
+            if trace:
+                t_valid = ctx.get(dut.trace.valid)
+                rec = ctx.get(dut.trace.payload)
+                rec = tuple(getattr(rec, f) for f in CORE_FIELDS) if t_valid else None
+                t_moved = trace_mon.clock(t_valid, t_ready, rec)
+                trace_rx.clock(t_valid, t_moved)
+                if t_moved:
+                    checker.record(rec)
             await ctx.tick()
             clocks += 1
             hold = max(0, hold - 1)
+            if refused is not None:
+                assert ctx.get(dut.error) and ctx.get(dut.error_code) == ErrorCode.STATE
+                if clocks > refused + 2 * params.n_states + 100:
+                    break       # no step came of it
+            else:
+                assert not ctx.get(dut.error)
             if clocks > 40 * steps + 1000:
-                raise AssertionError(f"the core stopped answering at step {t}")
+                raise AssertionError(f"the core stopped answering at step {checker.steps}")
+        out["clocks"] = clocks
         offer(ctx, obs, False)
+        model = checker.model
         for s in range(params.n_states):
             ctx.set(dut.q_rb_addr, s)
             ctx.set(dut.rp_rb_addr, s)
@@ -102,13 +130,12 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False):
         assert ctx.get(dut.n_rps) == model.n_rps
         assert ctx.get(dut.cursor) == model.cursor
         assert ctx.get(dut.mode) == model.mode
-        out["clocks"] = clocks
 
     sim = Simulator(dut)
     sim.add_clock(1e-8)
     sim.add_testbench(bench)
     sim.run()
-    return out["clocks"], model
+    return out["clocks"], checker.model
 
 
 def extra_clocks(params, model, lookahead=False):
@@ -118,9 +145,10 @@ def extra_clocks(params, model, lookahead=False):
 
 
 def first_clocks(lookahead):
-    """Clocks from the first observation's transfer to its decision: the read, and with
-    look-ahead the read again and the figures."""
-    return 3 if lookahead else 1
+    """Clocks from the first observation's transfer to its decision (the read, and with
+    look-ahead the read again and the figures), and the one in which the last record
+    leaves the trace buffer after its action."""
+    return (3 if lookahead else 1) + 1
 
 
 @pytest.mark.parametrize("lookahead", [False, True], ids=["plain", "lookahead"])
@@ -156,6 +184,35 @@ def test_core_with_stalls_gives_the_same_records(lookahead):
                                stalls=random.Random(7), lookahead=lookahead)
     # the stalls did stall
     assert clocks > 1.5 * (1500 + extra_clocks(BUSY, model, lookahead))
+
+
+@pytest.mark.parametrize("receivers", [("after-valid", "after-valid"), ("stretches", "ready"),
+                                       ("ready", "stretches"), ("toggle", "toggle"),
+                                       ("random", "after-valid")], ids="-".join)
+def test_core_gives_the_same_records_to_any_receiver(receivers):
+    # the stream monitor fails on any valid that falls, or payload that changes, untaken
+    clocks, model = cosimulate(BUSY, "rp", nc=200, seed=2, steps=1200, receivers=receivers,
+                               stalls=random.Random(3))
+    assert clocks > 1.8 * 1200
+
+
+def test_core_without_the_trace_stream_takes_the_same_steps():
+    clocks, model = cosimulate(BUSY, "rp", nc=200, seed=2, steps=1500, trace=False)
+    text = verilog.convert(LearnerCore(BUSY, trace=False), name="learner_core")
+    assert "trace__" not in text and "action__valid" in text
+    # the last step's action is the end: no record to wait for
+    assert clocks == (BUSY.n_states + first_clocks(False) - 1 + 1500
+                      + extra_clocks(BUSY, model))
+
+
+@pytest.mark.parametrize("lookahead", [False, True], ids=["plain", "lookahead"])
+@pytest.mark.parametrize("kind,at", [("q", 0), ("rp", 1), ("rp", 777)])
+def test_core_refuses_a_state_outside_the_grid(kind, at, lookahead):
+    # the run stops at the bad observation: the records and the tables are the model's
+    # before it, and the error stays up (cosimulate checks both)
+    clocks, model = cosimulate(BUSY, kind, nc=200, seed=2, steps=at + 10, bad_state_at=at,
+                               lookahead=lookahead, receivers=("random", "random"))
+    assert model.steps == at
 
 
 def test_core_refuses_parameters_it_cannot_build():
