@@ -242,9 +242,9 @@ _DECL = re.compile(r"^\s*(input|output|inout)\s+(?:wire\s+|reg\s+)?(signed\s+)?"
 
 def verilog_ports(text, module):
     """The ports of ``module`` in Verilog ``text`` (Yosys's output style: the port names in
-    the header, one declaration per port in the body): ``{name: (direction, width)}`` in the
-    header's order. A port Yosys declares ``[-1:0]`` is Amaranth's zero-width port
-    (width 0)."""
+    the header, one declaration per port in the body): ``{name: (direction, width,
+    signed)}`` in the header's order. A port Yosys declares ``[-1:0]`` is Amaranth's
+    zero-width port (width 0)."""
     for m in _HEADER.finditer(text):
         if m.group(1).lstrip("\\") != module:
             continue
@@ -260,7 +260,7 @@ def verilog_ports(text, module):
                 width = 0   # Yosys's zero-width port
             else:
                 width = abs(int(hi) - int(lo)) + 1
-            decls[d.group(5)] = (d.group(1), width)
+            decls[d.group(5)] = (d.group(1), width, bool(d.group(2)))
         missing = [n for n in names if n not in decls]
         if missing:
             raise ValueError(f"module {module}: no declaration for port(s) "

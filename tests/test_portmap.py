@@ -12,12 +12,16 @@ from pathlib import Path
 
 import pytest
 
-from amaranth.hdl import Const
+from amaranth.back import verilog
+from amaranth.hdl import Const, Module, signed, unsigned
+from amaranth.lib import data, enum, wiring
+from amaranth.lib.wiring import In, Out
 
 from eda.verilator import verilator_bin, verilator_env
 from hdl.core import ErrorCode, obs_layout, trace_layout
 from hdl.generate import WAIVERS, build, main, write_atomic
-from hdl.portmap import FORMAT_VERSION, port_map_json, project_version
+from hdl.portmap import (FORMAT_VERSION, instance_template, port_map, port_map_json,
+                         project_version, verilog_ports)
 from hdl.qtable import row_layout
 from model.params import Params
 from model.trace import FIELDS
@@ -47,22 +51,23 @@ def config(config_id):
 
 
 def header_ports(text, module="learner_core"):
-    """The module's ports as the Verilog declares them: {name: (direction, width)}. Parsed
-    here, apart from hdl.portmap's own reader."""
+    """The module's ports as the Verilog declares them: {name: (direction, width, signed)}.
+    Parsed here, apart from hdl.portmap's own reader."""
     head = re.search(r"^module " + module + r"\((.*?)\);", text, re.S | re.M)
     assert head, "no module header"
     names = [n.strip() for n in head.group(1).split(",")]
     body = text[head.end():text.index("endmodule", head.end())]
     out = {}
-    for direction, hi, lo, name in re.findall(
-            r"^\s*(input|output)\s+(?:\[(-?\d+):(-?\d+)\]\s+)?(\w+);", body, re.M):
+    for direction, sign, hi, lo, name in re.findall(
+            r"^\s*(input|output)\s+(signed\s+)?(?:\[(-?\d+):(-?\d+)\]\s+)?(\w+);", body,
+            re.M):
         if not hi:
             width = 1
         elif (hi, lo) == ("-1", "0"):
             width = 0           # Yosys's zero-width port
         else:
             width = int(hi) - int(lo) + 1
-        out[name] = (direction, width)
+        out[name] = (direction, width, bool(sign))
     assert sorted(out) == sorted(names)
     return out
 
@@ -97,8 +102,10 @@ def fields(port):
 def test_map_matches_the_verilog_module_header(config_id):
     out = generated(config_id)
     verilog = header_ports(out.verilog)
-    mapped = {q["name"]: (q["direction"], q["width"]) for q in out.port_map["ports"]}
+    mapped = {q["name"]: (q["direction"], q["width"], q["signed"])
+              for q in out.port_map["ports"]}
     assert mapped == verilog
+    assert verilog_ports(out.verilog, "learner_core") == verilog     # the generator's reader
     # every port named as Amaranth flattens its member, and every member there
     p, lookahead, trace = config(config_id)
     members = {q["member"]: q["width"] for q in out.port_map["ports"] if q["member"]}
@@ -292,7 +299,7 @@ def test_generate_writes_all_three_from_the_same_options(tmp_path, capsys):
     assert pmap["params"]["cols"] == 7 and pmap["params"]["rp_slots"] == 5
     assert pmap["generator"]["command"] == ("python -m hdl.generate --set rows=3 --set cols=7 "
                                             "--set rp_slots=5 --lookahead --no-trace")
-    assert {q["name"]: (q["direction"], q["width"]) for q in pmap["ports"]} == \
+    assert {q["name"]: (q["direction"], q["width"], q["signed"]) for q in pmap["ports"]} == \
         header_ports(verilog)
     assert "preview" in header_ports(verilog)
     assert "trace__payload" not in header_ports(verilog)
@@ -333,3 +340,57 @@ def _umask():
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+class Colour(enum.Enum, shape=3):
+    RED = 6
+    GREEN = 1
+
+
+class Nested(wiring.Component):
+    """Shapes the core does not have: a struct of an array of structs with an enum leaf, a
+    member with a dimension, a plain sub-interface and a signed port."""
+
+    def __init__(self):
+        cell = data.StructLayout({"flag": 1, "colour": Colour})
+        self.layout = data.StructLayout({
+            "head": unsigned(2), "cells": data.ArrayLayout(cell, 2), "tail": signed(5)})
+        super().__init__({
+            "bus": In(wiring.Signature({"word": Out(self.layout), "strobe": In(1)})),
+            "taps": Out(4).array(2),
+            "level": In(signed(6)),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        m.d.sync += [self.taps[0].eq(self.level), self.taps[1].eq(self.bus.word.as_value())]
+        m.d.comb += self.bus.strobe.eq(self.level[0])
+        return m
+
+
+def test_nested_layouts_dimensions_and_enums():
+    toy = Nested()
+    pmap = port_map(toy, name="nested", params=Params(), options={})
+    text = verilog.convert(toy, name="nested", emit_src=False)
+    assert {q["name"]: (q["direction"], q["width"], q["signed"]) for q in pmap["ports"]} == \
+        header_ports(text, "nested") == verilog_ports(text, "nested")
+    by_name = ports(pmap)
+    assert by_name["taps__1"]["member"] == "taps[1]"
+    assert by_name["bus__word"]["direction"] == "input"       # Out inside an In interface
+    assert by_name["bus__strobe"]["direction"] == "output"
+    assert by_name["level"]["signed"] is True
+    assert fields(by_name["bus__word"]) == [
+        ("head", 0, 2, False),
+        ("cells[0].flag", 2, 1, False), ("cells[0].colour", 3, 3, False),
+        ("cells[1].flag", 6, 1, False), ("cells[1].colour", 7, 3, False),
+        ("tail", 10, 5, True)]
+    leaf = by_name["bus__word"]["layout"]["fields"][2]
+    assert leaf["path"] == ["cells", 0, "colour"]
+    assert leaf["enum"] == {"name": "Colour", "members": {"RED": 6, "GREEN": 1}}
+    record = {"head": 3, "cells": [{"flag": 1, "colour": Colour.RED},
+                                   {"flag": 0, "colour": Colour.GREEN}], "tail": -7}
+    flat = {"head": 3, "cells[0].flag": 1, "cells[0].colour": 6, "cells[1].flag": 0,
+            "cells[1].colour": 1, "tail": -7}
+    assert const_bits(toy.layout, record) == pack(by_name["bus__word"], flat)
+    assert unpack(by_name["bus__word"], const_bits(toy.layout, record)) == flat
+    assert "(6 RED, 1 GREEN)" in instance_template(pmap)
