@@ -6,6 +6,7 @@ import random
 
 import pytest
 from amaranth.back import verilog
+from amaranth.hdl import ClockDomain, Module
 from amaranth.sim import Simulator
 
 from hdl.core import LEARNER_CODES, ErrorCode, LearnerCore, step_burst_cycles
@@ -24,7 +25,7 @@ WRAP = Params(trial_limit=30, success_run=2, rp_slots=1, corr_threshold=1.0, q_w
 
 
 def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
-               receivers=("ready", "ready"), trace=True, bad_state_at=None):
+               receivers=("ready", "ready"), trace=True, bad_state_at=None, reset_in=None):
     """Run the core and the model side by side in the model's world; check every step's
     action and record (:class:`sim.checker.Checker`) and the stream rules
     (:class:`sim.streams.StreamMonitor`), then the Q-table and the RP memory. Return the
@@ -34,13 +35,19 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
     for 0 to 3 clocks. ``receivers`` are the modes (:data:`sim.streams.RECEIVER_MODES`) of
     the action's and the trace's receivers. With ``lookahead``, the core is built so and is
     given the state each action leads to. With ``bad_state_at``, that step's observation
-    names a state outside the grid: the core must refuse it and raise ``error``."""
+    names a state outside the grid: the core must refuse it and raise ``error``. With
+    ``reset_in`` (a state of the core's controller), the reset is raised for one clock the
+    first time the controller is two clocks into that state (``RUN``: with an action
+    offered), and a new run starts: ``steps`` records from then on must be its own."""
     dut = LearnerCore(params, lookahead=lookahead, trace=trace)
     checker = Checker(params, kind, nc, seed)
     action_rx = Receiver(receivers[0], random.Random(seed * 2 + 1))
     trace_rx = Receiver(receivers[1], random.Random(seed * 2 + 2))
     action_mon, trace_mon = StreamMonitor("action"), StreamMonitor("trace")
     out = {}
+    top = Module()
+    top.domains.sync = domain = ClockDomain("sync")
+    top.submodules.dut = dut
 
     def preview(ctx):
         # the state each action leads to, from copies of the world
@@ -59,15 +66,38 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
 
     bad_state = params.n_states + seed % ((1 << params.state_bits) - params.n_states or 1)
 
+    def reset_now(ctx, clocks):
+        internals = dut.internals
+        if ctx.get(internals.fsm_state) != internals.fsm_encoding[reset_in]:
+            return False
+        if reset_in == "RUN":
+            return clocks > 100 and ctx.get(dut.action.valid)
+        return ctx.get(internals.scan) == 2
+
     async def bench(ctx):
+        nonlocal checker
         ctx.set(dut.learner, LEARNER_CODES[kind])
         ctx.set(dut.seed, seed_state(seed))
-        clocks = hold = 0
+        clocks = hold = progress = 0
         obs = checker.obs
         moved = True
         pending = True                   # an observation waits to be taken
         refused = None                   # the clock the bad observation was first offered
-        while done() < steps:
+        reset_done = reset_in is None
+        while done() < steps or not reset_done:
+            if not reset_done and reset_now(ctx, clocks):
+                ctx.set(domain.rst, 1)
+                # in reset, no valid and no ready: nothing is transferred
+                assert not (ctx.get(dut.action.valid) or ctx.get(dut.obs.ready)
+                            or trace and ctx.get(dut.trace.valid))
+                await ctx.tick()
+                clocks += 1
+                ctx.set(domain.rst, 0)
+                checker = Checker(params, kind, nc, seed)
+                action_mon.reset()
+                trace_mon.reset()
+                obs, moved, pending, hold, reset_done = checker.obs, True, True, 0, True
+                continue
             if moved:   # the preview of the step after a transfer, from the next clock on
                 preview(ctx)
                 moved = False
@@ -86,7 +116,7 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
                 if checker.actions == bad_state_at:
                     obs = (bad_state, obs[1], obs[2])
                 moved = True
-                pending = checker.actions < steps
+                pending = checker.actions < steps or not reset_done
                 hold = stalls.randrange(4) if stalls else 0
                 offer(ctx, obs, pending and hold == 0)
             if pending and hold == 0:
@@ -114,9 +144,12 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
                     break       # no step came of it
             else:
                 assert not ctx.get(dut.error)
-            if clocks > 40 * steps + 1000:
+            if a_moved:
+                progress = clocks
+            elif clocks - progress > 1000:
                 raise AssertionError(f"the core stopped answering at step {checker.steps}")
         out["clocks"] = clocks
+        assert reset_done
         offer(ctx, obs, False)
         model = checker.model
         for s in range(params.n_states):
@@ -131,8 +164,8 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
         assert ctx.get(dut.cursor) == model.cursor
         assert ctx.get(dut.mode) == model.mode
 
-    sim = Simulator(dut)
-    sim.add_clock(1e-8)
+    sim = Simulator(top)
+    sim.add_clock(1e-8, domain="sync")
     sim.add_testbench(bench)
     sim.run()
     return out["clocks"], checker.model
@@ -213,6 +246,55 @@ def test_core_refuses_a_state_outside_the_grid(kind, at, lookahead):
     clocks, model = cosimulate(BUSY, kind, nc=200, seed=2, steps=at + 10, bad_state_at=at,
                                lookahead=lookahead, receivers=("random", "random"))
     assert model.steps == at
+
+
+@pytest.mark.parametrize("where", ["CLEAR", "RUN", "LOAD", "PPC", "CORRELATE", "ADD"])
+def test_a_reset_anywhere_starts_a_new_run(where):
+    # inside the clear, with an action offered, and inside each kind of burst; the
+    # records after it are a fresh run's, and the tables at the end are the model's
+    cosimulate(BUSY, "rp", nc=200, seed=2, steps=300, reset_in=where,
+               receivers=("random", "random"))
+
+
+@pytest.mark.parametrize("learner,seed,code", [
+    (LEARNER_CODES["rp"], 1, ErrorCode.NONE), (3, 5, ErrorCode.LEARNER),
+    (LEARNER_CODES["q"], 0, ErrorCode.SEED), (3, 0, ErrorCode.LEARNER)])
+def test_the_clear_after_reset_and_a_configuration_outside_the_contract(learner, seed, code):
+    # obs.ready rises n_states clocks after the reset falls, unless the learner or the
+    # seed sampled meanwhile is outside the contract: then error rises with its code and
+    # no observation is ever taken
+    p = Params(rows=3, cols=5)
+    dut = LearnerCore(p)
+    top = Module()
+    top.domains.sync = domain = ClockDomain("sync")
+    top.submodules.dut = dut
+
+    async def bench(ctx):
+        ctx.set(dut.learner, learner)
+        ctx.set(dut.seed, seed)
+        ctx.set(dut.obs.valid, 1)
+        ctx.set(dut.obs.payload, {"state": 3, "reward": 0, "end": 0})
+        ctx.set(dut.action.ready, 1)
+        ctx.set(dut.trace.ready, 1)
+        ctx.set(domain.rst, 1)
+        for _ in range(3):
+            await ctx.tick()
+            assert not (ctx.get(dut.obs.ready) or ctx.get(dut.action.valid)
+                        or ctx.get(dut.trace.valid))
+        ctx.set(domain.rst, 0)
+        ready_at = None
+        for clock in range(1, 3 * p.n_states):
+            await ctx.tick()
+            if ctx.get(dut.obs.ready) and ready_at is None:
+                ready_at = clock
+            assert ctx.get(dut.error_code) == (code if clock >= p.n_states else ErrorCode.NONE)
+            assert ctx.get(dut.error) == (code != ErrorCode.NONE and clock >= p.n_states)
+        assert ready_at == (p.n_states if code == ErrorCode.NONE else None)
+
+    sim = Simulator(top)
+    sim.add_clock(1e-8, domain="sync")
+    sim.add_testbench(bench)
+    sim.run()
 
 
 def test_core_refuses_parameters_it_cannot_build():
