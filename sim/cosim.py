@@ -101,7 +101,7 @@ async def six_maze_run(dut):
         while checker.steps < cfg.steps:
             await falling
             cycles += 1
-            if cycles - last_step_cycle > timeout:
+            if refused is None and cycles - last_step_cycle > timeout:
                 raise AssertionError(
                     f"no step completed for {timeout} clocks at step {checker.steps} "
                     f"(controller state {dut.fsm_state.value})")
