@@ -184,7 +184,7 @@ class LearnerCore(wiring.Component):
             "q_rb_data": Out(row_layout(params)),
             "rp_rb_addr": In(range(n)),
             "rp_rb_data": Out(data.ArrayLayout(unsigned(2), params.rp_slots)),
-            "cursor": Out(range(params.rp_slots)),
+            "cursor": Out(params.rp_index_bits),
             "n_rps": Out(range(params.rp_slots + 1)),
             "mode": Out(2),
         })

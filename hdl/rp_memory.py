@@ -35,7 +35,7 @@ class RpMemory(wiring.Component):
             "rd_en": In(1),
             "rd_data": Out(word),
             "wr_addr": In(range(self.n_states)),
-            "wr_slot": In(range(self.slots)),
+            "wr_slot": In(params.rp_index_bits),   # one bit at least
             "wr_action": In(2),
             "wr_en": In(1),
             "rb_addr": In(range(self.n_states)),

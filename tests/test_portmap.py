@@ -33,7 +33,7 @@ CONFIGS = [
     ("no-trace", Params(rows=4, cols=4, rp_slots=3, rate_window=5), False, False),
     ("one-slot-lookahead-no-trace", Params(rows=2, cols=2, rp_slots=1), True, False),
 ]
-LINTED = ("default", "small-lookahead", "no-trace")   # one-slot has a zero-width port
+LINTED = tuple(name for name, *_ in CONFIGS)
 
 _cache = {}
 
@@ -80,7 +80,8 @@ def expected_members(p, lookahead, trace):
         "learner": 2, "seed": 31, "error": 1, "error_code": 2, "idle": 1,
         "q_rb_addr": (p.n_states - 1).bit_length(), "q_rb_data": 4 * p.q_width,
         "rp_rb_addr": (p.n_states - 1).bit_length(), "rp_rb_data": 2 * p.rp_slots,
-        "cursor": (p.rp_slots - 1).bit_length(), "n_rps": p.rp_slots.bit_length(), "mode": 2,
+        "cursor": max(1, (p.rp_slots - 1).bit_length()),   # one bit at least
+        "n_rps": p.rp_slots.bit_length(), "mode": 2,
     }
     if trace:
         members.update({"trace.payload": sum(f[1](p) for f in FIELDS if f[3]),

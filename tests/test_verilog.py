@@ -1,6 +1,7 @@
 import os
 import subprocess
 
+from hdl.core import TRACE_DEPTH, trace_layout
 from hdl.generate import WAIVERS, core_verilog, main
 from model.params import Params
 from eda.verilator import verilator_bin, verilator_env
@@ -40,9 +41,12 @@ def test_state_bits_read_off_the_netlist():
     for p in (Params(), Params(q_width=16, q_frac=14, rp_slots=3, visit_threshold=5)):
         bits = state_bits(core_verilog(p))
         mems = sorted(bits["memories"].values())
-        assert mems == sorted([(p.q_width, p.n_states)] * 4 + [(2 * p.rp_slots, p.n_states)])
+        assert mems == sorted([(p.q_width, p.n_states)] * 4 + [(2 * p.rp_slots, p.n_states)]
+                              + [(trace_layout(p).size, TRACE_DEPTH)])
         regs = bits["registers"]
         assert regs["learner_core.lfsr"] == 31
+        # the record buffer's level (0 to 2) and its two pointers
+        assert regs["learner_core.trace_buffer"] == 2 + 1 + 1
         assert regs["learner_core.visits"] == p.n_states * p.visit_threshold.bit_length()
         assert regs["learner_core.rate"] == p.rate_window + 2 * p.rate_window.bit_length()
         count_bits = p.n_states.bit_length()
