@@ -65,20 +65,21 @@ def test_each_learner_on_icarus_with_stalls(learner, tmp_path):
     assert s["total_reward"] == run(learner, 250, 4, 3000).total_reward
 
 
-@pytest.mark.parametrize("learner,action_rx,trace_rx", [
-    ("rp", "after-valid", "after-valid"),   # receivers that wait for valid
-    ("ppc", "stretches", "toggle"),         # ready low for long stretches; every other clock
-    ("rp", "toggle", "stretches"),
+@pytest.mark.parametrize("learner,nc,action_rx,trace_rx", [
+    ("rp", 1000, "after-valid", "after-valid"),    # receivers that wait for valid
+    ("ppc", 250, "stretches", "toggle"),          # ready low for long stretches; every other
+    ("rp", 500, "toggle", "stretches"),           # clock
 ])
-def test_receivers_that_wait_or_lag_get_the_same_run(learner, action_rx, trace_rx, tmp_path):
+def test_receivers_that_wait_or_lag_get_the_same_whole_run(learner, nc, action_rx, trace_rx,
+                                                           tmp_path):
     # the testbench's stream monitors fail on a valid that falls or a payload that changes
-    cfg = CosimConfig(learner=learner, nc=250, seed=5, steps=2000, action_receiver=action_rx,
+    cfg = CosimConfig(learner=learner, nc=nc, seed=5, steps=20000, action_receiver=action_rx,
                       trace_receiver=trace_rx, out_dir=str(tmp_path))
-    s = cosimulate(cfg, "icarus", root="build/sim")
-    assert (s["mismatches"], s["steps"]) == (0, 2000), s["first_mismatch"]
+    s = cosimulate(cfg, "verilator", root="build/sim")
+    assert (s["mismatches"], s["steps"]) == (0, 20000), s["first_mismatch"]
     assert s["receivers"] == {"action": action_rx, "trace": trace_rx}
-    assert s["cycles"] > 1.8 * 2000                        # the receivers did hold back
-    assert s["total_reward"] == run(learner, 250, 5, 2000).total_reward
+    assert s["cycles"] > 1.8 * 20000                       # the receivers did hold back
+    assert s["total_reward"] == run(learner, nc, 5, 20000).total_reward
 
 
 def test_a_state_outside_the_grid_is_refused_by_core_and_model(tmp_path):
