@@ -16,17 +16,19 @@ the states and offers the action afterwards.
 from types import SimpleNamespace
 
 from amaranth.hdl import Cat, Const, Module, Mux, ResetSignal, Signal, signed, unsigned
-from amaranth.lib import data, enum, fifo, stream, wiring
+from amaranth.lib import data, fifo, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from model.lfsr import WIDTH as LFSR_WIDTH
 from model.params import ParamError
-from model.trace import CORE_FIELDS, FIELDS, Event
+from model.trace import CORE_FIELDS, Event
 
 from .argmax import Argmax
 from .controller import LEARNER_CODES, Controller
 from .correlator import Correlator
 from .decision import Decision
+from .interface import (TRACE_DEPTH, ErrorCode, burst_cycles, obs_layout, step_burst_cycles,
+                        trace_layout)
 from .lfsr import Lfsr
 from .qtable import QTable, row_layout
 from .rate_counter import RateCounter
@@ -37,56 +39,6 @@ from .visits import VisitCounters
 
 __all__ = ["LearnerCore", "ErrorCode", "obs_layout", "trace_layout", "LEARNER_CODES",
            "burst_cycles", "step_burst_cycles", "TRACE_DEPTH"]
-
-#: Records the trace stream holds while its receiver is not ready; two let the core commit
-#: a step on every clock with no valid depending on a ready.
-TRACE_DEPTH = 2
-
-
-class ErrorCode(enum.Enum, shape=2):
-    """Why the core stopped (the ``error_code`` output; ``error`` is high for any but NONE).
-
-    The first error is kept until reset."""
-    NONE = 0
-    STATE = 1       # an observation named a state outside the grid (it was not taken)
-    LEARNER = 2     # the learner input held no learner's code when it was sampled
-    SEED = 3        # the seed input was zero when it was sampled (the LFSR would stick)
-
-def obs_layout(params):
-    """An observation: the robot's cell, the reward, whether the trial ended."""
-    return data.StructLayout({"state": unsigned(params.state_bits), "reward": 1, "end": 1})
-
-
-def trace_layout(params):
-    """The trace record, from :data:`model.trace.FIELDS` (the fields the core produces)."""
-    return data.StructLayout({
-        name: (signed if is_signed else unsigned)(width(params))
-        for name, width, is_signed, core, _ in FIELDS if core})
-
-
-def burst_cycles(params, lookahead=False):
-    """Clocks each burst adds to a step (the stream stalls for them): the clock that starts
-    it, the scan (one state per clock, plus one for the read latency), the re-read of the
-    observed row, and with ``lookahead`` one more to take that row's figures."""
-    n = params.n_states
-    extra = 1 if lookahead else 0
-    return {"clear (after reset)": n, "load RP": n + 3 + extra, "PPC": n + 3 + extra,
-            "correlate, eliminate": n + 4 + extra, "correlate, add": 2 * n + 5 + extra}
-
-
-def step_burst_cycles(params, events, lookahead=False):
-    """Clocks the burst of a step whose trace record holds ``events`` adds (0 for none)."""
-    costs = burst_cycles(params, lookahead)
-    if events & Event.LOAD:
-        return costs["load RP"]
-    if events & Event.PPC:
-        return costs["PPC"]
-    if events & Event.ADD:
-        return costs["correlate, add"]
-    if events & Event.ELIMINATE:
-        return costs["correlate, eliminate"]
-    return 0
-
 
 class LearnerCore(wiring.Component):
     """The learner core.

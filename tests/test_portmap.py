@@ -163,9 +163,9 @@ def test_field_offsets(config_id):
                                                ("end", sb + 1, 1, False)]
     if trace:
         expected, offset = [], 0
-        for name, width, signed, core, _ in FIELDS:
+        for name, width, is_signed, core, _ in FIELDS:
             if core:
-                expected.append((name, offset, width(p), signed))
+                expected.append((name, offset, width(p), is_signed))
                 offset += width(p)
         assert fields(by_name["trace__payload"]) == expected
         assert by_name["trace__payload"]["width"] == offset
