@@ -12,6 +12,7 @@ from amaranth.sim import Simulator
 from hdl import synth
 from hdl.closed_loop import ClosedLoop, loop_cycles
 from hdl.core import LEARNER_CODES, step_burst_cycles
+from hdl.synth_harness import DESIGNS, design_verilog, fold
 from hdl.world import WorldReference, world_seed_state
 from model.learner import Learner
 from model.lfsr import seed_state
@@ -83,23 +84,23 @@ def test_closed_loop_trace_is_the_golden_run(kind, params, nc, seed, steps):
 
 # -- synthesis helpers (no tools run) -------------------------------------------------------
 
-@pytest.mark.parametrize("design", list(synth.DESIGNS))
+@pytest.mark.parametrize("design", list(DESIGNS))
 def test_harnesses_convert_to_verilog(design):
-    text = synth.design_verilog(design, Params(), nc=100)
+    text = design_verilog(design, Params(), nc=100)
     top = text[text.index("module top("):]
     top = top[:top.index("endmodule")]
     pins = 0
     for mo in re.finditer(r"^\s*(?:input|output)\s+(?:\[(\d+):0\]\s+)?\w+;", top, re.M):
         pins += int(mo.group(1)) + 1 if mo.group(1) else 1
     assert pins <= 39            # fits the UP5K's sg48 (39 user IOs), clock and reset included
-    assert synth.design_verilog(design, Params(), nc=100, harness=False).count("module ") > 3
+    assert design_verilog(design, Params(), nc=100, harness=False).count("module ") > 3
 
 
 def test_fold_keeps_every_bit():
     m = Module()
     x = Signal(11)
     y = Signal(4)
-    m.d.comb += y.eq(synth.fold(x, 4))
+    m.d.comb += y.eq(fold(x, 4))
     sim = Simulator(m)
     seen = {}
 

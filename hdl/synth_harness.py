@@ -1,0 +1,133 @@
+"""The designs that :mod:`hdl.synth` synthesizes, and the wrappers that put them on a
+package's pins.
+
+:data:`DESIGNS` names them (``core``: :class:`hdl.core.LearnerCore` alone, ``closed_loop``:
+:class:`hdl.closed_loop.ClosedLoop`, the core and the hardware maze world), each with its
+harness, :class:`CoreHarness` or :class:`LoopHarness`: inputs come straight from pins, wide
+outputs are XOR-folded (:func:`fold`) into a few pins, and nothing is registered.
+:func:`design_verilog` is the Verilog the flow hands to Yosys. No tools are run here.
+"""
+
+from amaranth.back import verilog
+from amaranth.hdl import Cat, Module, Signal, Value
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+from model.lfsr import seed_state
+
+from .core import LearnerCore
+
+__all__ = ["fold", "CoreHarness", "LoopHarness", "DESIGNS", "design_verilog"]
+
+
+def fold(value, width):
+    """XOR-fold ``value`` into ``width`` bits: bit ``i`` is the parity of the bits
+    ``i, i + width, i + 2*width, ...``. Every input bit reaches an output, so synthesis
+    keeps the logic that drives it."""
+    return Cat(*(value[i::width].xor() for i in range(width)))
+
+
+def _pin_seed(pins, salt):
+    """A 31-bit seed from a few pins: bit ``i`` is ``pins[i % len(pins)]`` XOR bit ``i`` of
+    a constant (the model's seed of ``salt``), so the seed load is real logic, not a
+    constant, and it is nonzero with the pins low."""
+    base = seed_state(salt)
+    return Cat(*(pins[i % len(pins)] ^ ((base >> i) & 1) for i in range(31)))
+
+
+class CoreHarness(wiring.Component):
+    """The learner core on a package's pins (31 user IOs, so it fits the UP5K's sg48).
+
+    The observation stream, the action stream's ready and the trace stream's ready come
+    from pins, and the action, the valids and the observation's ready go to pins. The
+    learner code comes from 2 pins, the seed is made from the same 2 pins and a constant
+    (:func:`_pin_seed`). The two read-back ports share a 5-pin address. The trace payload,
+    the read-back data and the status outputs are XOR-folded (:func:`fold`) into 4, 2 and
+    1 pins. Nothing is registered: the design's registers are the core's.
+
+    Parameters
+    ----------
+    params : model.params.Params
+    """
+
+    def __init__(self, params):
+        self.params = params
+        sb = params.state_bits
+        super().__init__({
+            "obs_valid": In(1), "obs_state": In(sb), "obs_reward": In(1), "obs_end": In(1),
+            "action_ready": In(1), "trace_ready": In(1), "learner": In(2), "rb_addr": In(sb),
+            "obs_ready": Out(1), "action_valid": Out(1), "action": Out(2),
+            "trace_valid": Out(1), "idle": Out(1), "trace_fold": Out(4), "rb_fold": Out(2),
+            "status_fold": Out(1),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        m.submodules.core = core = LearnerCore(self.params)
+        m.d.comb += [
+            core.obs.valid.eq(self.obs_valid),
+            core.obs.payload.eq(Cat(self.obs_state, self.obs_reward, self.obs_end)),
+            core.action.ready.eq(self.action_ready), core.trace.ready.eq(self.trace_ready),
+            core.learner.eq(self.learner), core.seed.eq(_pin_seed(self.learner, 0)),
+            core.q_rb_addr.eq(self.rb_addr), core.rp_rb_addr.eq(self.rb_addr),
+            self.obs_ready.eq(core.obs.ready), self.action_valid.eq(core.action.valid),
+            self.action.eq(core.action.payload), self.trace_valid.eq(core.trace.valid),
+            self.idle.eq(core.idle),
+            self.trace_fold.eq(fold(core.trace.payload.as_value(), 4)),
+            self.rb_fold.eq(fold(Cat(core.q_rb_data.as_value(), core.rp_rb_data.as_value()), 2)),
+            self.status_fold.eq(fold(Cat(core.cursor, core.n_rps, core.mode), 1)),
+        ]
+        return m
+
+
+class LoopHarness(wiring.Component):
+    """The closed loop on pins: the learner code from 2 pins, both seeds made from them
+    (:func:`_pin_seed`, different constants), the trace's valid on a pin and its payload
+    (the maze included) XOR-folded into 6 pins.
+
+    Parameters
+    ----------
+    params : model.params.Params
+    nc : int
+        Steps between maze draws.
+    """
+
+    def __init__(self, params, nc=1000):
+        self.params = params
+        self.nc = nc
+        super().__init__({"learner": In(2), "trace_valid": Out(1), "trace_fold": Out(6)})
+
+    def elaborate(self, platform):
+        from .closed_loop import ClosedLoop
+        m = Module()
+        m.submodules.loop = loop = ClosedLoop(self.params, self.nc)
+        m.d.comb += [
+            loop.learner.eq(self.learner), loop.seed.eq(_pin_seed(self.learner, 0)),
+            loop.world_seed.eq(_pin_seed(self.learner, 1)),
+            self.trace_valid.eq(loop.trace.valid),
+            self.trace_fold.eq(fold(loop.trace.payload.as_value(), 6)),
+        ]
+        return m
+
+
+def _closed_loop(params, nc):
+    from .closed_loop import ClosedLoop
+    return ClosedLoop(params, nc)
+
+
+#: design: (the design itself, its top name; its harness)
+DESIGNS = {
+    "core": (lambda p, nc: LearnerCore(p), "learner_core", lambda p, nc: CoreHarness(p)),
+    "closed_loop": (_closed_loop, "closed_loop", lambda p, nc: LoopHarness(p, nc)),
+}
+
+
+def design_verilog(design, params, nc=1000, harness=True):
+    """Verilog of a design (top ``top`` with the harness, else its own name)."""
+    make, name, make_harness = DESIGNS[design]
+    top = make_harness(params, nc) if harness else make(params, nc)
+    # the ports are the signature's signals (an always-ready stream's ready is a constant)
+    ports = [Value.cast(v) for _, _, v in top.signature.flatten(top)]
+    ports = [v for v in ports if isinstance(v, Signal)]
+    return verilog.convert(top, name="top" if harness else name, ports=ports, emit_src=False,
+                           strip_internal_attrs=True)
