@@ -13,6 +13,8 @@ from hdl import synth
 from hdl.closed_loop import ClosedLoop, loop_cycles
 from hdl.core import LEARNER_CODES, step_burst_cycles
 from hdl.synth_harness import DESIGNS, design_verilog, fold
+from hdl.synth_report import (is_clock, parse_nextpnr_log, parse_nextpnr_report,
+                              parse_yosys_stat, summarize, summary_markdown)
 from hdl.world import WorldReference, world_seed_state
 from model.learner import Learner
 from model.lfsr import seed_state
@@ -144,7 +146,7 @@ NEXTPNR_REPORT = {
 
 
 def test_nextpnr_report_is_parsed():
-    r = synth.parse_nextpnr_report(json.dumps(NEXTPNR_REPORT), "ecp5")
+    r = parse_nextpnr_report(json.dumps(NEXTPNR_REPORT), "ecp5")
     assert r["util"] == {"luts": (3034, 24288), "ffs": (543, 24288), "brams": (0, 56),
                          "dsps": (2, 28)}
     assert r["fmax_mhz"] == pytest.approx(17.8884) and r["constraint_mhz"] == 50
@@ -156,25 +158,25 @@ def test_nextpnr_log_is_parsed():
     log = ("Info: Max frequency for clock '$PACKER_GND_NET_$glb_clk': 386.40 MHz (PASS)\n"
            "Info: Max frequency for clock    'clk$SB_IO_IN_$glb_clk': 9.61 MHz (FAIL)\n"
            "Warning: Max frequency for clock    'clk$SB_IO_IN_$glb_clk': 9.29 MHz (FAIL)\n")
-    assert synth.parse_nextpnr_log(log) == 9.29
-    assert synth.parse_nextpnr_log("nothing") is None
-    assert synth.is_clock("posedge $glbnet$clk$TRELLIS_IO_IN")
-    assert not synth.is_clock("$PACKER_GND_NET_$glb_clk")
+    assert parse_nextpnr_log(log) == 9.29
+    assert parse_nextpnr_log("nothing") is None
+    assert is_clock("posedge $glbnet$clk$TRELLIS_IO_IN")
+    assert not is_clock("$PACKER_GND_NET_$glb_clk")
 
 
 def test_yosys_stat_and_summary():
-    stat = synth.parse_yosys_stat(json.dumps({"modules": {"\\top": {
+    stat = parse_yosys_stat(json.dumps({"modules": {"\\top": {
         "num_cells": 7, "num_cells_by_type": {"SB_LUT4": 4, "SB_DFFE": 2, "SB_RAM40_4K": 1}}}}))
     assert stat == {"cells": 7, "by_type": {"SB_LUT4": 4, "SB_DFFE": 2, "SB_RAM40_4K": 1}}
     pnr = {"util": {"luts": (5, 5280)}, "fmax_mhz": 20.0, "constraint_mhz": 50,
            "path": {"from": "a", "to": "b", "delay_ns": 50.0}}
-    e = synth.summarize("closed_loop", "ice40-up5k", stat, pnr)
+    e = summarize("closed_loop", "ice40-up5k", stat, pnr)
     assert (e["luts"], e["ffs"], e["brams"], e["dsps"], e["fmax_mhz"]) == (4, 2, 1, 0, 20.0)
     assert e["steps_per_s"] == 20_000_000
-    gates = synth.summarize("core", "gates", synth.parse_yosys_stat(
+    gates = summarize("core", "gates", parse_yosys_stat(
         {"design": {"num_cells": 3, "num_cells_by_type": {"$_AND_": 2, "$_DFF_P_": 1}}}))
     assert gates["cells"] == 3 and gates["ffs"] == 1
-    table = synth.summary_markdown([e, gates])
+    table = summary_markdown([e, gates])
     assert "| closed_loop | iCE40 UP5K (sg48) | 4 | 5 / 5280 | 2 | 1 | 0 | 20.0 |" in table
     assert "20.0 M steps/s" in table
 
