@@ -178,6 +178,7 @@ class LearnerCore(wiring.Component):
         s_end = Signal()
         s_first = Signal()
         s_done = Signal()           # its TD write and trial end were done before a burst
+        s_bad = Signal()            # its state is outside the grid: it was refused
 
         # What a step that went through a burst reports in its trace record.
         t_write = Signal()
@@ -194,7 +195,7 @@ class LearnerCore(wiring.Component):
         trial_end = Signal()
         running = Signal()          # in RUN: the observed row and its figures are there
         m.d.comb += [
-            td.eq(running & full & ~s_first & ~s_done),
+            td.eq(running & full & ~s_first & ~s_done & ~s_bad),
             trial_end.eq(td & s_end),
             row_stats.row.eq(row),
         ]
@@ -368,10 +369,13 @@ class LearnerCore(wiring.Component):
                             m.d.sync += error_code.eq(ErrorCode.SEED)
 
             with m.State("RUN"):
-                m.d.comb += [running.eq(1), offer.eq(full & ~(td & burst)),
-                             accept.eq((~full | commit) & ~self.error & ~bad_state
-                                       & ~in_reset),
-                             self.obs.ready.eq(accept), self.idle.eq(~full)]
+                # A bad observation is never transferred (ready stays low), but it is taken
+                # into stage 2 as marked, so that no register's enable waits for the state's
+                # compare; marked, it takes no step.
+                m.d.comb += [running.eq(1), offer.eq(full & ~s_bad & ~(td & burst)),
+                             accept.eq((~full | commit) & ~self.error & ~in_reset),
+                             self.obs.ready.eq(accept & ~bad_state),
+                             self.idle.eq(~full & ~self.error)]
                 with m.If(self.obs.valid & accept):
                     if self.lookahead:
                         with m.If(~commit):
@@ -382,7 +386,7 @@ class LearnerCore(wiring.Component):
                                  s_reward.eq(self.obs.payload.reward),
                                  s_end.eq(self.obs.payload.end),
                                  s_first.eq(~started & ~commit),
-                                 s_done.eq(0)]
+                                 s_done.eq(0), s_bad.eq(bad_state)]
                 with m.Elif(commit):
                     m.d.sync += full.eq(0)
                 with m.If(td & burst):
