@@ -18,7 +18,7 @@ from model.lfsr import WIDTH as LFSR_WIDTH
 from model.trace import FIELDS
 
 from .core import LearnerCore, step_burst_cycles
-from .world import MazeWorld
+from .world import NC_BITS, MazeWorld
 
 __all__ = ["ClosedLoop", "loop_trace_layout", "START_CYCLES", "loop_cycles"]
 
@@ -49,8 +49,9 @@ class ClosedLoop(wiring.Component):
     Parameters
     ----------
     params : model.params.Params
-    nc : int
-        Steps between maze draws [Nc].
+    nc : int or None
+        Steps between maze draws [Nc]; ``None`` makes it the ``nc`` input (one netlist
+        serves every Nc: the Verilator fast path, :mod:`sim.fastpath`).
     mazes : sequence of Maze, optional
         Defaults to the project's six.
 
@@ -62,25 +63,35 @@ class ClosedLoop(wiring.Component):
         The core's LFSR seed (:func:`model.lfsr.seed_state` of the run's seed).
     world_seed : In(31)
         The world's LFSR seed (:func:`hdl.world.world_seed_state` of the run's seed).
+    nc : In(hdl.world.NC_BITS)
+        Only with ``nc=None``: Nc, held for the whole run.
     trace : Out(stream.Signature(loop_trace_layout, always_ready=True))
         One record per step, the maze active at the step included.
     """
 
     def __init__(self, params, nc, mazes=None):
         self.params = params
-        self.nc = nc
         self.mazes = mazes
-        super().__init__({
+        members = {
             "learner": In(2),
             "seed": In(LFSR_WIDTH),
             "world_seed": In(LFSR_WIDTH),
             "trace": Out(stream.Signature(loop_trace_layout(params), always_ready=True)),
-        })
+        }
+        if nc is None:
+            members["nc"] = In(NC_BITS)
+        super().__init__(members)
+        if nc is not None:
+            self.nc = nc        # the constant (with nc=None, self.nc is the input)
+        self.runtime_nc = nc is None
 
     def elaborate(self, platform):
         m = Module()
         m.submodules.core = core = LearnerCore(self.params, lookahead=True)
-        m.submodules.world = world = MazeWorld(self.params, self.nc, self.mazes)
+        m.submodules.world = world = MazeWorld(self.params, None if self.runtime_nc else self.nc,
+                                               self.mazes)
+        if self.runtime_nc:
+            m.d.comb += world.nc.eq(self.nc)
         wiring.connect(m, core.action, world.action)
         wiring.connect(m, world.obs, core.obs)
         # The record leaves the core's buffer the clock after its step (the trace is

@@ -35,11 +35,14 @@ from model.params import ParamError
 from .core import obs_layout
 from .lfsr import Lfsr
 
-__all__ = ["DRAW_BITS", "WORLD_SALT", "world_seed_state", "scale_draw", "LfsrMazeDraw",
-           "WorldReference", "MazeWorld"]
+__all__ = ["DRAW_BITS", "NC_BITS", "WORLD_SALT", "world_seed_state", "scale_draw",
+           "LfsrMazeDraw", "WorldReference", "MazeWorld"]
 
 #: LFSR bits per maze draw.
 DRAW_BITS = 16
+
+#: Width of the ``nc`` input of a world built with ``nc=None`` (Nc chosen at run time).
+NC_BITS = 32
 
 #: Mixed into the run's seed so that the world's LFSR does not replay the learner's.
 WORLD_SALT = 0x5EED_3A2E
@@ -167,8 +170,10 @@ class MazeWorld(wiring.Component):
     ----------
     params : model.params.Params
         Gives the grid (``state_bits``) and ``trial_limit``.
-    nc : int
-        Steps between maze draws [Nc].
+    nc : int or None
+        Steps between maze draws [Nc], a constant of the netlist; ``None`` makes it the
+        ``nc`` input instead (one netlist for every Nc, as the Verilator fast path builds
+        it; the same records as the constant for the same value).
     mazes : sequence of Maze, optional
         Defaults to :func:`model.maze.default_mazes` (``model/mazes.txt``), read at
         elaboration.
@@ -181,6 +186,9 @@ class MazeWorld(wiring.Component):
         Observations ``(state, reward, end)``.
     seed : In(31)
         The LFSR's seed (nonzero), sampled on the first clock after reset.
+    nc : In(NC_BITS)
+        Only with ``nc=None``: Nc, 1 to ``2**NC_BITS - 1``, held for the whole run (0 never
+        switches the maze; the model refuses it).
     maze : Out(range(n_mazes))
         The active maze (before the step of this clock).
     preview, preview_end : Out(ArrayLayout(unsigned(state_bits), 4)), Out(4)
@@ -190,23 +198,27 @@ class MazeWorld(wiring.Component):
     """
 
     def __init__(self, params, nc, mazes=None):
-        if not isinstance(nc, int) or nc < 1:
+        if nc is not None and (not isinstance(nc, int) or nc < 1):
             self._MustUse__silence = True   # refused: not an unused design
-            raise ParamError(f"nc={nc!r}: must be a positive integer")
+            raise ParamError(f"nc={nc!r}: must be a positive integer or None")
         self.params = params
-        self.nc = nc
         self.mazes = tuple(default_mazes() if mazes is None else mazes)
         if any(m.n_states != params.n_states for m in self.mazes):
             self._MustUse__silence = True
             raise ParamError(f"mazes: every maze must have {params.n_states} cells")
-        super().__init__({
+        members = {
             "action": In(stream.Signature(2)),
             "obs": Out(stream.Signature(obs_layout(params))),
             "seed": In(LFSR_WIDTH),
             "maze": Out(range(len(self.mazes))),
             "preview": Out(data.ArrayLayout(params.state_bits, 4)),
             "preview_end": Out(4),
-        })
+        }
+        if nc is None:
+            members["nc"] = In(NC_BITS)
+        super().__init__(members)
+        if nc is not None:
+            self.nc = nc        # the constant (with nc=None, self.nc is the input)
 
     def elaborate(self, platform):
         p = self.params
@@ -237,12 +249,15 @@ class MazeWorld(wiring.Component):
         product = sum(lfsr.value << i for i in range(n_mazes.bit_length()) if n_mazes >> i & 1)
         m.d.comb += drawn.eq(product >> DRAW_BITS)
 
+        # the last step of a maze's period: phase == Nc - 1 (a constant, or the input)
+        nc_last = self.nc - 1
+
         def outcomes(name, state, trial_steps, phase, maze, next_maze):
             """The next observation ``(state, goal, end)`` of each action, from a world
             state (the model's step, with ``bads`` for the relocation test)."""
             port = moves.read_port(domain="comb")
             m.d.comb += port.addr.eq(Cat(state, maze))
-            switch = phase == self.nc - 1
+            switch = phase == nc_last
             at_limit = trial_steps == p.trial_limit - 1
             result = []
             for a in range(4):
@@ -265,7 +280,7 @@ class MazeWorld(wiring.Component):
         next_maze = Signal(range(n_mazes))
         state = Signal(sb)
         trial_steps = Signal(range(p.trial_limit))
-        phase = Signal(range(self.nc))
+        phase = Signal(range(self.nc) if isinstance(self.nc, int) else NC_BITS)
         held = Signal()                   # an observation waits for its consumer
         held_reward = Signal()
         held_end = Signal()
@@ -285,7 +300,7 @@ class MazeWorld(wiring.Component):
 
         # The registers after a step, for each action: the outcomes of the step after.
         switch = Signal()
-        m.d.comb += switch.eq(phase == self.nc - 1)
+        m.d.comb += switch.eq(phase == nc_last)
         phase_after = Mux(switch, 0, phase + 1)
         maze_after = Mux(switch, next_maze, maze)
         next_after = Mux(switch, drawn, next_maze)
