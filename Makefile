@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: test figures bench sim verilog synth clean
+.PHONY: test figures bench sim verilog synth clean rtl-fig4
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -45,6 +45,11 @@ sim: $(STAMP)
 synth: $(STAMP)
 	$(PY) -m pip install -q -e '.[synth]'
 	$(PY) -m hdl.synth --out build/synth
+
+# The whole Fig. 4 sweep on the closed loop's generated Verilog (Verilator and a C++ main),
+# every run compared bit-exact with the golden model's: make rtl-fig4 [JOBS=n]
+rtl-fig4: $(STAMP)
+	$(PY) -m sim.rtl_fig4 --out build/rtl-fig4 $(if $(JOBS),--jobs $(JOBS))
 
 clean:
 	rm -rf build

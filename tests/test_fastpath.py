@@ -113,3 +113,16 @@ def test_bad_runs_are_refused(tmp_path):
         fastpath.Run("x", 5, 1, 10, str(tmp_path / "x")).line()
     with pytest.raises(ParamError, match="no blanks"):
         fastpath.Run("q", 5, 1, 10, str(tmp_path / "a b")).line()
+
+
+def test_sweep_batches_compare_every_run(native, tmp_path):
+    from sim.rtl_fig4 import sweep
+    lines = []
+    build, batches = sweep(SMALL, ("q", "rp"), (5, 40), seeds=2, steps=600, jobs=2,
+                           out=str(tmp_path), mazes=MAZES, report=lines.append,
+                           make_vars=fastpath.QUICK_MAKE_VARS)
+    assert build.folder == native.folder and not build.build_s      # the test's build
+    checks = [c for b in batches for c in b["checks"]]
+    assert len(checks) == 8 and all(c["mismatch"] is None for c in checks)
+    assert sum(line.startswith("[") for line in lines) == 4           # a line per batch
+    assert not list((tmp_path / "traces").iterdir())                  # traces removed

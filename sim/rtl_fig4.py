@@ -1,0 +1,255 @@
+"""Fig. 4 on the generated Verilog: ``python -m sim.rtl_fig4`` (``make rtl-fig4``).
+
+The whole sweep (every Nc of :data:`model.experiments.FIG4_NC` x seeds x the core's learners)
+runs on the closed loop's Verilator build (:mod:`sim.fastpath`), and every run's trace is
+compared record by record with the golden model's (:class:`model.learner.Learner` in fixed
+point stepping :class:`hdl.world.WorldReference`, the same closed loop). The closed loop's
+world draws its mazes from an LFSR of its own, so these rewards are not the Python
+``World``'s of ``make figures``: the plot sets the hardware beside the golden model of the
+same loop.
+
+A batch is one learner at one Nc over every seed, a task on a pool of local processes
+(``--jobs``, default one per core): the golden model's runs (which start while the main
+process builds the closed loop), then one process of the native main for the batch's
+runs, then the comparisons. A line per finished batch. Writes ``OUT/fig4_rtl.png``,
+``OUT/runs.json`` (every run) and ``OUT/summary.json`` (atomically): the parameters, the
+command, the project version, ``runs``, ``steps``, ``mismatches`` (and the first ones),
+``rtl_steps_per_s`` (steps over the native main's wall seconds, per process) and
+``rtl_cpu_steps_per_s`` (over its CPU seconds), ``wall_s``, ``build_s``, ``model_s`` and
+per Nc the mean rewards (and 95% intervals) of hardware and model. A reward here is
+the rewards the learner observed in its steps' records (the last action's outcome comes
+after the last record). Exit status 1 if any run mismatched.
+"""
+
+import argparse
+import concurrent.futures
+import json
+import multiprocessing
+import os
+import statistics
+import subprocess
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+
+from hdl.generate import write_atomic
+from model.experiments import FIG4_NC, ci95
+from model.params import LEARNERS, Params, ParamError
+
+from . import fastpath
+from .tracefile import golden_records
+
+__all__ = ["run_batch", "sweep", "project_version", "plot", "main"]
+
+
+def _wait_for_build(path, poll=0.2):
+    """The build the main process announces in ``path`` (JSON, written once it is done)."""
+    while not os.path.exists(path):
+        time.sleep(poll)
+    with open(path, encoding="utf-8") as f:
+        info = json.load(f)
+    if "error" in info:
+        raise RuntimeError(f"the build failed: {info['error']}")
+    return info
+
+
+def run_batch(task):
+    """One learner at one Nc over its seeds: the golden model's runs first (they need no
+    build, so they run while it is made), then the native main for the batch's runs once the
+    build is announced, then the comparisons. Returns the checks and the seconds spent."""
+    params, mazes, learner, nc, seeds, steps, trace_dir, keep, announce = task
+    t = time.perf_counter()
+    wants = [golden_records(params, learner, nc, s, steps, mazes)[0] for s in seeds]
+    model_s = time.perf_counter() - t
+    info = _wait_for_build(announce)
+    native = fastpath.NativeBuild(Path(info["folder"]), Path(info["binary"]), info["key"],
+                                  info["build_s"], params, mazes)
+    runs = [fastpath.Run(learner, nc, s, steps,
+                         os.path.join(trace_dir, f"{learner}-nc{nc}-s{s}.trace"))
+            for s in seeds]
+    t = time.perf_counter()
+    reports = fastpath.simulate(native, runs)
+    rtl_wall = time.perf_counter() - t
+    t = time.perf_counter()
+    checks = []
+    for run, rep, want in zip(runs, reports, wants):
+        checks.append(fastpath.check(params, run, rep, mazes, want=want))
+        if not keep:
+            os.unlink(run.path)
+    return {"learner": learner, "nc": nc, "checks": checks, "model_s": model_s,
+            "rtl_wall_s": rtl_wall, "check_s": time.perf_counter() - t}
+
+
+def sweep(params, learners=LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, jobs=None,
+          out="build/rtl-fig4", keep=False, mazes=None, report=print,
+          make_vars=fastpath.MAKE_VARS):
+    """Build the closed loop (``make_vars`` as :func:`sim.fastpath.build` takes them) and run
+    every batch on a pool of ``jobs`` processes, the golden model's runs meanwhile;
+    ``report`` gets a line per batch. Returns the build and the batches' results in the
+    order they finished."""
+    jobs = jobs or os.cpu_count() or 1
+    trace_dir = os.path.abspath(os.path.join(out, "traces"))
+    os.makedirs(trace_dir, exist_ok=True)
+    announce = os.path.abspath(os.path.join(out, f".build-{os.getpid()}.json"))
+    if os.path.exists(announce):
+        os.unlink(announce)
+    # the longest batches (the RP system's, the PPC's) first, so that the pool ends together
+    tasks = [(params, mazes, l, nc, list(range(seeds)), steps, trace_dir, keep, announce)
+             for l in sorted(learners, key=lambda l: -LEARNERS.index(l)) for nc in ncs]
+    results = []
+    start = time.perf_counter()
+    try:
+        # spawned, not forked: the main process may hold threads (Amaranth's, the build's)
+        context = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(max_workers=jobs,
+                                                    mp_context=context) as pool:
+            futures = [pool.submit(run_batch, t) for t in tasks]
+            try:
+                native = fastpath.build(params, mazes, make_vars=make_vars, log=report)
+            except BaseException as e:
+                write_atomic(announce, json.dumps({"error": str(e)}))
+                raise
+            write_atomic(announce, json.dumps({"folder": str(native.folder),
+                                               "binary": str(native.binary),
+                                               "key": native.key, "build_s": native.build_s}))
+            report(f"build: {native.folder.name} ({native.build_s:.1f} s"
+                   f"{', reused' if not native.build_s else ''}); "
+                   f"{time.perf_counter() - start:.0f} s")
+            for fut in concurrent.futures.as_completed(futures):
+                b = fut.result()
+                results.append(b)
+                n = sum(c["steps"] for c in b["checks"])
+                sim_s = sum(c["sim_s"] or 0 for c in b["checks"])
+                cpu_s = sum(c["cpu_s"] or 0 for c in b["checks"])
+                bad = sum(c["mismatch"] is not None for c in b["checks"])
+                report(f"[{len(results)}/{len(tasks)}] {b['learner']:3s} Nc={b['nc']:<5d} "
+                       f"{len(b['checks'])} runs, {bad} mismatches; rtl {sim_s:.2f} s "
+                       f"({n / sim_s / 1e6 if sim_s else 0:.2f} M steps/s, "
+                       f"{n / cpu_s / 1e6 if cpu_s else 0:.2f} M per CPU s), model "
+                       f"{b['model_s']:.1f} s; {time.perf_counter() - start:.0f} s")
+    finally:
+        if os.path.exists(announce):
+            os.unlink(announce)
+    return native, results
+
+
+def project_version():
+    """The package's version, and the git commit of the working tree where there is one
+    (``+dirty`` with uncommitted changes)."""
+    try:
+        version = metadata.version("rp-robot-brain")
+    except metadata.PackageNotFoundError:
+        version = "unknown"
+    root = Path(__file__).resolve().parent.parent
+    try:
+        commit = subprocess.run(["git", "describe", "--always", "--dirty"], cwd=root,
+                                capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
+    return f"{version}+{commit}" if commit else version
+
+
+def _stats(checks, learners, ncs, key):
+    out = {}
+    for l in learners:
+        per = [[c[key] for c in checks if c["learner"] == l and c["nc"] == nc] for nc in ncs]
+        out[l] = {"mean": [statistics.mean(v) for v in per], "ci95": [ci95(v) for v in per]}
+    return out
+
+
+def plot(summary, path):
+    """Fig. 4 of the hardware's rewards beside the golden model's (two panels, one scale)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from model.plots import COLORS, LABELS
+    nc = summary["nc"]
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5), sharey=True)
+    for ax, key, title in ((axes[0], "rtl", "closed loop on Verilator (generated Verilog)"),
+                           (axes[1], "model", "golden model (same closed loop)")):
+        for l, v in summary["reward"][key].items():
+            ax.errorbar(nc, v["mean"], yerr=v["ci95"], marker="o", capsize=3,
+                        color=COLORS.get(l), label=LABELS.get(l, l))
+        ax.set_xscale("log")
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("Nc (steps between maze draws)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel(f"total reward in {summary['steps_per_run']} steps")
+    fig.suptitle(f"Fig. 4 on the RTL: mean and 95% interval over {summary['seeds']} seeds; "
+                 f"{summary['runs']} runs, {summary['mismatches']} mismatching the model")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m sim.rtl_fig4", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default="build/rtl-fig4")
+    ap.add_argument("--jobs", type=int, default=None, help="processes (default: one per core)")
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--steps", type=int, default=20000)
+    ap.add_argument("--nc", type=int, nargs="+", default=list(FIG4_NC))
+    ap.add_argument("--learners", nargs="+", default=list(LEARNERS), choices=LEARNERS)
+    ap.add_argument("--set", action="append", metavar="NAME=VALUE", default=[],
+                    help="override a parameter (repeatable)")
+    ap.add_argument("--keep-traces", action="store_true",
+                    help="keep every run's trace file (OUT/traces)")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    try:
+        params = Params().replace(**dict(Params.parse_assignment(a) for a in args.set))
+        params.check_fixed()
+        if args.seeds < 1 or args.steps < 1 or (args.jobs is not None and args.jobs < 1):
+            raise ParamError("--seeds, --steps and --jobs must be positive")
+    except ParamError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    native, batches = sweep(params, args.learners, args.nc, args.seeds, args.steps, args.jobs,
+                            args.out, args.keep_traces,
+                            report=lambda line: print(line, flush=True))
+    checks = [c for b in batches for c in b["checks"]]
+    checks.sort(key=lambda c: (LEARNERS.index(c["learner"]), c["nc"], c["seed"]))
+    steps = sum(c["steps"] for c in checks)
+    sim_s = sum(c["sim_s"] for c in checks)
+    cpu_s = sum(c["cpu_s"] for c in checks)
+    bad = [c for c in checks if c["mismatch"] is not None]
+    summary = {
+        "command": " ".join(["python", "-m", "sim.rtl_fig4", *(argv if argv is not None
+                                                               else sys.argv[1:])]),
+        "version": project_version(),
+        "params": params.to_dict(), "nc": args.nc, "seeds": args.seeds,
+        "steps_per_run": args.steps, "learners": args.learners,
+        "jobs": args.jobs or os.cpu_count() or 1, "build": native.folder.name,
+        "runs": len(checks), "steps": steps, "mismatches": len(bad),
+        "first_mismatches": [{k: c[k] for k in ("learner", "nc", "seed", "mismatch")}
+                             for c in bad[:10]],
+        "rtl_steps_per_s": round(steps / sim_s) if sim_s else None,
+        "rtl_cpu_steps_per_s": round(steps / cpu_s) if cpu_s else None,
+        "rtl_sim_s": round(sim_s, 2), "rtl_cpu_s": round(cpu_s, 2),
+        "build_s": round(native.build_s, 1),
+        "model_s": round(sum(b["model_s"] for b in batches), 1),
+        "wall_s": None,
+        "reward": {"rtl": _stats(checks, args.learners, args.nc, "reward"),
+                   "model": _stats(checks, args.learners, args.nc, "model_reward")},
+    }
+    os.makedirs(args.out, exist_ok=True)
+    write_atomic(os.path.join(args.out, "runs.json"), json.dumps(checks, indent=0) + "\n")
+    plot(summary, os.path.join(args.out, "fig4_rtl.png"))
+    wall = time.perf_counter() - t0
+    summary["wall_s"] = round(wall, 1)
+    write_atomic(os.path.join(args.out, "summary.json"), json.dumps(summary, indent=1) + "\n")
+    print(f"{len(checks)} runs, {steps} steps, {len(bad)} mismatches; rtl "
+          f"{summary['rtl_steps_per_s']} steps/s per process "
+          f"({summary['rtl_cpu_steps_per_s']} per CPU second); build {native.build_s:.0f} s; "
+          f"wall {wall:.0f} s; wrote {args.out}/summary.json, fig4_rtl.png")
+    for c in bad[:5]:
+        print(f"mismatch: {c['learner']} Nc={c['nc']} seed {c['seed']}: "
+              f"{c['mismatch']['text']}", file=sys.stderr)
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
