@@ -1,7 +1,7 @@
 """Native fast-path speed: simulated closed-loop steps per second of the Verilator build
 driven by its C++ main (sim.fastpath), excluding the build. Prints figures; asserts nothing.
 
-    python benchmarks/native_speed.py [--steps N] [--repeats N] [--variants]
+    python benchmarks/native_speed.py [--steps N] [--repeats N] [--variants] [--callgrind]
 
 Each measurement is one run of ``--steps`` steps (Nc = 1000) in the native main; its time
 is the main's own (reset, the clocks and the trace file's writes, no process start-up),
@@ -69,6 +69,26 @@ def report(name, native, steps, repeats, learners):
     return rows
 
 
+def instructions(native, steps=20000):
+    """Instructions per clock of one run under callgrind (valgrind), or None without it: a
+    figure the machine's load does not change."""
+    import shutil
+    if not shutil.which("valgrind"):
+        return None
+    with tempfile.TemporaryDirectory() as folder:
+        run = fastpath.Run("rp", 1000, 1, steps, os.path.join(folder, "speed.trace"))
+        out = subprocess.run(["valgrind", "--tool=callgrind",
+                              f"--callgrind-out-file={os.path.join(folder, 'cg.out')}",
+                              str(native.binary)], input=run.line(), capture_output=True,
+                             text=True)
+    total = [line for line in out.stderr.splitlines() if "Collected" in line]
+    rep = [line for line in out.stdout.splitlines() if line.startswith("{")]
+    if not total or not rep:
+        return None
+    import json
+    return int(total[-1].split()[-1]) / json.loads(rep[0])["clocks"]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=200000)
@@ -76,6 +96,9 @@ def main():
     ap.add_argument("--learners", nargs="+", default=["q", "ppc", "rp"])
     ap.add_argument("--variants", action="store_true",
                     help="also build and measure the other flag sets")
+    ap.add_argument("--callgrind", action="store_true",
+                    help="also count the instructions per clock under valgrind's callgrind "
+                         "(start-up included, over a 20,000-step run)")
     args = ap.parse_args()
     t = time.perf_counter()
     native = fastpath.build(Params())
@@ -86,6 +109,10 @@ def main():
               f"and find it)")
     report("default: verilator " + " ".join(fastpath.VERILATOR_FLAGS) + "; make "
            + " ".join(fastpath.MAKE_VARS), native, args.steps, args.repeats, args.learners)
+    if args.callgrind:
+        ir = instructions(native)
+        print(f"  instructions per clock (callgrind, rp): {ir:,.0f}" if ir else
+              "  callgrind: not available")
     if args.variants:
         for name, (flags, make_vars) in VARIANTS.items():
             if name == "default":
@@ -93,6 +120,10 @@ def main():
             native = fastpath.build(Params(), root="build/fastpath-variants", flags=flags,
                                     make_vars=make_vars)
             report(name, native, args.steps, args.repeats, ["rp"])
+            if args.callgrind:
+                ir = instructions(native)
+                if ir:
+                    print(f"  instructions per clock (callgrind, rp): {ir:,.0f}")
 
 
 if __name__ == "__main__":

@@ -8,7 +8,8 @@
 //     learner seed_state world_seed_state nc steps path
 // learner is hdl.core.LEARNER_CODES' code (0 q, 1 ppc, 2 rp); the seeds are the LFSR
 // registers (model.lfsr.seed_state, hdl.world.world_seed_state of the run's seed); nc >= 1;
-// path is where the trace goes (no blanks). Blank lines and lines starting with # are skipped.
+// path is where the trace goes (no blanks, quotes or backslashes: it is echoed in JSON).
+// Blank lines and lines starting with # are skipped.
 //
 // The trace file (sim/tracefile.py reads it; the layout is generated from
 // hdl.closed_loop.loop_trace_layout into loop_layout.h at build time):
@@ -39,6 +40,9 @@
 #include "verilated.h"
 #include "Vloop_top.h"
 #include "loop_layout.h"   // LAYOUT_JSON, RECORD_WORDS, TRACE_VALID(top), copy_record
+
+static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
+              "the trace file's words are little-endian, written as the host holds them");
 
 static const uint64_t TIMEOUT = 4096;       // clocks without a record: the loop stopped
 static const size_t BUFFER_RECORDS = 8192;  // records per fwrite
