@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: test figures bench sim verilog synth clean rtl-fig4
+.PHONY: test figures bench sim verilog synth clean rtl-fig4 formal
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -50,6 +50,11 @@ synth: $(STAMP)
 # every run compared bit-exact with the golden model's: make rtl-fig4 [JOBS=n]
 rtl-fig4: $(STAMP)
 	$(PY) -m sim.rtl_fig4 --out build/rtl-fig4 $(if $(JOBS),--jobs $(JOBS))
+
+# Formal proofs of the core with SymbiYosys from PyPI (YoWASP Yosys and Boolector):
+# build/formal/summary.json; make test runs the quick subset (python -m formal --quick)
+formal: $(STAMP)
+	$(PY) -m formal --out build/formal
 
 clean:
 	rm -rf build

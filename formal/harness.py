@@ -1,0 +1,665 @@
+"""Property harnesses of the learner core, for SymbiYosys (``mode prove``/``bmc``/``cover``).
+
+A :class:`CoreHarness` instantiates :class:`hdl.core.LearnerCore` (elaborated here, so that
+its ``internals`` can be checked), drives every input from the solver (``AnySeq``, and
+``AnyConst`` for the configuration) and adds the assumptions on the environment and the
+assertions of the chosen property groups (:data:`CHECKS`). It is converted to RTLIL with
+``platform="formal"`` (so that :class:`amaranth.lib.fifo.SyncFIFO` adds its own pointer
+invariants) and read into SymbiYosys with ``read_rtlil``.
+
+Environment (assumed in every harness):
+
+- the reset ``rst`` (synchronous, active high) is high on the first cycle and low on every
+  later one (``resets="first"``); with ``resets="any"`` it is free on every cycle;
+- ``obs.valid``, once up, stays up with a stable payload until ``obs.ready`` (the stream
+  rule the core needs of its sender); the payload is otherwise free, states outside the grid
+  included;
+- ``learner`` and ``seed`` are constants (any value, the out-of-contract ones included);
+- everything else is free on every cycle: ``action.ready``, ``trace.ready`` (or both held
+  high with ``receivers="ready"``), the read-back addresses, ``preview`` (look-ahead);
+- with ``rewards="end"`` a reward comes only with a trial end (the contract's world: the
+  goal ends the trial); the default leaves the reward free.
+
+Helper invariants (assertions too, proved with the rest) make the properties inductive;
+each group names the ones it needs.
+"""
+
+from amaranth.asserts import AnyConst, AnySeq, Initial
+from amaranth.hdl import (Array, Assert, Assume, Cat, Const, Cover, Elaboratable, Module, Mux,
+                          ResetSignal, Signal, Value, signed)
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In
+
+from hdl.core import LearnerCore
+from hdl.interface import ErrorCode, burst_cycles
+from hdl.qtable import QTable
+from model.lfsr import WIDTH as SEED_WIDTH
+from model.trace import Event
+
+__all__ = ["CHECKS", "ACTION_PAYLOAD_REGISTERS", "LOOKAHEAD_PAYLOAD_REGISTERS",
+           "payload_registers", "CoreHarness", "RegisterQTable", "QTableModelHarness",
+           "BrokenCore", "response_bound"]
+
+#: The property groups a harness can check (see docs/formal.md for what each says).
+CHECKS = ("stream", "transfers", "response", "control", "counters", "q_range", "error",
+          "covers", "response_tight")
+
+#: What each group needs besides itself (helper invariants shared between groups).
+NEEDS = {
+    "stream": ("transfers",),
+    "response": ("transfers", "control", "counters"),
+    "response_tight": ("response",),
+    "control": ("counters",),
+    "q_range": ("transfers", "counters"),
+}
+
+EVENT_BITS = {name: 1 << i for i, name in enumerate(Event.NAMES)}
+
+#: The registers the action's payload is computed from (without look-ahead), by their
+#: names in the core (a dotted name is a submodule's port): the harness proves that they
+#: hold still while the action waits, :mod:`formal.cone` that the payload depends on
+#: nothing else.
+ACTION_PAYLOAD_REGISTERS = ("prev_state", "prev_action", "prev_q", "s_state", "s_reward",
+                            "s_end", "s_first", "s_done", "s_bad", "full", "fsm_state",
+                            "lfsr.state", "qtable.rd_data")
+
+#: The same for the look-ahead core: the registered figures of the four candidate rows
+#: take the place of the row read.
+LOOKAHEAD_PAYLOAD_REGISTERS = (
+    "prev_state", "prev_action", "prev_q", "s_state", "s_reward", "s_end", "s_first",
+    "s_done", "s_bad", "full", "fsm_state", "lfsr.state",
+    *(f"ahead{b}_figures" for b in range(4)), *(f"ahead{b}_bootstrap" for b in range(4)))
+
+
+def payload_registers(lookahead):
+    return LOOKAHEAD_PAYLOAD_REGISTERS if lookahead else ACTION_PAYLOAD_REGISTERS
+
+
+def response_bound(params, lookahead=False):
+    """Clocks from the clock after an observation is taken to the transfer of its action, at
+    most, with both receivers always ready: 1, plus the longest burst."""
+    bursts = burst_cycles(params, lookahead)
+    return 1 + max(v for k, v in bursts.items() if not k.startswith("clear"))
+
+
+class RegisterQTable(QTable):
+    """A model of :class:`hdl.qtable.QTable` with its storage as registers (``cells[s][a]``),
+    so that a harness can state an invariant over every Q value.
+
+    It behaves as ``QTable`` documents: the row read (``rd_en``) is synchronous and
+    transparent for the write of the same clock (per entry), the read-back is synchronous
+    and not transparent, the look-ahead reads are combinational. With ``arbitrary_init``
+    the contents and the read data are free after the first clock, where the real memory
+    starts from zeros and its read data from an undefined value, and a row past the last
+    state reads as anything: the model's behaviours include the memory's.
+    """
+
+    arbitrary_init = True
+
+    @classmethod
+    def adopt(cls, qtable):
+        """Turn a :class:`QTable` not yet elaborated into this model (its ports stay)."""
+        qtable.__class__ = cls
+        n, width, actions = qtable.n_states, qtable.q_width, len(qtable.wr_en)
+        qtable.cells = [[Signal(signed(width), name=f"q{s}_{a}", reset_less=True)
+                         for a in range(actions)] for s in range(n)]
+        qtable.read_data = [Signal(signed(width), name=f"rd{a}", reset_less=True)
+                            for a in range(actions)]
+        return qtable
+
+    def elaborate(self, platform):
+        m = Module()
+        n, width, actions = self.n_states, self.q_width, len(self.wr_en)
+        rd = self.read_data
+        rb = [Signal(signed(width), name=f"rb{a}", reset_less=True) for a in range(actions)]
+        abits = len(self.rd_addr)
+        for a in range(actions):
+            # rows past the last state (an address the memory does not hold) read as anything
+            col = Array([self.cells[s][a] for s in range(n)] +
+                        [AnySeq(width) for _ in range(n, 1 << abits)])
+            written = self.wr_en[a] & (self.wr_addr == self.rd_addr)
+            if self.arbitrary_init:
+                with m.If(Initial()):
+                    m.d.sync += [rd[a].eq(AnySeq(width))]
+                    m.d.sync += [self.cells[s][a].eq(AnySeq(width)) for s in range(n)]
+            with m.If(self.rd_en):
+                m.d.sync += rd[a].eq(Mux(written, self.wr_data[a], col[self.rd_addr]))
+            m.d.sync += rb[a].eq(col[self.rb_addr])
+            for s in range(n):
+                with m.If(self.wr_en[a] & (self.wr_addr == s)):
+                    m.d.sync += self.cells[s][a].eq(self.wr_data[a])
+            m.d.comb += [self.rd_data[a].eq(rd[a]), self.rb_data[a].eq(rb[a])]
+            for i in range(self.ahead):
+                m.d.comb += self.ahead_data[i][a].eq(col[self.ahead_addr[i]])
+        return m
+
+
+class BrokenCore(wiring.Component):
+    """A deliberately broken core: :class:`hdl.core.LearnerCore` behind a wrapper that
+    breaks a stream rule of the action, so that the checks must fail on it.
+
+    ``"valid_waits_ready"``: ``action.valid`` is dropped while ``action.ready`` is low (a
+    valid that depends on its ready; the structural check finds the path).
+    ``"valid_withdrawn"``: an action refused once is withdrawn for a clock (valid drops
+    before its transfer; the stream proof finds the counterexample).
+    """
+
+    MUTATIONS = ("valid_waits_ready", "valid_withdrawn")
+
+    def __init__(self, params, mutation, lookahead=False):
+        if mutation not in self.MUTATIONS:
+            raise ValueError(f"unknown mutation {mutation!r}")
+        self.core = LearnerCore(params, lookahead)
+        self.params = params
+        self.mutation = mutation
+        self.internals = None
+        super().__init__(self.core.signature)
+
+    def elaborate(self, platform):
+        m = Module()
+        m.submodules.core = _elaborated(self.core, platform)
+        self.internals = self.core.internals
+        self.inner = m.submodules.core
+        mine = {path: value for path, _, value in self.signature.flatten(self)}
+        for path, member, value in self.core.signature.flatten(self.core):
+            if member.flow == In:
+                m.d.comb += value.eq(mine[path])
+            else:
+                m.d.comb += mine[path].eq(value)
+        if self.mutation == "valid_waits_ready":
+            m.d.comb += self.action.valid.eq(self.core.action.valid & self.action.ready)
+        else:
+            refused = Signal()
+            m.d.sync += refused.eq(self.action.valid & ~self.action.ready)
+            m.d.comb += self.action.valid.eq(self.core.action.valid & ~refused)
+        # the core sees the transfers the wrapper makes
+        m.d.comb += self.core.action.ready.eq(self.action.ready & self.action.valid)
+        return m
+
+
+def _elaborated(component, platform):
+    """``component.elaborate(platform)``, with the component marked used (it is not
+    elaborated through ``Fragment.get``, which would mark it)."""
+    component._MustUse__silence = True
+    return component.elaborate(platform)
+
+
+def _popcount(value):
+    return sum(value[i] for i in range(len(value)))
+
+
+class CoreHarness(Elaboratable):
+    """The learner core with the environment's assumptions and the assertions of ``checks``.
+
+    Parameters
+    ----------
+    params : model.params.Params
+    checks : iterable of str
+        Groups from :data:`CHECKS`; the helper groups they need (:data:`NEEDS`) are added.
+    lookahead : bool
+        Build the look-ahead core.
+    receivers : "free" or "ready"
+        The action and trace receivers' ``ready``: free on every cycle, or always high.
+    rewards : "free" or "end"
+        ``"end"``: the environment gives a reward only with a trial end.
+    resets : "first" or "any"
+        The reset: high on the first cycle only, or free on every cycle.
+    script : None or (learner code, seed, rewards)
+        For covers, which then reach deep quickly: the sender offers an observation on
+        every clock, every one a trial end in state 0, the k-th with reward
+        ``rewards[k]`` (the last one repeated); learner and seed fixed.
+    events : names of :attr:`model.trace.Event.NAMES`
+        The events the ``covers`` group covers.
+    response_slack : int
+        Added to the response bound the ``response`` group asserts (its helpers keep the
+        true bound): -1 asserts a false bound, which must fail.
+    broken : None or one of :attr:`BrokenCore.MUTATIONS`
+        Check that :class:`BrokenCore` instead of the core.
+    qtable : "memory" or "registers"
+        The core's Q-table as it is (an Amaranth memory), or its register model
+        (:class:`RegisterQTable`), which the ``q_range`` group needs.
+    """
+
+    def __init__(self, params, checks, *, lookahead=False, receivers="free", rewards="free",
+                 resets="first", broken=None, qtable="memory", script=None,
+                 events=tuple(Event.NAMES), response_slack=0):
+        checks = set(checks)
+        unknown = checks - set(CHECKS)
+        if unknown:
+            raise ValueError(f"unknown check group(s): {', '.join(sorted(unknown))}")
+        todo = list(checks)
+        while todo:
+            for need in NEEDS.get(todo.pop(), ()):
+                if need not in checks:
+                    checks.add(need)
+                    todo.append(need)
+        if "q_range" in checks and qtable != "registers":
+            raise ValueError("the q_range group needs qtable='registers'")
+        if ({"response", "response_tight"} & checks) and receivers != "ready":
+            raise ValueError("the response groups need receivers='ready'")
+        if lookahead and ({"response", "q_range"} & checks):
+            raise ValueError("the response and q_range groups are written for the core "
+                             "without look-ahead")
+        assert receivers in ("free", "ready") and rewards in ("free", "end")
+        assert resets in ("first", "any") and broken in (None, *BrokenCore.MUTATIONS)
+        self.params = params
+        self.checks = checks
+        self.lookahead = lookahead
+        self.receivers = receivers
+        self.rewards = rewards
+        self.resets = resets
+        self.broken = broken
+        self.qtable = qtable
+        self.script = script
+        self.events = tuple(events)
+        self.response_slack = response_slack
+
+    # -- the environment ----------------------------------------------------------------
+
+    def elaborate(self, platform):
+        p = self.params
+        n = p.n_states
+        m = Module()
+        if self.broken:
+            dut = BrokenCore(p, self.broken, self.lookahead)
+        else:
+            dut = LearnerCore(p, self.lookahead)
+        inner = _elaborated(dut, platform)
+        m.submodules.dut = inner
+        core_module = dut.inner if self.broken else inner
+        if self.qtable == "registers":
+            # the core's QTable is elaborated later, in Fragment.get: as the model
+            self.qt = RegisterQTable.adopt(core_module.submodules.qtable)
+        self.dut = dut
+        self.core_module = core_module
+        ins = dut.internals
+        ctl = ins.controller
+
+        rst = ResetSignal()
+        if self.resets == "first":
+            m.d.comb += Assume(rst == Initial())
+
+        # The inputs: free, the configuration constant.
+        m.d.comb += [
+            dut.obs.valid.eq(AnySeq(1)),
+            dut.obs.payload.eq(AnySeq(len(Value.cast(dut.obs.payload)))),
+            dut.learner.eq(AnyConst(2)),
+            dut.seed.eq(AnyConst(SEED_WIDTH)),
+            dut.q_rb_addr.eq(AnySeq(len(dut.q_rb_addr))),
+            dut.rp_rb_addr.eq(AnySeq(len(dut.rp_rb_addr))),
+        ]
+        ready = 1 if self.receivers == "ready" else None
+        m.d.comb += [dut.action.ready.eq(AnySeq(1) if ready is None else ready),
+                     dut.trace.ready.eq(AnySeq(1) if ready is None else ready)]
+        if self.lookahead:
+            m.d.comb += [dut.preview.eq(AnySeq(len(Value.cast(dut.preview)))),
+                         dut.preview_end.eq(AnySeq(4))]
+
+        # Last cycle's values (registers that are never reset, so that they sample on the
+        # reset cycle too); `was` is low on the first cycle only.
+        def past(value, name):
+            reg = Signal.like(value, name=f"past_{name}", reset_less=True)
+            m.d.sync += reg.eq(value)
+            return reg
+
+        was = Signal(reset_less=True)
+        m.d.sync += was.eq(1)
+        obs, action, trace = dut.obs, dut.action, dut.trace
+        p_rst = past(rst, "rst")
+
+        # The sender keeps the stream rules.
+        p_obs_valid, p_obs_ready = past(obs.valid, "obs_valid"), past(obs.ready, "obs_ready")
+        p_obs_payload = past(Value.cast(obs.payload), "obs_payload")
+        with m.If(was & p_obs_valid & ~p_obs_ready & ~rst):
+            m.d.comb += Assume(obs.valid & (Value.cast(obs.payload) == p_obs_payload))
+        if self.rewards == "end":
+            with m.If(obs.valid):
+                m.d.comb += Assume(~obs.payload.reward | obs.payload.end)
+        # Transfers, counted from the reset.
+        obs_t = Signal()
+        act_t = Signal()
+        trc_t = Signal()
+        m.d.comb += [obs_t.eq(obs.valid & obs.ready), act_t.eq(action.valid & action.ready),
+                     trc_t.eq(trace.valid & trace.ready)]
+        pending = Signal(signed(4))         # observations taken - actions transferred
+        lag = Signal(signed(4))             # actions transferred - records transferred
+        m.d.sync += [pending.eq(pending + obs_t - act_t), lag.eq(lag + act_t - trc_t)]
+
+        if self.script is not None:
+            # covers: a scripted sender, an observation on every clock (out of reset), each
+            # a trial end in state 0, the k-th with reward script[k]; a fixed learner and
+            # seed. Only assumptions are added, so what a cover reaches this way is
+            # reachable in the free environment too.
+            learner, seed, rewards = self.script
+            taken = Signal(range(len(rewards)), name="script_step")
+            with m.If(obs_t & (taken != len(rewards) - 1)):
+                m.d.sync += taken.eq(taken + 1)
+            m.d.comb += [Assume(obs.valid | rst), Assume(obs.payload.end),
+                         Assume(obs.payload.state == 0),
+                         Assume(obs.payload.reward == Array(rewards)[taken]),
+                         Assume(dut.seed == seed), Assume(dut.learner == learner)]
+
+        fsm = ins.fsm_state
+        enc = ins.fsm_encoding
+
+        def in_state(*names):
+            return Cat(*(fsm == enc[name] for name in names)).any()
+
+        env = dict(m=m, dut=dut, ins=ins, ctl=ctl, rst=rst, was=was, p_rst=p_rst, past=past,
+                   obs_t=obs_t, act_t=act_t, trc_t=trc_t, pending=pending, lag=lag,
+                   in_state=in_state)
+        for group in CHECKS:
+            if group in self.checks:
+                getattr(self, f"_check_{group}")(**env)
+        return m
+
+    def register(self, name):
+        return core_register(self.dut, self.core_module, name)
+
+    # -- the property groups ------------------------------------------------------------
+
+    def _check_stream(self, m, dut, rst, was, past, **_):
+        """1. The stream rules: no valid or ready while the reset is high; a raised valid
+        stays up with a stable payload until its transfer (reset aside). For the action's
+        payload, what is proved here is that the registers it is computed from
+        (:data:`ACTION_PAYLOAD_REGISTERS`) hold still; that it is computed from them alone
+        is the structural check :func:`formal.cone`."""
+        with m.If(rst):
+            m.d.comb += [Assert(~dut.action.valid, "action.valid in reset"),
+                         Assert(~dut.trace.valid, "trace.valid in reset"),
+                         Assert(~dut.obs.ready, "obs.ready in reset")]
+        for name, stream in (("action", dut.action), ("trace", dut.trace)):
+            p_valid = past(stream.valid, f"{name}_valid")
+            p_ready = past(stream.ready, f"{name}_ready")
+            if name == "action":
+                held = [(reg_name, self.register(reg_name))
+                        for reg_name in payload_registers(self.lookahead)]
+            else:
+                held = [("trace.payload", Value.cast(stream.payload))]
+            held = [(what, value, past(value, f"{name}_{what}".replace(".", "_")))
+                    for what, value in held]
+            with m.If(was & p_valid & ~p_ready & ~rst):
+                m.d.comb += Assert(stream.valid, f"{name}.valid dropped before its transfer")
+                m.d.comb += [Assert(value == p_value, f"{what} changed while {name} waits")
+                             for what, value, p_value in held]
+
+    def _check_transfers(self, m, dut, ins, in_state, pending, lag, **_):
+        """2. One action per observation taken, none without one; the records never ahead
+        of the actions and at most TRACE_DEPTH behind."""
+        m.d.comb += [
+            Assert((pending >= 0) & (pending <= 1), "observations taken - actions not 0/1"),
+            Assert(~dut.action.valid | (pending == 1), "an action without an observation"),
+            Assert((lag >= 0) & (lag <= 2), "records ahead of actions or over 2 behind"),
+            # helpers: what the core holds of them (a refused bad observation is held too,
+            # marked)
+            Assert(pending == (ins.full & ~self.register("s_bad")),
+                   "helper: pending == full and not bad"),
+            Assert(lag == ins.trace_buffer.level, "helper: lag == trace buffer level"),
+        ]
+        n = self.params.n_states
+        s_bad, s_state = self.register("s_bad"), self.register("s_state")
+        m.d.comb += [
+            Assert(~s_bad | ins.full, "helper: a bad observation is held"),
+            Assert(s_bad == (s_state >= n), "helper: bad is out of the grid"),
+            Assert(self.register("prev_state") < n, "helper: the previous state in the grid"),
+        ]
+        with m.If(ins.full):        # the first observation is the one before any step
+            m.d.comb += Assert(self.register("s_first") == ~ins.started,
+                               "helper: the first observation held before the first step")
+        # a burst belongs to a step taken (done, before its action), and so does a re-read
+        bursts = in_state("LOAD", "PPC", "CORRELATE", "ADD")
+        rereads = in_state(*(x for x in ("RESUME", "REFILL") if x in ins.fsm_encoding))
+        s_done = self.register("s_done")
+        with m.If(bursts | (rereads if not self.lookahead else 0)):
+            m.d.comb += Assert(ins.full & ~s_bad & s_done & ins.started,
+                               "helper: a burst's step is taken and done")
+        with m.If(rereads):
+            m.d.comb += Assert(ins.full & ~s_bad, "helper: a re-read for a step taken")
+        with m.If(in_state("CLEAR")):    # only after the reset: nothing taken nor given yet
+            m.d.comb += Assert(~ins.full & ~ins.started & (ins.trace_buffer.level == 0),
+                               "helper: nothing in flight while clearing")
+
+    def _check_response(self, m, dut, ins, in_state, obs_t, act_t, pending, **_):
+        """3. With both receivers always ready, an observation taken gets its action within
+        ``response_bound`` clocks (counted from the clock after it was taken)."""
+        p = self.params
+        n = p.n_states
+        self.bound = response_bound(p)
+        bound = self.bound + self.response_slack      # the bound asserted
+        age = Signal(range(self.bound + 2), name="age")
+        with m.If(obs_t):
+            m.d.sync += age.eq(1)
+        with m.Elif((pending == 1) & (age <= self.bound)):
+            m.d.sync += age.eq(age + 1)
+        self.age = age
+        m.d.comb += Assert((pending != 1) | (age <= bound), "response over the bound")
+        # helpers: where a pending step is, by the clocks since it was taken
+        full, scan = ins.full, ins.scan
+        s_done = self.register("s_done")
+        t_events = self.register("t_events")
+        load_ppc = (t_events & (Event.LOAD | Event.PPC)) != 0
+        added = (t_events & Event.ADD) != 0
+        elim = (t_events & Event.ELIMINATE) != 0
+        with m.If(pending == 1):
+            with m.If(in_state("RUN") & ~s_done):
+                m.d.comb += Assert(age == 1, "helper: age in RUN")
+            with m.If(in_state("LOAD", "PPC", "CORRELATE")):
+                m.d.comb += Assert(age == scan + 2, "helper: age in a scan")
+            with m.If(in_state("ADD")):
+                m.d.comb += Assert(age == scan + n + 4, "helper: age in ADD")
+            for state, extra in (("RESUME", 0), ("RUN", 1)):
+                with m.If(in_state(state) & (s_done if state == "RUN" else 1)):
+                    m.d.comb += Assert(Mux(added, age == 2 * n + 5 + extra,
+                                           Mux(elim, age == n + 4 + extra,
+                                               load_ppc & (age == n + 3 + extra))),
+                                       f"helper: age in {state} after a burst")
+            with m.If(in_state("LOAD", "PPC", "CORRELATE", "ADD", "RESUME")):
+                m.d.comb += Assert(s_done & ins.started, "helper: a burst's step is done")
+            with m.If(in_state("LOAD", "PPC")):
+                m.d.comb += Assert(load_ppc & ~added & ~elim, "helper: burst kind")
+            with m.If(in_state("CORRELATE", "ADD")):
+                m.d.comb += Assert(~load_ppc & ~added & ~elim, "helper: burst kind")
+        with m.Else():
+            m.d.comb += Assert(in_state("RUN", "CLEAR"), "helper: no burst without a step")
+        with m.If(self.register("s_bad")):
+            m.d.comb += Assert(in_state("RUN") & ins.full, "helper: a bad one held in RUN")
+        m.d.comb += Assert(ins.trace_buffer.level <= 1, "helper: trace buffer <= 1")
+
+    def _check_response_tight(self, m, **_):
+        """The response bound is reached (a cover)."""
+        m.d.comb += Cover((self.age == self.bound) & self.dut.action.valid,
+                          "response at the bound")
+
+    def _check_control(self, m, ins, ctl, in_state, **_):
+        """4. The controller's registers stay in their ranges."""
+        p = self.params
+        slots = p.rp_slots
+        enc = ins.fsm_encoding
+        m.d.comb += [
+            Assert(ctl.cursor < Mux(ctl.n_rps > 1, ctl.n_rps, 1), "cursor >= max(n_rps, 1)"),
+            Assert(ctl.n_rps <= slots, "n_rps > rp_slots"),
+            Assert(ctl.mode <= 2, "mode outside learn/try/hold"),
+            Assert(Cat(*(ins.fsm_state == v for v in enc.values())).any(),
+                   "FSM state not one of its states"),
+            Assert(ctl.tries <= ctl.n_rps, "tries > n_rps"),
+            # helper: the write slot is the next free one until the memory is full
+            Assert((ctl.n_rps == slots) | (ctl.write_slot == ctl.n_rps),
+                   "helper: write slot == n_rps below a full memory"),
+            Assert(ctl.write_slot < slots, "helper: write slot in range"),
+        ]
+
+    def _check_counters(self, m, ins, ctl, in_state, **_):
+        """5. No counter wraps: the R fill, the visit counters, the success run, the scan."""
+        p = self.params
+        n = p.n_states
+        k = p.rate_window
+        rate, scan = ins.rate, ins.scan
+        m.d.comb += [
+            Assert(rate.filled <= k, "R fill > K"),
+            Assert(rate.count <= rate.filled, "R count > fill"),
+            Assert(ctl.consec <= p.success_run, "success run > S"),
+            # helpers: the count is the window's, which holds `filled` outcomes
+            Assert(rate.count == _popcount(rate.window), "helper: R count == popcount"),
+            Assert((rate.window >> rate.filled) == 0, "helper: R window beyond its fill"),
+        ]
+        for s, count in enumerate(ins.visits.counts):
+            m.d.comb += Assert(count <= p.visit_threshold, f"visit counter {s} > V")
+        with m.If(in_state("CLEAR")):
+            m.d.comb += Assert(scan <= n - 1, "scan in CLEAR")
+        with m.If(in_state("LOAD", "PPC", "ADD")):
+            m.d.comb += Assert(scan <= n, "scan in LOAD/PPC/ADD")
+        with m.If(in_state("CORRELATE")):
+            m.d.comb += Assert(scan <= n + 1, "scan in CORRELATE")
+        others = [name for name in ins.fsm_encoding
+                  if name not in ("CLEAR", "LOAD", "PPC", "ADD", "CORRELATE")]
+        with m.If(in_state(*others)):
+            m.d.comb += Assert((scan == 0) | (scan == n + 1), "scan between bursts")
+
+    def _check_q_range(self, m, dut, ins, in_state, **_):
+        """6. Every value written to the Q-table, every Q value after the clear, the row read
+        and the previous decision's value stay in [0, top]: top = 2**q_frac (1.0) when
+        rewards come only with trial ends, the largest q_width-bit value otherwise (so
+        that with any rewards the property is that no Q value goes negative)."""
+        p = self.params
+        qt = self.qt
+        top = (1 << p.q_frac) if self.rewards == "end" else (1 << (p.q_width - 1)) - 1
+        self.q_top = top
+
+        def ok(v):
+            return (v >= 0) & (v <= top)
+
+        # the core's registers the TD step reads; the harness reaches them by name
+        prev_q = self.register("prev_q")
+        for a in range(p.n_actions):
+            with m.If(qt.wr_en[a]):
+                m.d.comb += Assert(ok(qt.wr_data[a]), f"Q write of action {a} out of range")
+        clearing = in_state("CLEAR")
+        for s, row in enumerate(qt.cells):
+            with m.If(~clearing | (ins.scan > s)):
+                m.d.comb += [Assert(ok(v), f"Q({s},{a}) out of range")
+                             for a, v in enumerate(row)]
+        with m.If(~clearing & (ins.full | ins.started) & ~self.register("s_bad")):
+            m.d.comb += [Assert(ok(v), "row read out of range") for v in qt.read_data]
+        m.d.comb += Assert(ok(prev_q), "previous decision's Q out of range")
+        if self.rewards == "end":
+            m.d.comb += Assert(~self.register("s_reward") | self.register("s_end"),
+                               "helper: the observation held has no reward without an end")
+        m.d.comb += Cover(Cat(*(qt.wr_en[a] & (qt.wr_data[a] > (1 << p.q_frac) // 2)
+                                for a in range(p.n_actions))).any() & in_state("RUN"),
+                          "a TD write above q_load")
+
+    def _check_error(self, m, dut, ins, was, p_rst, past, in_state, **_):
+        """7. ``error`` rises exactly on the clock after a bad state was offered or the
+        clear ended with a bad learner or seed; it stays up; obs.ready is low under it."""
+        p = self.params
+        n = p.n_states
+        bad = Signal(name="bad_offer")
+        cfg_end = Signal(name="clear_ends")
+        bad_learner = dut.learner >= 3
+        bad_seed = dut.seed == 0
+        m.d.comb += [bad.eq(dut.obs.valid & (dut.obs.payload.state >= n)),
+                     cfg_end.eq(in_state("CLEAR") & (ins.scan == n - 1))]
+        p_error = past(dut.error, "error")
+        p_code = past(Value.cast(dut.error_code), "error_code")
+        p_bad = past(bad, "bad_offer")
+        p_cfg = past(cfg_end & (bad_learner | bad_seed), "bad_config")
+        p_learner = past(bad_learner, "bad_learner")
+        code = Value.cast(dut.error_code)
+        with m.If(was & p_rst):
+            m.d.comb += Assert(~dut.error, "error after reset")
+        with m.If(was & ~p_rst):
+            m.d.comb += Assert(dut.error == (p_error | p_bad | p_cfg), "error rose wrongly")
+            with m.If(p_error):
+                m.d.comb += Assert(code == p_code, "error code changed")
+            with m.Elif(p_cfg):
+                m.d.comb += Assert(code == Mux(p_learner, ErrorCode.LEARNER.value,
+                                               ErrorCode.SEED.value), "wrong config code")
+            with m.Elif(p_bad):
+                m.d.comb += Assert(code == ErrorCode.STATE.value, "wrong state code")
+        with m.If(dut.error):
+            m.d.comb += Assert(~dut.obs.ready, "obs.ready under error")
+        with m.If(bad):
+            m.d.comb += Assert(~dut.obs.ready, "a bad state taken")
+        if n < (1 << p.state_bits):
+            m.d.comb += Cover(dut.error & (code == ErrorCode.STATE.value), "state error")
+        m.d.comb += Cover(dut.error & (code == ErrorCode.SEED.value), "seed error")
+
+    def _check_covers(self, m, dut, trc_t, **_):
+        """Covers: the events ``events`` (all by default) of the trace record, each on a
+        record's transfer."""
+        events = dut.trace.payload.events
+        for name in self.events:
+            bit = EVENT_BITS[name]
+            m.d.comb += Cover(trc_t & ((events & bit) != 0), f"event {name}")
+
+
+def _assigned_signals(statements):
+    """The signals assigned by ``statements`` (assignments, and inside if/switch bodies)."""
+    for stmt in statements:
+        if hasattr(stmt, "lhs"):
+            yield from stmt.lhs._lhs_signals()
+        for case in getattr(stmt, "cases", ()):
+            yield from _assigned_signals(case[1])
+
+
+def core_register(dut, module, name):
+    """A register of the core's: ``sub.port`` is a port of the core's submodule ``sub``;
+    else from ``internals`` where it is listed there, else found by name among the clocked
+    assignments of the core's module (the harness only reads it)."""
+    if "." in name:
+        sub, port = name.split(".")
+        return Value.cast(getattr(module.submodules[sub], port))
+    ins = dut.internals
+    if hasattr(ins, name):
+        return Value.cast(getattr(ins, name))
+    found = {id(sig): sig for sig in _assigned_signals(module._statements.get("sync", ()))
+             if sig.name == name}
+    if len(found) != 1:
+        raise LookupError(f"the core has {len(found)} signals named {name!r}")
+    return next(iter(found.values()))
+
+
+class QTableModelHarness(Elaboratable):
+    """The register model (:class:`RegisterQTable`, here from zeros like the memory)
+    beside the real :class:`hdl.qtable.QTable`, on the same free inputs: every output
+    equal on every clock, where the memory defines it (the row read once one has happened,
+    since its read data starts undefined; rows in the grid, since a row past the last state
+    reads as anything in both). A bounded check that the model is the memory."""
+
+    def __init__(self, params, ahead=0):
+        self.params = params
+        self.ahead = ahead
+
+    def elaborate(self, platform):
+        m = Module()
+        n = self.params.n_states
+        real = QTable(self.params, ahead=self.ahead)
+        model = ZeroRegisterQTable.adopt(QTable(self.params, ahead=self.ahead))
+        m.submodules.real = real
+        m.submodules.model = model
+        m.d.comb += Assume(ResetSignal() == Initial())
+        theirs = {path: value for path, _, value in model.signature.flatten(model)}
+        for path, member, value in real.signature.flatten(real):
+            if member.flow == In:
+                value = Value.cast(value)
+                m.d.comb += [value.eq(AnySeq(len(value))), Value.cast(theirs[path]).eq(value)]
+        read_ok = Signal(reset_less=True)         # the last row read is one of the grid
+        with m.If(real.rd_en):
+            m.d.sync += read_ok.eq(real.rd_addr < n)
+        rb_ok = Signal(reset_less=True)           # last clock's read-back was in the grid
+        m.d.sync += rb_ok.eq(real.rb_addr < n)
+        m.d.comb += [
+            Assert(~read_ok | (Value.cast(model.rd_data) == Value.cast(real.rd_data)),
+                   "row read differs"),
+            Assert(~rb_ok | (Value.cast(model.rb_data) == Value.cast(real.rb_data)),
+                   "read-back differs"),
+        ]
+        for i in range(self.ahead):
+            with m.If(real.ahead_addr[i] < n):
+                m.d.comb += Assert(Value.cast(model.ahead_data[i]) ==
+                                   Value.cast(real.ahead_data[i]), f"ahead read {i} differs")
+        return m
+
+
+class ZeroRegisterQTable(RegisterQTable):
+    arbitrary_init = False
