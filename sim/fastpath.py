@@ -43,11 +43,11 @@ from model.lfsr import seed_state
 from model.params import LEARNERS, Params, ParamError
 from model.trace import FIELD_NAMES
 
-from .tracefile import first_mismatch, golden_records, layout_header, read_trace, Mismatch
+from .tracefile import Mismatch, first_mismatch, golden_records, layout_header, read_trace
 
 __all__ = ["MAIN", "WRAPPER", "TOP", "VERILATOR_FLAGS", "MAKE_VARS", "QUICK_MAKE_VARS",
-           "NativeBuild", "loop_verilog", "cached_loop_verilog", "build", "Run", "simulate", "expected_clocks",
-           "check", "run_and_check", "main"]
+           "NativeBuild", "loop_verilog", "cached_loop_verilog", "build", "Run", "simulate",
+           "expected_clocks", "check", "run_and_check", "main"]
 
 NATIVE = Path(__file__).with_name("native")
 MAIN = NATIVE / "loop_main.cpp"

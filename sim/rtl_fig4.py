@@ -15,8 +15,9 @@ runs, then the comparisons. A line per finished batch. Writes ``OUT/fig4_rtl.png
 ``OUT/runs.json`` (every run) and ``OUT/summary.json`` (atomically): the parameters, the
 command, the project version, ``runs``, ``steps``, ``mismatches`` (and the first ones),
 ``rtl_steps_per_s`` (steps over the native main's wall seconds, per process) and
-``rtl_cpu_steps_per_s`` (over its CPU seconds), ``wall_s``, ``build_s``, ``model_s`` and
-per Nc the mean rewards (and 95% intervals) of hardware and model. A reward here is
+``rtl_cpu_steps_per_s`` (over its CPU seconds), ``wall_s``, ``build_s``, ``model_s``, the
+load averages before and after, and per Nc the mean rewards (and 95% intervals) of
+hardware and model. A reward here is
 the rewards the learner observed in its steps' records (the last action's outcome comes
 after the last record). Exit status 1 if any run mismatched.
 """
@@ -199,11 +200,13 @@ def main(argv=None):
                     help="keep every run's trace file (OUT/traces)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
+    load_before = os.getloadavg()
     try:
         params = Params().replace(**dict(Params.parse_assignment(a) for a in args.set))
         params.check_fixed()
-        if args.seeds < 1 or args.steps < 1 or (args.jobs is not None and args.jobs < 1):
-            raise ParamError("--seeds, --steps and --jobs must be positive")
+        if args.seeds < 1 or args.steps < 1 or (args.jobs is not None and args.jobs < 1) \
+                or min(args.nc) < 1:
+            raise ParamError("--seeds, --steps, --jobs and --nc must be positive")
     except ParamError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -231,7 +234,7 @@ def main(argv=None):
         "rtl_sim_s": round(sim_s, 2), "rtl_cpu_s": round(cpu_s, 2),
         "build_s": round(native.build_s, 1),
         "model_s": round(sum(b["model_s"] for b in batches), 1),
-        "wall_s": None,
+        "wall_s": None, "load_before": None, "load_after": None,
         "reward": {"rtl": _stats(checks, args.learners, args.nc, "reward"),
                    "model": _stats(checks, args.learners, args.nc, "model_reward")},
     }
@@ -240,6 +243,8 @@ def main(argv=None):
     plot(summary, os.path.join(args.out, "fig4_rtl.png"))
     wall = time.perf_counter() - t0
     summary["wall_s"] = round(wall, 1)
+    # the 1, 5 and 15 minute load averages: this machine may be shared
+    summary["load_before"], summary["load_after"] = load_before, os.getloadavg()
     write_atomic(os.path.join(args.out, "summary.json"), json.dumps(summary, indent=1) + "\n")
     print(f"{len(checks)} runs, {steps} steps, {len(bad)} mismatches; rtl "
           f"{summary['rtl_steps_per_s']} steps/s per process "

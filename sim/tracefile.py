@@ -27,7 +27,8 @@ from model.learner import Learner
 from model.trace import FIELD_NAMES
 
 __all__ = ["FORMAT", "VERSION", "WORD_BITS", "layout_fields", "record_words", "layout_header",
-           "verilated_name", "read_trace", "decode", "encode", "golden_records", "Mismatch", "first_mismatch"]
+           "verilated_name", "read_trace", "decode", "encode", "golden_records", "Mismatch",
+           "first_mismatch"]
 
 FORMAT = "rp-loop-trace"
 VERSION = 1
