@@ -55,7 +55,7 @@ class Task:
     expect: str = "pass"
     quick: bool = False
     analyse: object = None
-    timeout: int = 1200
+    timeout: int = 600
     script: str = ""        # Yosys commands after ``prep`` (solver tasks)
     cost: float = 10        # rough seconds, to start the longest tasks first
 

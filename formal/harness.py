@@ -76,10 +76,12 @@ def payload_registers(lookahead):
 
 
 def response_bound(params, lookahead=False):
-    """Clocks from the clock after an observation is taken to the transfer of its action, at
-    most, with both receivers always ready: 1, plus the longest burst."""
+    """Clocks from an observation's transfer to its action's, at most, with both receivers
+    always ready: 1, plus the longest burst; with look-ahead, 2 more for an observation
+    taken on a clock without a commit (its row is read, then its figures taken)."""
     bursts = burst_cycles(params, lookahead)
-    return 1 + max(v for k, v in bursts.items() if not k.startswith("clear"))
+    return 1 + max(v for k, v in bursts.items() if not k.startswith("clear")) + \
+        (2 if lookahead else 0)
 
 
 class RegisterQTable(QTable):
@@ -235,11 +237,10 @@ class CoreHarness(Elaboratable):
                     todo.append(need)
         if "q_range" in checks and qtable != "registers":
             raise ValueError("the q_range group needs qtable='registers'")
-        if ({"response", "response_tight"} & checks) and receivers != "ready":
+        if {"response", "response_tight"} & checks and receivers != "ready":
             raise ValueError("the response groups need receivers='ready'")
-        if lookahead and ({"response", "q_range"} & checks):
-            raise ValueError("the response and q_range groups are written for the core "
-                             "without look-ahead")
+        if lookahead and "q_range" in checks:
+            raise ValueError("the q_range group is written for the core without look-ahead")
         assert receivers in ("free", "ready") and rewards in ("free", "end")
         assert resets in ("first", "any") and broken in (None, *BrokenCore.MUTATIONS)
         self.params = params
@@ -424,37 +425,51 @@ class CoreHarness(Elaboratable):
         ``response_bound`` clocks (counted from the clock after it was taken)."""
         p = self.params
         n = p.n_states
-        self.bound = response_bound(p)
+        self.bound = response_bound(p, self.lookahead)
         bound = self.bound + self.response_slack      # the bound asserted
         age = Signal(range(self.bound + 2), name="age")
+        # look-ahead: taken without a commit on its clock (no figures: its row is read)
+        late = Signal(name="late")
         with m.If(obs_t):
-            m.d.sync += age.eq(1)
+            m.d.sync += [age.eq(1), late.eq(~act_t)]
         with m.Elif((pending == 1) & (age <= self.bound)):
             m.d.sync += age.eq(age + 1)
         self.age = age
         m.d.comb += Assert((pending != 1) | (age <= bound), "response over the bound")
         # helpers: where a pending step is, by the clocks since it was taken
-        full, scan = ins.full, ins.scan
+        scan = ins.scan
         s_done = self.register("s_done")
         t_events = self.register("t_events")
         load_ppc = (t_events & (Event.LOAD | Event.PPC)) != 0
         added = (t_events & Event.ADD) != 0
         elim = (t_events & Event.ELIMINATE) != 0
+        refill = 1 if self.lookahead else 0            # the look-ahead's figures stage
+        late2 = Mux(late, 2, 0) if self.lookahead else 0
+        after = Mux(added, 2 * n + 5, Mux(elim, n + 4, n + 3)) + late2   # age in RESUME
         with m.If(pending == 1):
             with m.If(in_state("RUN") & ~s_done):
-                m.d.comb += Assert(age == 1, "helper: age in RUN")
+                m.d.comb += Assert(age == 1 + late2, "helper: age in RUN")
             with m.If(in_state("LOAD", "PPC", "CORRELATE")):
-                m.d.comb += Assert(age == scan + 2, "helper: age in a scan")
+                m.d.comb += Assert(age == scan + 2 + late2, "helper: age in a scan")
             with m.If(in_state("ADD")):
-                m.d.comb += Assert(age == scan + n + 4, "helper: age in ADD")
-            for state, extra in (("RESUME", 0), ("RUN", 1)):
-                with m.If(in_state(state) & (s_done if state == "RUN" else 1)):
-                    m.d.comb += Assert(Mux(added, age == 2 * n + 5 + extra,
-                                           Mux(elim, age == n + 4 + extra,
-                                               load_ppc & (age == n + 3 + extra))),
-                                       f"helper: age in {state} after a burst")
-            with m.If(in_state("LOAD", "PPC", "CORRELATE", "ADD", "RESUME")):
-                m.d.comb += Assert(s_done & ins.started, "helper: a burst's step is done")
+                m.d.comb += Assert(age == scan + n + 4 + late2, "helper: age in ADD")
+            with m.If(s_done):
+                with m.If(in_state("RESUME")):
+                    m.d.comb += Assert(age == after, "helper: age in RESUME")
+                if self.lookahead:
+                    with m.If(in_state("REFILL")):
+                        m.d.comb += Assert(age == after + 1, "helper: age in REFILL")
+                with m.If(in_state("RUN")):
+                    m.d.comb += Assert(age == after + 1 + refill, "helper: age in RUN after "
+                                                                  "a burst")
+                with m.If(in_state("RESUME", "RUN", *(["REFILL"] if self.lookahead else []))):
+                    m.d.comb += Assert(added | elim | load_ppc, "helper: a burst's kind")
+            if self.lookahead:
+                with m.If(~s_done):
+                    with m.If(in_state("RESUME")):
+                        m.d.comb += Assert(late & (age == 1), "helper: a late one read")
+                    with m.If(in_state("REFILL")):
+                        m.d.comb += Assert(late & (age == 2), "helper: a late one's figures")
             with m.If(in_state("LOAD", "PPC")):
                 m.d.comb += Assert(load_ppc & ~added & ~elim, "helper: burst kind")
             with m.If(in_state("CORRELATE", "ADD")):

@@ -89,13 +89,17 @@ def tasks():
         out.append(_prove("response", f"with both receivers always ready, an observation "
                           f"taken gets its action within {bound} clocks (1 + the longest "
                           f"burst, correlate and add)", p, ["response"], receivers="ready"))
+    bound = response_bound(PARAMS["small"], lookahead=True)
+    out.append(_prove("response.lookahead", f"the same for the look-ahead core, within "
+                      f"{bound} clocks (2 more for an observation taken without a commit)",
+                      "small", ["response"], receivers="ready", lookahead=True))
     small_bound = response_bound(PARAMS["small"])
     out.append(Task("response_bound_reached.small", "cover", 25,
                     _harness("small", ["response_tight"], receivers="ready"), params="small",
                     cost=50, what=f"the response bound ({small_bound} clocks) is reached"))
     out.append(Task("false.response_bound_minus_one.small", "bmc", 25,
                     _harness("small", ["response"], receivers="ready", response_slack=-1),
-                    params="small", expect="fail", cost=50,
+                    params="small", expect="fail", cost=300,
                     what=f"a false claim (the response within {small_bound - 1} clocks) "
                          f"must fail with a counterexample"))
 
