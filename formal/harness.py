@@ -25,7 +25,7 @@ each group names the ones it needs.
 """
 
 from amaranth.asserts import AnyConst, AnySeq, Initial
-from amaranth.hdl import (Array, Assert, Assume, Cat, Const, Cover, Elaboratable, Module, Mux,
+from amaranth.hdl import (Array, Assert, Assume, Cat, Cover, Elaboratable, Module, Mux,
                           ResetSignal, Signal, Value, signed)
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In
@@ -259,7 +259,6 @@ class CoreHarness(Elaboratable):
 
     def elaborate(self, platform):
         p = self.params
-        n = p.n_states
         m = Module()
         if self.broken:
             dut = BrokenCore(p, self.broken, self.lookahead)
