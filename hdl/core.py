@@ -89,7 +89,7 @@ class LearnerCore(wiring.Component):
     high no ``valid`` and no ``ready`` is raised.
 
     After :meth:`elaborate`, :attr:`internals` holds the registers a formal harness checks
-    (the controller's state, the counters).
+    (the controller's state, the counters, the pipeline registers).
 
     Look-ahead. Without it, the row of an observation is read after the observation
     arrives, so in a closed loop the path runs decision -> environment -> row read in one
@@ -464,10 +464,16 @@ class LearnerCore(wiring.Component):
         else:
             m.d.comb += qt.rd_addr.eq(Mux(fsm.ongoing("RUN") & self.obs.valid & accept,
                                           self.obs.payload.state, scan_addr))
+        ahead_regs = {}
+        if self.lookahead:
+            ahead_regs = {sig.name: sig for sig in figures + bootstraps}
         self.internals = SimpleNamespace(
             fsm_state=fsm.state, fsm_encoding=dict(fsm.encoding), scan=scan, full=full,
             started=started, step=step, kind=kind, controller=ctl, rate=rate,
-            visits=visits, trace_buffer=m.submodules.trace_buffer if self.has_trace else None)
+            visits=visits, trace_buffer=m.submodules.trace_buffer if self.has_trace else None,
+            prev_q=prev_q, prev_state=prev_state, prev_action=prev_action, s_state=s_state,
+            s_reward=s_reward, s_end=s_end, s_first=s_first, s_done=s_done, s_bad=s_bad,
+            t_events=t_events, **ahead_regs)
         return m
 
     def _load_value(self):
