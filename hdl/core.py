@@ -466,7 +466,9 @@ class LearnerCore(wiring.Component):
                                           self.obs.payload.state, scan_addr))
         ahead_regs = {}
         if self.lookahead:
-            ahead_regs = {sig.name: sig for sig in figures + bootstraps}
+            ahead_regs = {f"ahead{b}_{what}": sig for what, sigs in
+                          (("figures", figures), ("bootstrap", bootstraps))
+                          for b, sig in enumerate(sigs)}
         self.internals = SimpleNamespace(
             fsm_state=fsm.state, fsm_encoding=dict(fsm.encoding), scan=scan, full=full,
             started=started, step=step, kind=kind, controller=ctl, rate=rate,
