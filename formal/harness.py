@@ -225,6 +225,28 @@ class CoreHarness(Elaboratable):
     def __init__(self, params, checks, *, lookahead=False, receivers="free", rewards="free",
                  resets="first", broken=None, qtable="memory", script=None,
                  events=tuple(Event.NAMES), response_slack=0):
+        try:
+            checks = self._checks(checks, lookahead, receivers, qtable)
+        except ValueError:
+            self._MustUse__silence = True   # refused: not an unused design
+            raise
+        assert receivers in ("free", "ready") and rewards in ("free", "end")
+        assert resets in ("first", "any") and broken in (None, *BrokenCore.MUTATIONS)
+        self.params = params
+        self.checks = checks
+        self.lookahead = lookahead
+        self.receivers = receivers
+        self.rewards = rewards
+        self.resets = resets
+        self.broken = broken
+        self.qtable = qtable
+        self.script = script
+        self.events = tuple(events)
+        self.response_slack = response_slack
+
+    @staticmethod
+    def _checks(checks, lookahead, receivers, qtable):
+        """The groups asked for and those they need; refused if the options do not fit."""
         checks = set(checks)
         unknown = checks - set(CHECKS)
         if unknown:
@@ -241,19 +263,7 @@ class CoreHarness(Elaboratable):
             raise ValueError("the response groups need receivers='ready'")
         if lookahead and "q_range" in checks:
             raise ValueError("the q_range group is written for the core without look-ahead")
-        assert receivers in ("free", "ready") and rewards in ("free", "end")
-        assert resets in ("first", "any") and broken in (None, *BrokenCore.MUTATIONS)
-        self.params = params
-        self.checks = checks
-        self.lookahead = lookahead
-        self.receivers = receivers
-        self.rewards = rewards
-        self.resets = resets
-        self.broken = broken
-        self.qtable = qtable
-        self.script = script
-        self.events = tuple(events)
-        self.response_slack = response_slack
+        return checks
 
     # -- the environment ----------------------------------------------------------------
 
