@@ -68,8 +68,7 @@ def test_each_learner_on_icarus_with_stalls(learner, tmp_path):
 @pytest.mark.parametrize("learner,nc,action_rx,trace_rx", [
     ("rp", 1000, "after-valid", "after-valid"),    # receivers that wait for valid
     ("ppc", 250, "stretches", "toggle"),          # ready low for long stretches; every other
-    ("rp", 500, "toggle", "stretches"),           # clock
-])
+])                                                # clock (both ways round: tests/test_hdl_core)
 def test_receivers_that_wait_or_lag_get_the_same_whole_run(learner, nc, action_rx, trace_rx,
                                                            tmp_path):
     # the testbench's stream monitors fail on a valid that falls or a payload that changes
