@@ -11,7 +11,6 @@ shims of :mod:`eda.yowasp` first on ``PATH``, and reads the verdict back from Sy
 
 import concurrent.futures
 import dataclasses
-import importlib.metadata
 import json
 import os
 import re
@@ -22,13 +21,13 @@ import sys
 import time
 
 from eda import yowasp
+from hdl.portmap import PACKAGE, project_version
 
 from . import cone
 
 __all__ = ["Task", "sby_text", "run_task", "run", "write_summary",
            "project_version", "parse_log"]
 
-PACKAGE = "rp-robot-brain"
 ENGINE = "smtbmc boolector"
 STRUCTURAL = "yosys write_json + cone search (formal.cone)"
 
@@ -72,21 +71,6 @@ def sby_text(task, il_name="design.il"):
             f"\n[script]\nread_rtlil {il_name}\nprep -top top\n"
             + (task.script.strip() + "\n" if task.script else "")
             + f"\n[files]\n{il_name}\n")
-
-
-def project_version():
-    """The installed project's version, else the one in ``pyproject.toml``."""
-    try:
-        return importlib.metadata.version(PACKAGE)
-    except importlib.metadata.PackageNotFoundError:
-        pass
-    try:
-        import tomllib
-        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-        with open(os.path.join(root, "pyproject.toml"), "rb") as f:
-            return str(tomllib.load(f)["project"]["version"])
-    except (ImportError, OSError, KeyError, ValueError):
-        return "unknown"
 
 
 def _rtlil(elaboratable, structural=False):
