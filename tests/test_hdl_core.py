@@ -24,6 +24,21 @@ WRAP = Params(trial_limit=30, success_run=2, rp_slots=1, corr_threshold=1.0, q_w
               q_frac=14, rounding="floor")
 
 
+def with_reset(dut):
+    """``dut`` in a module whose sync domain's reset a testbench can drive."""
+    top = Module()
+    top.domains.sync = domain = ClockDomain("sync")
+    top.submodules.dut = dut
+    return top, domain
+
+
+def simulate(top, bench):
+    sim = Simulator(top)
+    sim.add_clock(1e-8, domain="sync")
+    sim.add_testbench(bench)
+    sim.run()
+
+
 def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
                receivers=("ready", "ready"), trace=True, bad_state_at=None, reset_in=None):
     """Run the core and the model side by side in the model's world; check every step's
@@ -45,9 +60,7 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
     trace_rx = Receiver(receivers[1], random.Random(seed * 2 + 2))
     action_mon, trace_mon = StreamMonitor("action"), StreamMonitor("trace")
     out = {}
-    top = Module()
-    top.domains.sync = domain = ClockDomain("sync")
-    top.submodules.dut = dut
+    top, domain = with_reset(dut)
 
     def preview(ctx):
         # the state each action leads to, from copies of the world
@@ -164,10 +177,7 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
         assert ctx.get(dut.cursor) == model.cursor
         assert ctx.get(dut.mode) == model.mode
 
-    sim = Simulator(top)
-    sim.add_clock(1e-8, domain="sync")
-    sim.add_testbench(bench)
-    sim.run()
+    simulate(top, bench)
     return out["clocks"], checker.model
 
 
@@ -265,9 +275,7 @@ def test_the_clear_after_reset_and_a_configuration_outside_the_contract(learner,
     # no observation is ever taken
     p = Params(rows=3, cols=5)
     dut = LearnerCore(p)
-    top = Module()
-    top.domains.sync = domain = ClockDomain("sync")
-    top.submodules.dut = dut
+    top, domain = with_reset(dut)
 
     async def bench(ctx):
         ctx.set(dut.learner, learner)
@@ -291,10 +299,7 @@ def test_the_clear_after_reset_and_a_configuration_outside_the_contract(learner,
             assert ctx.get(dut.error) == (code != ErrorCode.NONE and clock >= p.n_states)
         assert ready_at == (p.n_states if code == ErrorCode.NONE else None)
 
-    sim = Simulator(top)
-    sim.add_clock(1e-8, domain="sync")
-    sim.add_testbench(bench)
-    sim.run()
+    simulate(top, bench)
 
 
 def test_core_refuses_parameters_it_cannot_build():
