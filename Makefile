@@ -30,11 +30,13 @@ verilog: $(STAMP)
 # make sim [LEARNER=q|ppc|rp] [NC=1000] [SEED=0] [STEPS=20000] [SIM=verilator|icarus]
 #          [STALLS=1] [ACTION_RX=mode] [TRACE_RX=mode] [WAVES=1]
 #   receiver modes: ready, random, after-valid, stretches, toggle
+# make sim CONFIG=file: replay a configuration file (make regress writes one per divergence)
 SIM_OPTS := $(if $(LEARNER),--learner $(LEARNER)) $(if $(NC),--nc $(NC)) \
             $(if $(SEED),--seed $(SEED)) $(if $(STEPS),--steps $(STEPS)) \
             $(if $(SIM),--sim $(SIM)) $(if $(STALLS),--stalls) $(if $(WAVES),--waves) \
             $(if $(ACTION_RX),--action-receiver $(ACTION_RX)) \
-            $(if $(TRACE_RX),--trace-receiver $(TRACE_RX))
+            $(if $(TRACE_RX),--trace-receiver $(TRACE_RX)) \
+            $(if $(CONFIG),--config $(CONFIG))
 
 sim: $(STAMP)
 	$(PY) -m sim $(SIM_OPTS)

@@ -18,7 +18,7 @@ from model.params import Params
 
 
 def overhead(simulator, clocks, root):
-    runner, build_dir, _ = build(simulator, Params(), root)
+    runner, build_dir, _, _ = build(simulator, Params(), root)
     out = Path(root, f"overhead-{simulator}").resolve()
     out.mkdir(parents=True, exist_ok=True)
     runner.test(test_module="sim.overhead", hdl_toplevel=TOPLEVEL, hdl_toplevel_lang="verilog",

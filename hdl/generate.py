@@ -35,8 +35,10 @@ __all__ = ["Outputs", "build", "core_verilog", "command_line", "write_atomic", "
 
 WAIVERS = os.path.join(os.path.dirname(__file__), "verilator.vlt")
 
-#: What one generation gives: the Verilog text, the port map (a dict) and the template.
-Outputs = namedtuple("Outputs", "verilog port_map template")
+#: What one generation gives: the Verilog text, the port map (a dict), the template, and the
+#: codes of the controller's states in the Verilog's ``fsm_state`` (for testbenches and
+#: waveform viewers).
+Outputs = namedtuple("Outputs", "verilog port_map template fsm_encoding")
 
 
 def _header(name, params, lookahead, trace):
@@ -64,7 +66,7 @@ def build(params, name="learner_core", *, lookahead=False, trace=True, command=N
     if actual != expected:
         raise RuntimeError(f"the port map of {name} disagrees with its Verilog: "
                            f"map {sorted(expected.items())}, Verilog {sorted(actual.items())}")
-    return Outputs(text, pmap, instance_template(pmap))
+    return Outputs(text, pmap, instance_template(pmap), dict(core.internals.fsm_encoding))
 
 
 def core_verilog(params, name="learner_core", *, lookahead=False, trace=True):

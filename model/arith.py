@@ -59,13 +59,17 @@ class FixedArith:
         ``d = a*(t - q*2**cf)``, ``q' = sat(q + floor((d + h) / 2**(2cf)))`` with
         ``h = 2**(2cf-1)`` for ``rounding="nearest"`` and 0 for ``"floor"``.
         """
+        q = self.unsaturated(q, reward, max_next, end)
+        return self.lo if q < self.lo else self.hi if q > self.hi else q
+
+    def unsaturated(self, q, reward, max_next, end):
+        """The TD step of :meth:`update` before saturation (an integer of any size)."""
         cf = self.coef_frac
         t = (reward * self.one) << cf
         if not end:
             t += self.g * max_next
         d = self.a * (t - (q << cf))
-        q = q + ((d + self._half) >> self._shift)
-        return self.lo if q < self.lo else self.hi if q > self.hi else q
+        return q + ((d + self._half) >> self._shift)
 
     def to_float(self, q):
         return q / self.one

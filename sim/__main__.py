@@ -42,29 +42,39 @@ def main(argv=None):
                     help="override a parameter (repeatable)")
     ap.add_argument("--corrupt-step", type=int, default=None,
                     help="corrupt the model's record at this step (the check must fail)")
+    ap.add_argument("--config", metavar="FILE", default=None,
+                    help="replay a configuration file (one written by make regress, say); "
+                         "the options above then do not apply, but --out, --sim, --waves")
     args = ap.parse_args(argv)
     try:
-        overrides = dict(Params.parse_assignment(a) for a in args.set)
-        cfg = CosimConfig(learner=args.learner, nc=args.nc, seed=args.seed, steps=args.steps,
-                          stalls=args.stalls, out_dir=args.out, params=overrides,
-                          corrupt_step=args.corrupt_step,
-                          action_receiver=args.action_receiver,
-                          trace_receiver=args.trace_receiver,
-                          bad_state_at=args.bad_state_at)
-    except ParamError as e:
+        if args.config:
+            cfg = CosimConfig.read(args.config)
+            cfg = CosimConfig(**{**cfg.to_dict(), "out_dir": args.out})
+        else:
+            overrides = dict(Params.parse_assignment(a) for a in args.set)
+            cfg = CosimConfig(learner=args.learner, nc=args.nc, seed=args.seed,
+                              steps=args.steps, stalls=args.stalls, out_dir=args.out,
+                              params=overrides, corrupt_step=args.corrupt_step,
+                              action_receiver=args.action_receiver,
+                              trace_receiver=args.trace_receiver,
+                              bad_state_at=args.bad_state_at)
+    except (ParamError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     simulator = args.sim or default_simulator()
     print(f"cosimulating {cfg.learner}, Nc={cfg.nc}, seed {cfg.seed}, {cfg.steps} steps on "
           f"{simulator}{' with stalls' if cfg.stalls else ''}", file=sys.stderr)
     summary = cosimulate(cfg, simulator, waves=args.waves, root=args.out, quiet=False)
-    plot = os.path.join(args.out, "fig3_cosim.png")
-    plot_cosim(os.path.join(args.out, "trace_core.tsv"),
-               os.path.join(args.out, "trace_model.tsv"), plot,
-               f"cosimulation on {simulator}: {cfg.learner}, Nc = {cfg.nc}, seed {cfg.seed}")
+    wrote = "the traces"
+    if cfg.random_observations is None:
+        plot = os.path.join(args.out, "fig3_cosim.png")
+        plot_cosim(os.path.join(args.out, "trace_core.tsv"),
+                   os.path.join(args.out, "trace_model.tsv"), plot,
+                   f"cosimulation on {simulator}: {cfg.learner}, Nc = {cfg.nc}, "
+                   f"seed {cfg.seed}")
+        wrote += f" and {plot}"
     print(json.dumps(summary, indent=1))
-    print(f"wrote {os.path.join(args.out, 'summary.json')}, the traces and {plot}",
-          file=sys.stderr)
+    print(f"wrote {os.path.join(args.out, 'summary.json')}, {wrote}", file=sys.stderr)
     if summary["mismatches"]:
         print(f"MISMATCH: {summary['first_mismatch']} (the whole report is in the "
               f"simulator's output above)", file=sys.stderr)

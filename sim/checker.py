@@ -33,12 +33,21 @@ class Checker:
     corrupt_step : int or None
         Flip the lowest bit of the model's ``q_value`` at that step, to prove that the
         comparison can fail.
+    world : object or None
+        The environment (the interface of :class:`model.world.World`); by default the six
+        mazes' world of ``nc`` and ``seed``.
+    coverage : sim.coverage.Coverage or None
+        Given, it counts the corners the model's steps reach.
     """
 
-    def __init__(self, params, learner, nc, seed, history=5, corrupt_step=None):
-        self.world = World(nc, seed, params.trial_limit)
+    def __init__(self, params, learner, nc, seed, history=5, corrupt_step=None, world=None,
+                 coverage=None):
+        self.world = World(nc, seed, params.trial_limit) if world is None else world
         self.model = Learner(params, learner, "fixed", seed, trace=True)
         self.corrupt_step = corrupt_step
+        self.coverage = coverage
+        if coverage is not None:
+            coverage.watch(self.model)
         self.hw_records = []
         self.model_records = []
         self._recent = deque(maxlen=history)
@@ -60,8 +69,13 @@ class Checker:
         action with the model's, then step the world with it; return the next observation
         for the core. The model's record waits for the core's (:meth:`record`)."""
         t = self.actions
+        coverage = self.coverage
+        if coverage is not None:
+            coverage.before(self.model)
         expected_action = self.model.step(*self.obs)
         want = list(self.model.records[t])
+        if coverage is not None:
+            coverage.after(self.model, want)
         want[FIELD_NAMES.index("maze")] = self._maze
         if t == self.corrupt_step:
             want[FIELD_NAMES.index("q_value")] ^= 1
@@ -108,6 +122,7 @@ class Checker:
             lines.append("  " + "\t".join(map(str, model_rec)))
         return "\n".join(lines)
 
-    def write_traces(self, hw_path, model_path):
-        write_trace(hw_path, self.hw_records)
-        write_trace(model_path, self.model_records)
+    def write_traces(self, hw_path, model_path, hw=None, model=None):
+        """Write the core's and the model's records (by default this checker's)."""
+        write_trace(hw_path, self.hw_records if hw is None else hw)
+        write_trace(model_path, self.model_records if model is None else model)

@@ -6,16 +6,30 @@ import json
 import os
 from dataclasses import dataclass, field
 
+from model.maze import parse_mazes
 from model.params import LEARNERS, Params, ParamError
+from model.world import World
 
 from hdl.core import burst_cycles
+from hdl.generate import write_atomic
 
+from .stimulus import RandomObservations
 from .streams import LONGEST_LOW, RECEIVER_MODES
 
-__all__ = ["CosimConfig", "ENV_VAR", "SIMULATORS"]
+__all__ = ["CosimConfig", "ENV_VAR", "DEBUG_ENV", "SIMULATORS", "RESET_STATES", "FILE_FORMAT"]
 
 ENV_VAR = "RP_COSIM_CONFIG"
+#: The build's facts the testbench needs (controller state codes, output ports), as JSON.
+DEBUG_ENV = "RP_COSIM_DEBUG"
 SIMULATORS = ("verilator", "icarus")
+
+#: Where a reset can be aimed: the core controller's states (the scans of the clear and of
+#: each burst kind, a step with its action offered, the re-read after a burst), or ANY
+#: clock.
+RESET_STATES = ("ANY", "CLEAR", "RUN", "LOAD", "PPC", "CORRELATE", "ADD", "RESUME")
+
+#: The ``format`` of a configuration file (:meth:`CosimConfig.write`).
+FILE_FORMAT = "rp-brain cosimulation config 1"
 
 
 @dataclass(frozen=True)
@@ -48,6 +62,21 @@ class CosimConfig:
     timeout_clocks_per_step : int or None
         The run fails if no step completes for this many clocks; by default the longest
         burst, the longest receiver stretch and a margin (:meth:`timeout_clocks`).
+    mazes : str or None
+        The world's mazes, in the maze-file format (:func:`model.maze.parse_mazes`), of the
+        grid size of ``params``; by default the project's six 5x5 mazes.
+    random_observations : dict or None
+        Put the core in :class:`sim.stimulus.RandomObservations` (its keyword arguments:
+        ``seed``, ``p_reward``, ``p_end``, ``p_jump``) instead of the maze world.
+    resets : list of dict
+        Resets in the middle of the run, in order, each ``{"after": k, "in": STATE,
+        "at": j}``: once ``k`` actions have been taken since the last reset, the reset is
+        raised for one clock the first time the controller is in ``STATE``
+        (:data:`RESET_STATES`) with its scan at ``j`` (the clear and the bursts), with an
+        action offered (``RUN``), or at once (``ANY``). A new run starts, from the same
+        seeds; the records after it must be its own. ``steps`` counts the records of all.
+    x_check : bool
+        Fail if any output of the core is X or Z on a clock after the first reset.
     """
 
     learner: str = "rp"
@@ -63,6 +92,10 @@ class CosimConfig:
     action_receiver: str = None
     trace_receiver: str = None
     bad_state_at: int = None
+    mazes: str = None
+    random_observations: dict = None
+    resets: list = field(default_factory=list)
+    x_check: bool = False
 
     def __post_init__(self):
         if self.learner not in LEARNERS:
@@ -80,6 +113,14 @@ class CosimConfig:
             raise ParamError(f"bad_state_at={self.bad_state_at!r}: every "
                              f"{params.state_bits}-bit state is in the "
                              f"{params.rows}x{params.cols} grid, so none can be bad")
+        self.make_environment(params)
+        for i, point in enumerate(self.resets):
+            if not isinstance(point, dict) or set(point) - {"after", "in", "at"} \
+                    or point.get("in") not in RESET_STATES \
+                    or not isinstance(point.get("after"), int) or point["after"] < 0 \
+                    or not isinstance(point.get("at", 0), int):
+                raise ParamError(f"resets[{i}]={point!r}: must be {{'after': k >= 0, 'in': "
+                                 f"one of {', '.join(RESET_STATES)}, 'at': scan}}")
 
     def receivers(self):
         """The action's and the trace's receiver modes."""
@@ -97,9 +138,54 @@ class CosimConfig:
     def make_params(self):
         return Params().replace(**self.params)
 
-    def to_env(self):
-        return {ENV_VAR: json.dumps(dataclasses.asdict(self))}
+    def make_environment(self, params):
+        """A fresh environment of the run (the same one after each reset)."""
+        if self.random_observations is not None:
+            return RandomObservations(params, **self.random_observations)
+        mazes = None
+        if self.mazes is not None:
+            mazes = parse_mazes(self.mazes, "mazes", params.rows, params.cols)
+        elif (params.rows, params.cols) != (5, 5):
+            raise ParamError(f"rows={params.rows}, cols={params.cols}: the default mazes "
+                             f"are 5x5; give mazes of that size")
+        return World(self.nc, self.seed, params.trial_limit, mazes)
+
+    def to_dict(self):
+        return dataclasses.asdict(self)
+
+    @staticmethod
+    def to_env(configs):
+        """The environment that passes ``configs`` (run one after another on one build) to
+        the testbench."""
+        return {ENV_VAR: json.dumps([c.to_dict() for c in configs])}
 
     @classmethod
     def from_env(cls):
-        return cls(**json.loads(os.environ[ENV_VAR]))
+        return [cls(**values) for values in json.loads(os.environ[ENV_VAR])]
+
+    def write(self, path, about=None):
+        """Write the configuration as a JSON file that ``python -m sim --config`` replays;
+        ``about`` (a dict: what made it, why) goes with it. Written atomically."""
+        doc = {"format": FILE_FORMAT, "about": about or {}, "config": self.to_dict()}
+        write_atomic(path, json.dumps(doc, indent=1) + "\n")
+
+    @classmethod
+    def read(cls, path):
+        """A configuration written by :meth:`write`; a file that is not one is refused with
+        an error that says why."""
+        try:
+            with open(path, encoding="utf-8") as f:
+                doc = json.load(f)
+        except OSError as e:
+            raise ParamError(f"cannot read config file {path}: {e.strerror}") from None
+        except json.JSONDecodeError as e:
+            raise ParamError(f"{path}: not JSON ({e})") from None
+        if not isinstance(doc, dict) or doc.get("format") != FILE_FORMAT:
+            raise ParamError(f"{path}: not a cosimulation config (no format "
+                             f"{FILE_FORMAT!r})")
+        values = doc.get("config")
+        known = {f.name for f in dataclasses.fields(cls)}
+        if not isinstance(values, dict) or set(values) - known:
+            unknown = sorted(set(values) - known) if isinstance(values, dict) else values
+            raise ParamError(f"{path}: config has unknown fields {unknown!r}")
+        return cls(**values)

@@ -1,8 +1,12 @@
-"""The cocotb testbench: the six-maze world drives the core's streams, the golden model runs
-in lockstep, and every step's trace record is checked (see :mod:`sim.checker`).
+"""The cocotb testbench: an environment (the maze world, or random observations) drives the
+core's streams, the golden model runs in lockstep, and every step's trace record is checked
+(see :mod:`sim.checker`).
 
 The environment acts on the falling clock edge: it reads the action the core offers and, in
-the same cycle, offers the next observation, so the core can take a step every clock.
+the same cycle, offers the next observation, so the core can take a step every clock. One
+simulation runs one or more configurations (:class:`sim.config.CosimConfig`) one after
+another, each from a reset; a configuration may also reset the core in the middle of its
+run, aimed at a state of the core's controller (``resets``).
 """
 
 import json
@@ -20,30 +24,33 @@ from model.lfsr import seed_state
 from model.trace import Event, FIELD_NAMES
 from sim.checker import Checker
 from sim.codec import Codec
-from sim.config import CosimConfig
+from sim.config import DEBUG_ENV, CosimConfig
+from sim.coverage import Coverage, run_bins
 from sim.streams import Receiver, StreamMonitor
+
+__all__ = ["start_core", "reset_core", "six_maze_run"]
 
 _EVENTS = FIELD_NAMES.index("events")
 
 
-def _summary(cfg, checker, cycles, wall, mismatch, error):
-    hw = checker.hw_records
+def _summary(cfg, records, total_reward, cycles, wall, mismatch, error):
     return {
         "simulator": os.environ.get("RP_COSIM_SIMULATOR", cocotb.SIM_NAME),
-        "learner": cfg.learner, "nc": cfg.nc, "seed": cfg.seed, "steps": len(hw),
+        "learner": cfg.learner, "nc": cfg.nc, "seed": cfg.seed, "steps": len(records),
         "steps_requested": cfg.steps, "stalls": cfg.stalls,
         "receivers": dict(zip(("action", "trace"), cfg.receivers())),
-        "total_reward": checker.world.total_reward,
-        "rps": sum(1 for r in hw if r[_EVENTS] & Event.ADD),
+        "environment": "random" if cfg.random_observations is not None else "world",
+        "total_reward": total_reward,
+        "rps": sum(1 for r in records if r[_EVENTS] & Event.ADD),
         "cycles": cycles, "mismatches": int(mismatch is not None),
         "first_mismatch": str(mismatch).splitlines()[0] if mismatch else None,
         "error": error,
-        "wall_s": round(wall, 3), "steps_per_s": round(len(hw) / wall) if wall else None,
+        "wall_s": round(wall, 3), "steps_per_s": round(len(records) / wall) if wall else None,
     }
 
 
-async def start_core(dut, learner, seed):
-    """Start the clock and reset the core, configured for ``learner`` and ``seed``."""
+async def reset_core(dut, learner, seed):
+    """Hold the core in reset for three clocks, configured for ``learner`` and ``seed``."""
     dut.rst.value = 1
     dut.learner.value = LEARNER_CODES[learner]
     dut.seed.value = seed_state(seed)
@@ -51,10 +58,17 @@ async def start_core(dut, learner, seed):
     dut.obs__payload.value = 0
     dut.action__ready.value = 1
     dut.trace__ready.value = 1
-    Clock(dut.clk, 10, unit="ns").start()
+    dut.q_rb_addr.value = 0
+    dut.rp_rb_addr.value = 0
     for _ in range(3):
         await RisingEdge(dut.clk)
     dut.rst.value = 0
+
+
+async def start_core(dut, learner, seed):
+    """Start the clock and reset the core, configured for ``learner`` and ``seed``."""
+    Clock(dut.clk, 10, unit="ns").start()
+    await reset_core(dut, learner, seed)
 
 
 def _bad_state(params, seed):
@@ -63,20 +77,71 @@ def _bad_state(params, seed):
     return params.n_states + seed % spare
 
 
-@cocotb.test()
-async def six_maze_run(dut):
-    """The core against the golden model over a whole run."""
-    cfg = CosimConfig.from_env()
+def _aimed(dut, point, codes):
+    """Whether the core is where the reset ``point`` aims, on this clock."""
+    where = point["in"]
+    if where == "ANY":
+        return True
+    if int(dut.fsm_state.value) != codes[where]:
+        return False
+    if where == "RUN":
+        return dut.action__valid.value == 1
+    if where == "RESUME":
+        return True
+    return int(dut.scan.value) == point.get("at", 2)
+
+
+class _XCheck:
+    """Every output of the core, checked for X and Z bits each clock; the RP read-back's
+    lanes of slots at or above ``n_rps`` (never written since the reset, undefined by the
+    contract) are left out. Drives the read-back addresses at random."""
+
+    def __init__(self, dut, params, outputs, rng):
+        self.dut, self.params, self.rng = dut, params, rng
+        self.outputs = [(name, getattr(dut, name)) for name in outputs if name != "rp_rb_data"]
+        self.rp_rb, self.n_rps = dut.rp_rb_data, dut.n_rps
+
+    def clock(self, step):
+        for name, handle in self.outputs:
+            value = handle.value
+            if not value.is_resolvable:
+                raise AssertionError(f"step {step}: output {name} is {value}")
+        n_rps = self.n_rps.value.to_unsigned()
+        lanes = str(self.rp_rb.value)[::-1][:2 * n_rps]
+        if set(lanes) - {"0", "1"}:
+            raise AssertionError(f"step {step}: rp_rb_data's lanes of the {n_rps} stored RPs "
+                                 f"hold X or Z: {self.rp_rb.value}")
+        n = self.params.n_states
+        self.dut.q_rb_addr.value = self.rng.randrange(n)
+        self.dut.rp_rb_addr.value = self.rng.randrange(n)
+
+
+async def run(dut, cfg, debug):
+    """One configuration's run, from a reset; writes its traces and summary and returns the
+    exception that ended it (a mismatch, a broken stream rule, a stopped core) or None."""
     params = cfg.make_params()
     codec = Codec(params)
-    checker = Checker(params, cfg.learner, cfg.nc, cfg.seed, corrupt_step=cfg.corrupt_step)
+    coverage = Coverage(params)
+
+    def new_checker(first):
+        return Checker(params, cfg.learner, cfg.nc, cfg.seed,
+                       corrupt_step=cfg.corrupt_step if first else None,
+                       world=cfg.make_environment(params), coverage=coverage)
+
+    checker = new_checker(True)
+    finished = []               # the checkers of the runs a reset ended
     rng = random.Random(cfg.stall_seed)
     action_rx, trace_rx = (Receiver(mode, random.Random(rng.random()))
                            for mode in cfg.receivers())
     action_mon, trace_mon = StreamMonitor("action"), StreamMonitor("trace")
     timeout = cfg.timeout_clocks(params)
+    resets = list(cfg.resets)
+    fired = []
+    codes = debug["fsm"] if resets else None
+    xcheck = (_XCheck(dut, params, debug["outputs"], random.Random(cfg.stall_seed + 1))
+              if cfg.x_check else None)
 
-    await start_core(dut, cfg.learner, cfg.seed)
+    await reset_core(dut, cfg.learner, cfg.seed)
 
     obs_valid, obs_ready, obs_payload = dut.obs__valid, dut.obs__ready, dut.obs__payload
     action_valid, action_ready, action_payload = (dut.action__valid, dut.action__ready,
@@ -90,6 +155,8 @@ async def six_maze_run(dut):
     pending = True              # the observation is yet to be taken by the core
     hold = 0                    # clocks the environment still holds it back
     refused = None              # the cycle the bad observation was first offered
+    in_reset = False            # rst is high for this clock
+    done = 0                    # records checked by the finished checkers
     cycles = 0
     model_s = 0.0               # time spent in the model, the world and the checker
     last_step_cycle = 0
@@ -98,9 +165,31 @@ async def six_maze_run(dut):
     settle = Timer(1, unit="ns")
     start = time.perf_counter()
     try:
-        while checker.steps < cfg.steps:
+        while done + checker.steps < cfg.steps:
             await falling
             cycles += 1
+            if in_reset:        # the reset is over: a new run from the same seeds
+                dut.rst.value = 0
+                in_reset = False
+                finished.append(checker)
+                done += checker.steps
+                checker = new_checker(False)
+                obs, shown, pending, hold, refused = checker.obs, None, True, 0, None
+                action_mon.reset()
+                trace_mon.reset()
+                last_step_cycle = cycles
+            elif resets and checker.actions >= resets[0]["after"] \
+                    and _aimed(dut, resets[0], codes):
+                fired.append(resets.pop(0)["in"])
+                dut.rst.value = 1
+                obs_valid.value = 0
+                valid = False
+                await settle
+                if 1 in (action_valid.value, trace_valid.value, obs_ready.value):
+                    raise AssertionError(f"step {done + checker.steps}: a valid or ready is "
+                                         f"high while rst is")
+                in_reset = True
+                continue
             if refused is None and cycles - last_step_cycle > timeout:
                 raise AssertionError(
                     f"no step completed for {timeout} clocks at step {checker.steps} "
@@ -116,6 +205,8 @@ async def six_maze_run(dut):
             elif dut.error.value == 1:
                 raise AssertionError(f"error rose (code {dut.error_code.value}) with no bad "
                                      f"input")
+            if xcheck is not None:
+                xcheck.clock(done + checker.steps)
             now = (action_rx.ready(), trace_rx.ready())
             # obs.ready depends on action.ready and, for a bad state, on the payload: after
             # writing either, let the core's logic settle before reading it
@@ -131,7 +222,7 @@ async def six_maze_run(dut):
                 t0 = time.perf_counter()
                 obs = checker.act(a_payload)
                 model_s += time.perf_counter() - t0
-                pending = checker.actions < cfg.steps
+                pending = done + checker.actions < cfg.steps or bool(resets)
                 hold = rng.randrange(4) if cfg.stalls else 0
                 if checker.actions == cfg.bad_state_at:
                     obs = (_bad_state(params, cfg.seed), obs[1], obs[2])
@@ -148,8 +239,8 @@ async def six_maze_run(dut):
                 checker.record(codec.unpack_trace(t_payload))
                 model_s += time.perf_counter() - t0
                 last_step_cycle = cycles
-                if checker.steps % 5000 == 0:
-                    dut._log.info(f"{checker.steps} of {cfg.steps} steps checked")
+                if (done + checker.steps) % 5000 == 0:
+                    dut._log.info(f"{done + checker.steps} of {cfg.steps} steps checked")
             offered = pending and hold == 0
             if offered and shown is not obs:
                 wait |= obs[0] >= params.n_states
@@ -167,6 +258,9 @@ async def six_maze_run(dut):
                                              f"{obs[0]}, outside the grid")
                     pending = False
                 elif obs[0] >= params.n_states and refused is None:
+                    if checker.actions != cfg.bad_state_at:
+                        raise AssertionError(f"the environment gave state {obs[0]}, outside "
+                                             f"the {params.rows}x{params.cols} grid")
                     refused = cycles
                     try:
                         checker.model.step(*obs)
@@ -180,13 +274,36 @@ async def six_maze_run(dut):
     except Exception as e:      # a mismatch, a broken stream rule, or the core stopped
         mismatch = e
     wall = time.perf_counter() - start
+    dut.rst.value = 0
+    finished.append(checker)
     os.makedirs(cfg.out_dir, exist_ok=True)
+    hw = [r for c in finished for r in c.hw_records]
+    model = [r for c in finished for r in c.model_records]
     checker.write_traces(os.path.join(cfg.out_dir, "trace_core.tsv"),
-                         os.path.join(cfg.out_dir, "trace_model.tsv"))
-    summary = _summary(cfg, checker, cycles, wall, mismatch, error)
+                         os.path.join(cfg.out_dir, "trace_model.tsv"), hw, model)
+    summary = _summary(cfg, hw, sum(c.world.total_reward for c in finished), cycles, wall,
+                       mismatch, error)
     summary["model_and_checker_s"] = round(model_s, 3)
+    summary["resets_fired"] = fired
+    summary["coverage"] = dict(sorted((coverage.counts + run_bins(cfg, params, fired))
+                                      .items()))
     with open(os.path.join(cfg.out_dir, "summary.json"), "w", encoding="utf-8") as f:
         json.dump(summary, f, indent=1)
         f.write("\n")
-    if mismatch is not None:
-        raise mismatch
+    return mismatch
+
+
+@cocotb.test()
+async def six_maze_run(dut):
+    """The core against the golden model, for each configuration given."""
+    configs = CosimConfig.from_env()
+    debug = json.loads(os.environ.get(DEBUG_ENV, "{}"))
+    Clock(dut.clk, 10, unit="ns").start()
+    failures = []
+    for cfg in configs:
+        failure = await run(dut, cfg, debug)
+        if failure is not None:
+            dut._log.error(f"{cfg.out_dir}: {failure}")
+            failures.append(failure)
+    if failures:
+        raise failures[0]

@@ -10,18 +10,20 @@ import time
 from pathlib import Path
 
 from cocotb_tools.runner import get_runner
-from cocotb_tools.check_results import get_results
 
 from eda.verilator import verilator_env
-from hdl.generate import core_verilog
+from hdl import generate
 from model.params import ParamError
 
-from .config import SIMULATORS, CosimConfig
+from .config import DEBUG_ENV, SIMULATORS, CosimConfig
 
-__all__ = ["default_simulator", "icarus_compatible", "build", "cosimulate"]
+__all__ = ["default_simulator", "icarus_compatible", "strip_initial_values", "build",
+           "cosimulate", "cosimulate_many"]
 
 TOPLEVEL = "learner_core"
 _TRIGGER = re.compile(r"^(\s*)reg (\\\$auto\$verilog_backend\S*) += 0;$", re.MULTILINE)
+_INITIAL_BLOCK = re.compile(r"^\s*initial begin\n.*?^\s*end\n", re.MULTILINE | re.DOTALL)
+_REG_INIT = re.compile(r"^(\s*reg\b[^=;]*?)\s*=\s*[^;]+;$", re.MULTILINE)
 
 
 def default_simulator():
@@ -50,17 +52,35 @@ def icarus_compatible(text):
                         text)
 
 
+def strip_initial_values(text):
+    """The generated Verilog with every initial value taken out: the ``initial`` blocks (the
+    memories' contents) and the registers' initialisers, all but Yosys's time-zero trigger
+    (:func:`icarus_compatible`). Under a 4-state simulator every register and memory word
+    then starts as X, as in silicon, and only the reset and the clear give them values."""
+    text = _INITIAL_BLOCK.sub("", text)
+
+    def drop(mo):
+        return mo.group(0) if "$auto$verilog_backend" in mo.group(1) else f"{mo.group(1)};"
+    text = _REG_INIT.sub(drop, text)
+    return text
+
+
 def _use_verilator():
     os.environ.update(verilator_env())
 
 
-def build(simulator, params, root="build/sim", waves=False):
-    """Generate the core's Verilog for ``params`` and build it for ``simulator``; the build
-    is kept (by parameters, simulator and waves) and reused. Returns the runner, the build
-    folder and the build time in seconds (0 when reused)."""
+def build(simulator, params, root="build/sim", waves=False, strip=False):
+    """Generate the core's Verilog for ``params`` and build it for ``simulator``; with
+    ``strip``, without its initial values (:func:`strip_initial_values`). The build is kept
+    (by its Verilog, simulator and waves) and reused. Returns the runner, the build folder,
+    the build time in seconds (0 when reused) and what the testbench needs to know of the
+    build (:data:`sim.cosim.DEBUG_ENV`)."""
     if simulator not in SIMULATORS:
         raise ParamError(f"simulator {simulator!r}: must be one of {', '.join(SIMULATORS)}")
-    text = core_verilog(params, TOPLEVEL)
+    out = generate.build(params, TOPLEVEL)
+    text = out.verilog
+    if strip:
+        text = strip_initial_values(text)
     if simulator == "icarus":
         text = icarus_compatible(text)
     key = hashlib.sha256(text.encode()).hexdigest()[:12]
@@ -80,40 +100,64 @@ def build(simulator, params, root="build/sim", waves=False):
                      build_args=build_args, timescale=("1ns", "1ps"), waves=waves,
                      always=True, log_file=build_dir / "build.log")
         stamp.write_text("")
-    return runner, build_dir, (time.perf_counter() - t) if fresh else 0.0
+    debug = {"fsm": out.fsm_encoding,
+             "outputs": [p["name"] for p in out.port_map["ports"] if p["direction"] == "output"]}
+    return runner, build_dir, (time.perf_counter() - t) if fresh else 0.0, debug
 
 
-def cosimulate(cfg, simulator=None, waves=False, root="build/sim", quiet=True):
+def cosimulate(cfg, simulator=None, waves=False, root="build/sim", quiet=True, strip=False):
     """Run ``cfg`` (a :class:`~sim.config.CosimConfig`) on ``simulator``; return the summary
-    the testbench wrote, with the simulator and the build time added. A mismatch makes the
-    testbench fail: under pytest the runner then exits; elsewhere the summary says so.
-    With ``quiet``, the simulator's output goes to ``sim.log`` only."""
+    the testbench wrote, with the simulator and the build time added (a mismatch is in
+    the summary). With ``quiet``, the simulator's output goes to ``sim.log`` only; with ``strip``, the
+    core is built without initial values."""
+    return cosimulate_many([cfg], simulator, waves, root, quiet, strip)[0]
+
+
+def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quiet=True,
+                    strip=False, log_dir=None):
+    """Run ``configs``, which share their parameters, one after another in one simulation
+    of one build (each from a reset; each writes to its own ``out_dir``); return their
+    summaries, as :func:`cosimulate`. The simulator's log goes to ``log_dir`` (by default
+    the first configuration's ``out_dir``)."""
     simulator = simulator or default_simulator()
-    runner, build_dir, build_s = build(simulator, cfg.make_params(), root, waves)
-    out = Path(cfg.out_dir).resolve()
+    params = configs[0].make_params()
+    if any(c.make_params() != params for c in configs):
+        raise ParamError("configs run on one build must share their parameters")
+    runner, build_dir, build_s, debug = build(simulator, params, root, waves, strip)
+    configs = [CosimConfig(**{**c.__dict__, "out_dir": str(Path(c.out_dir).resolve())})
+               for c in configs]
+    paths = []
+    for c in configs:
+        Path(c.out_dir).mkdir(parents=True, exist_ok=True)
+        path = Path(c.out_dir, "summary.json")
+        if path.exists():
+            path.unlink()
+        paths.append(path)
+    out = Path(log_dir or configs[0].out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    summary_path = out / "summary.json"
-    if summary_path.exists():
-        summary_path.unlink()
-    cfg = CosimConfig(**{**cfg.__dict__, "out_dir": str(out)})
-    env = {**cfg.to_env(), "RP_COSIM_SIMULATOR": simulator}
-    results = runner.test(test_module="sim.cosim", hdl_toplevel=TOPLEVEL, hdl_toplevel_lang="verilog",
-                          build_dir=build_dir, test_dir=out, extra_env=env, waves=waves,
-                          timescale=("1ns", "1ps"), results_xml=str(out / "results.xml"),
-                          log_file=out / "sim.log" if quiet else None)
-    if not summary_path.exists():
-        raise RuntimeError(f"the simulation wrote no summary; see {out / 'sim.log'}")
-    summary = json.loads(summary_path.read_text())
+    env = {**CosimConfig.to_env(configs), DEBUG_ENV: json.dumps(debug),
+           "RP_COSIM_SIMULATOR": simulator}
+    try:
+        runner.test(test_module="sim.cosim", hdl_toplevel=TOPLEVEL, hdl_toplevel_lang="verilog",
+                    build_dir=build_dir, test_dir=out, extra_env=env, waves=waves,
+                    timescale=("1ns", "1ps"), results_xml=str(out / "results.xml"),
+                    log_file=out / "sim.log" if quiet else None)
+    except SystemExit:
+        pass        # cocotb's runner ends a failed test so under pytest; the summaries say
+    summaries = []
+    for path in paths:
+        if not path.exists():
+            raise RuntimeError(f"the simulation wrote no {path}; see {out / 'sim.log'}")
+        summaries.append(json.loads(path.read_text()))
     if waves:
         # Icarus dumps beside its build, Verilator where the test runs.
         for found in (build_dir / f"{TOPLEVEL}.fst", out / "dump.vcd"):
             if found.exists():
                 target = out / f"waves{found.suffix}"
                 shutil.move(found, target)
-                summary["waves"] = str(target)
-    summary["simulator"] = simulator
-    summary["build_s"] = round(build_s, 2)
-    tests, failed = get_results(Path(results))
-    summary["testbench_failed"] = bool(failed)
-    summary_path.write_text(json.dumps(summary, indent=1) + "\n")
-    return summary
+                summaries[0]["waves"] = str(target)
+    for path, summary in zip(paths, summaries):
+        summary["simulator"] = simulator
+        summary["build_s"] = round(build_s, 2)
+        path.write_text(json.dumps(summary, indent=1) + "\n")
+    return summaries

@@ -108,9 +108,8 @@ def test_fig3_run_on_verilator_with_stalls(tmp_path):
 def test_a_corrupted_model_value_makes_the_check_fail(tmp_path):
     cfg = CosimConfig(learner="ppc", nc=250, seed=2, steps=800, corrupt_step=321,
                       out_dir=str(tmp_path))
-    with pytest.raises(SystemExit):         # cocotb's runner ends a failed test so
-        cosimulate(cfg, "icarus", root="build/sim")
-    s = json.loads((tmp_path / "summary.json").read_text())
+    s = cosimulate(cfg, "icarus", root="build/sim")
+    assert s == json.loads((tmp_path / "summary.json").read_text())
     assert s["mismatches"] == 1 and s["steps"] == 322
     assert s["first_mismatch"].startswith("first mismatch at step 321, field q_value")
     assert "first mismatch at step 321" in (tmp_path / "sim.log").read_text()
