@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: test figures bench sim verilog synth clean rtl-fig4 formal
+.PHONY: test figures bench sim verilog synth clean rtl-fig4 formal regress
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -40,6 +40,13 @@ SIM_OPTS := $(if $(LEARNER),--learner $(LEARNER)) $(if $(NC),--nc $(NC)) \
 
 sim: $(STAMP)
 	$(PY) -m sim $(SIM_OPTS)
+
+# The constrained-random regression on the generated Verilog (Icarus Verilog), against the
+# golden model: build/regress/summary.json, a replayable file per divergence (make sim
+# CONFIG=build/regress/repro-N.json). make regress [N=1000] [SEED=1] [JOBS=n]
+regress: $(STAMP)
+	$(PY) -m sim.regress --out build/regress $(if $(N),--n $(N)) $(if $(SEED),--seed $(SEED)) \
+	    $(if $(JOBS),--jobs $(JOBS))
 
 # Synthesis and place and route with YoWASP's Yosys and nextpnr (from PyPI): the core alone
 # and closed with the hardware maze world, for iCE40 UP5K, HX8K, ECP5-25F speed 6 and 8,

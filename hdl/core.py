@@ -37,8 +37,17 @@ from .rp_memory import RpMemory
 from .step import StepDatapath
 from .visits import VisitCounters
 
-__all__ = ["LearnerCore", "ErrorCode", "obs_layout", "trace_layout", "LEARNER_CODES",
-           "burst_cycles", "step_burst_cycles", "TRACE_DEPTH"]
+__all__ = ["LearnerCore", "check_params", "ErrorCode", "obs_layout", "trace_layout",
+           "LEARNER_CODES", "burst_cycles", "step_burst_cycles", "TRACE_DEPTH"]
+
+def check_params(params):
+    """Refuse, with a :class:`~model.params.ParamError` that says why, parameters the core
+    cannot be built for (beyond :class:`~model.params.Params`'s own checks)."""
+    params.check_fixed()
+    if params.rp_slots < 1:
+        raise ParamError(f"rp_slots={params.rp_slots!r}: the core needs at least one RP slot "
+                         f"(the ppc learner is chosen at run time instead)")
+
 
 class LearnerCore(wiring.Component):
     """The learner core.
@@ -75,7 +84,8 @@ class LearnerCore(wiring.Component):
     idle : Out(1)
         Running and waiting for an observation (no step in flight, no burst).
     q_rb_addr, q_rb_data, rp_rb_addr, rp_rb_data : In, Out
-        Read-back of the Q-table and the RP memory (one clock of latency).
+        Read-back of the Q-table and the RP memory (one clock of latency); the lanes of
+        slots that hold no RP (``n_rps`` and above) read 0.
     cursor, n_rps, mode : Out
         The learner's RP cursor, RPs stored and mode.
     preview, preview_end : In(ArrayLayout(unsigned(state_bits), 4)), In(4)
@@ -104,11 +114,7 @@ class LearnerCore(wiring.Component):
 
     def __init__(self, params, lookahead=False, trace=True):
         try:
-            params.check_fixed()
-            if params.rp_slots < 1:
-                raise ParamError(f"rp_slots={params.rp_slots!r}: the core needs at least "
-                                 f"one RP slot (the ppc learner is chosen at run time "
-                                 f"instead)")
+            check_params(params)
         except ParamError:
             self._MustUse__silence = True   # refused: not an unused design
             raise
@@ -156,12 +162,15 @@ class LearnerCore(wiring.Component):
         m.submodules.visits = visits = VisitCounters(p)
         m.submodules.controller = ctl = Controller(p)
 
-        m.d.comb += [qt.rb_addr.eq(self.q_rb_addr), self.q_rb_data.eq(qt.rb_data),
-                     rpm.rb_addr.eq(self.rp_rb_addr), self.rp_rb_data.eq(rpm.rb_data)]
-
         kind = Signal(2)
         step = Signal(32)
         mode, cursor, n_rps = ctl.mode, ctl.cursor, ctl.n_rps
+        # A slot that holds no RP (none written since reset) reads back 0, so that no
+        # output is undefined (a memory's words are, until written).
+        m.d.comb += [qt.rb_addr.eq(self.q_rb_addr), self.q_rb_data.eq(qt.rb_data),
+                     rpm.rb_addr.eq(self.rp_rb_addr)]
+        m.d.comb += [self.rp_rb_data[i].eq(Mux(n_rps > i, rpm.rb_data[i], 0))
+                     for i in range(p.rp_slots)]
         m.d.comb += ctl.learner.eq(kind)
         m.d.comb += [self.cursor.eq(cursor), self.n_rps.eq(n_rps), self.mode.eq(mode)]
 
@@ -310,7 +319,9 @@ class LearnerCore(wiring.Component):
             m.d.comb += [
                 room.eq(buf.w_rdy), buf.w_en.eq(commit), buf.w_data.eq(Cat(parts)),
                 self.trace.valid.eq(buf.r_rdy & ~in_reset),
-                self.trace.payload.as_value().eq(buf.r_data),
+                # 0 while no record is offered: the buffer's words are undefined until
+                # written
+                self.trace.payload.as_value().eq(Mux(buf.r_rdy, buf.r_data, 0)),
                 buf.r_en.eq(self.trace.ready & ~in_reset),
             ]
         else:

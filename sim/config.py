@@ -10,7 +10,7 @@ from model.maze import parse_mazes
 from model.params import LEARNERS, Params, ParamError
 from model.world import World
 
-from hdl.core import burst_cycles
+from hdl.core import burst_cycles, check_params
 from hdl.generate import write_atomic
 
 from .stimulus import RandomObservations
@@ -109,6 +109,7 @@ class CosimConfig:
             if v is not None and v not in RECEIVER_MODES:
                 raise ParamError(f"{name}={v!r}: must be one of {', '.join(RECEIVER_MODES)}")
         params = self.make_params()
+        check_params(params)
         if self.bad_state_at is not None and (1 << params.state_bits) == params.n_states:
             raise ParamError(f"bad_state_at={self.bad_state_at!r}: every "
                              f"{params.state_bits}-bit state is in the "

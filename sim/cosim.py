@@ -92,28 +92,28 @@ def _aimed(dut, point, codes):
 
 
 class _XCheck:
-    """Every output of the core, checked for X and Z bits each clock; the RP read-back's
-    lanes of slots at or above ``n_rps`` (never written since the reset, undefined by the
-    contract) are left out. Drives the read-back addresses at random."""
+    """Every output of the core, checked for X and Z bits each clock; the Q-table's
+    read-back from the end of the first clear on (before it, rows not yet cleared are
+    undefined). Drives the read-back addresses at random."""
 
     def __init__(self, dut, params, outputs, rng):
-        self.dut, self.params, self.rng = dut, params, rng
-        self.outputs = [(name, getattr(dut, name)) for name in outputs if name != "rp_rb_data"]
-        self.rp_rb, self.n_rps = dut.rp_rb_data, dut.n_rps
+        self.dut, self.n, self.rng = dut, params.n_states, rng
+        self.outputs = [(name, getattr(dut, name)) for name in outputs if name != "q_rb_data"]
+        self.q_rb = dut.q_rb_data
+        self.cleared = False
 
     def clock(self, step):
-        for name, handle in self.outputs:
+        dut = self.dut
+        outputs = self.outputs
+        self.cleared = self.cleared or dut.obs__ready.value == 1
+        if self.cleared:
+            outputs = outputs + [("q_rb_data", self.q_rb)]
+        for name, handle in outputs:
             value = handle.value
             if not value.is_resolvable:
                 raise AssertionError(f"step {step}: output {name} is {value}")
-        n_rps = self.n_rps.value.to_unsigned()
-        lanes = str(self.rp_rb.value)[::-1][:2 * n_rps]
-        if set(lanes) - {"0", "1"}:
-            raise AssertionError(f"step {step}: rp_rb_data's lanes of the {n_rps} stored RPs "
-                                 f"hold X or Z: {self.rp_rb.value}")
-        n = self.params.n_states
-        self.dut.q_rb_addr.value = self.rng.randrange(n)
-        self.dut.rp_rb_addr.value = self.rng.randrange(n)
+        dut.q_rb_addr.value = self.rng.randrange(self.n)
+        dut.rp_rb_addr.value = self.rng.randrange(self.n)
 
 
 async def run(dut, cfg, debug):

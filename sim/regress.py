@@ -12,6 +12,7 @@ divergences, generator errors, wall time and the coverage bins with their hit co
 """
 
 import argparse
+import dataclasses
 import json
 import os
 import random
@@ -50,6 +51,10 @@ def draw(n, seed, out):
     return groups, errors
 
 
+def _index(cfg):
+    return int(Path(cfg.out_dir).name)
+
+
 def failure(cfg, summary):
     """Why a run failed, or None: a mismatch (or a broken stream rule, a stopped core), a
     run that ended short of its steps with no bad observation to end it, or an error
@@ -76,23 +81,30 @@ def _run_group(configs, root):
     return [(s, failure(c, s)) for c, s in zip(configs, summaries)]
 
 
-def _shrink_one(cfg, summary, out, root, log):
+def _shrink_one(cfg, summary, out, root, budget, log):
     def run(candidate):
         candidate = CosimConfig(**{**candidate.to_dict(), "out_dir": str(out / "shrinking")})
         s = cosimulate(candidate, SIMULATOR, root=root)
         return None if failure(candidate, s) is None else s["steps"]
     failed_at = summary["steps"] if summary else None
-    return shrink(cfg, run, failed_at, log=log)
+    return shrink(cfg, run, failed_at, budget, log)
 
 
-def regress(n=1000, seed=1, out="build/regress", jobs=None, shrink_budget=40, log=None):
-    """Run the regression; return its summary (also written to ``out/summary.json``)."""
+def regress(n=1000, seed=1, out="build/regress", jobs=None, shrink_budget=40, inject=None,
+            log=None):
+    """Run the regression; return its summary (also written to ``out/summary.json``).
+    ``inject`` (``{config: step}``) corrupts the model's record at that step of that
+    configuration, to show a divergence caught and shrunk."""
     log = log or (lambda m: print(m, file=sys.stderr, flush=True))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     root = str((out / "builds").resolve())
     start = time.perf_counter()
     groups, generator_errors = draw(n, seed, str(out / "runs"))
+    inject = inject or {}
+    groups = [(focus, [dataclasses.replace(c, corrupt_step=inject[_index(c)])
+                       if _index(c) in inject else c for c in configs])
+              for focus, configs in groups]
     jobs = jobs or os.cpu_count() or 1
     log(f"regression: {n} configurations in {len(groups)} builds, seed {seed}, "
         f"{jobs} processes")
@@ -105,7 +117,7 @@ def regress(n=1000, seed=1, out="build/regress", jobs=None, shrink_budget=40, lo
         for future in as_completed(futures):
             focus, configs = futures[future]
             for cfg, (summary, why) in zip(configs, future.result()):
-                index = int(Path(cfg.out_dir).name)
+                index = _index(cfg)
                 results.append((index, focus, cfg, summary, why))
                 if summary:
                     steps += summary["steps"]
@@ -126,7 +138,7 @@ def regress(n=1000, seed=1, out="build/regress", jobs=None, shrink_budget=40, lo
         entry = {"config": index, "focus": focus, "out_dir": cfg.out_dir, "failure": why}
         if shrink_budget:
             log(f"shrinking config {index}")
-            small, runs, kept = _shrink_one(cfg, summary, out, root, log)
+            small, runs, kept = _shrink_one(cfg, summary, out, root, shrink_budget, log)
             path = out / f"repro-{index:05d}.json"
             small.write(str(path), {"made_by": _command(n, seed), "version": project_version(),
                                     "regression_seed": seed, "config": index,
@@ -138,6 +150,7 @@ def regress(n=1000, seed=1, out="build/regress", jobs=None, shrink_budget=40, lo
     missed = [b for b in REQUIRED if not coverage.get(b)]
     summary = {
         "made_by": _command(n, seed), "version": project_version(), "seed": seed,
+        "injected": {str(k): v for k, v in inject.items()},
         "simulator": SIMULATOR, "jobs": jobs,
         "configs": len(results), "builds": len(groups), "steps": steps, "clocks": clocks,
         "divergences": len(failures), "generator_errors": generator_errors,
@@ -166,11 +179,20 @@ def main(argv=None):
     ap.add_argument("--out", default="build/regress")
     ap.add_argument("--shrink-budget", type=int, default=40,
                     help="runs spent shrinking each divergence (0: do not shrink)")
+    ap.add_argument("--inject", action="append", default=[], metavar="CONFIG:STEP",
+                    help="corrupt the model's record at STEP of configuration CONFIG (to "
+                         "see a divergence caught and shrunk); repeatable")
     args = ap.parse_args(argv)
     if args.n < 1 or (args.jobs is not None and args.jobs < 1):
         print("error: --n and --jobs must be positive", file=sys.stderr)
         return 2
-    s = regress(args.n, args.seed, args.out, args.jobs, args.shrink_budget)
+    try:
+        inject = dict(tuple(int(x) for x in text.split(":")) for text in args.inject)
+    except ValueError:
+        print(f"error: --inject {args.inject}: each must be CONFIG:STEP, two integers",
+              file=sys.stderr)
+        return 2
+    s = regress(args.n, args.seed, args.out, args.jobs, args.shrink_budget, inject)
     print(json.dumps({k: s[k] for k in ("configs", "builds", "steps", "divergences",
                                         "generator_errors", "wall_s", "bins_missed")},
                      indent=1))

@@ -13,7 +13,7 @@ regression reaches every coverage bin too.
 import random
 from fractions import Fraction
 
-from hdl.core import LearnerCore
+from hdl.core import check_params
 from model.maze import Maze, MazeError
 from model.params import LEARNERS, Params
 
@@ -111,7 +111,7 @@ def draw_params(rng, focus):
         q_width=q_width, q_frac=q_frac, coef_frac=coef_frac, eps_bits=eps_bits,
         rounding=rng.choice(("nearest", "floor")))
     if focus == "rp_memory":
-        p.update(rp_slots=rng.randint(1, 3), success_run=rng.randint(1, 3),
+        p.update(rp_slots=rng.randint(1, 2), success_run=rng.randint(1, 3),
                  corr_threshold=1.0, trial_limit=rng.randint(5, 40))
     elif focus == "saturate":
         p.update(gamma=_fraction(rng, one * 3 // 4, one - 1, coef_frac))
@@ -161,9 +161,10 @@ def _run(rng, focus, params, index, turn, out_dir):
         for r in receivers) + n / 40
     steps = max(50, int(rng.randint(1500, 5000) / per_step))
     if focus in ("rp_memory", "resets"):
-        steps = max(steps, 800)
+        steps = max(steps, 1500 if focus == "rp_memory" else 800)
     resets = []
-    if focus == "resets" or rng.random() < 0.3:
+    # (a reset empties the RP memory: none in the focus that would fill it)
+    if focus == "resets" or (focus != "rp_memory" and rng.random() < 0.3):
         # only where the learner goes: a reset aimed elsewhere never fires, nor do those
         # after it. The resets focus aims its first at each burst kind in turn (``turn``).
         reachable = [s for s in RESET_STATES
@@ -174,6 +175,10 @@ def _run(rng, focus, params, index, turn, out_dir):
                 where = _BURSTS["rp"][turn % 4]
             # the clear comes only after a reset (or the start)
             after = 0 if where == "CLEAR" else rng.randint(0, max(1, steps // 8))
+            if focus == "resets" and k == 0:
+                # before the (few) bursts have gone by; the first add comes with the first
+                # successful trial
+                after = 0 if where == "ADD" else rng.randint(0, 20)
             point = {"after": after, "in": where}
             if where in ("CLEAR", "LOAD", "PPC", "CORRELATE", "ADD"):
                 point["at"] = rng.randint(1, n - 1)
@@ -204,8 +209,7 @@ def draw_group(rng, group, first_index, out_dir):
     while True:
         try:
             params = Params(**draw_params(rng, focus))
-            params.check_fixed()
-            LearnerCore(params)._MustUse__silence = True     # the core's own limits
+            check_params(params)        # the core's own limits
             break
         except ValueError:
             errors += 1

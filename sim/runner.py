@@ -60,7 +60,8 @@ def strip_initial_values(text):
     text = _INITIAL_BLOCK.sub("", text)
 
     def drop(mo):
-        return mo.group(0) if "$auto$verilog_backend" in mo.group(1) else f"{mo.group(1)};"
+        # (a space before the semicolon ends an escaped identifier)
+        return mo.group(0) if "$auto$verilog_backend" in mo.group(1) else f"{mo.group(1)} ;"
     text = _REG_INIT.sub(drop, text)
     return text
 

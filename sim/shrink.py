@@ -12,9 +12,11 @@ __all__ = ["simplifications", "shrink"]
 def simplifications(cfg, failed_at=None):
     """Changes that make ``cfg`` simpler, the most promising first, each as ``(what,
     changes)``. ``failed_at``: the number of records the failing run had checked when it
-    failed."""
+    failed (the failing one included)."""
     if failed_at is not None and failed_at + 1 < cfg.steps:
-        yield "steps up to the failure", dict(steps=failed_at + 1)
+        # the failure is in the last record checked, or in the action after it
+        yield "steps up to the failure", dict(steps=max(1, failed_at))
+        yield "steps up to the failure and one more", dict(steps=failed_at + 1)
     elif cfg.steps > 20:
         yield "half the steps", dict(steps=cfg.steps // 2)
     if cfg.resets:

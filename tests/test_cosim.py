@@ -2,9 +2,11 @@
 the golden model, and the checker's own behaviour."""
 
 import json
+import re
 
 import pytest
 
+from hdl import generate
 from hdl.core import obs_layout, trace_layout
 from model import Params, run
 from model.params import ParamError
@@ -13,7 +15,7 @@ from model.trace import CORE_FIELDS, FIELD_NAMES
 from sim.checker import Checker, Mismatch
 from sim.codec import Codec
 from sim.config import CosimConfig
-from sim.runner import cosimulate
+from sim.runner import cosimulate, strip_initial_values
 
 
 def test_codec_agrees_with_the_layouts():
@@ -114,3 +116,31 @@ def test_a_corrupted_model_value_makes_the_check_fail(tmp_path):
     assert s["first_mismatch"].startswith("first mismatch at step 321, field q_value")
     assert "first mismatch at step 321" in (tmp_path / "sim.log").read_text()
     assert (tmp_path / "trace_core.tsv").exists() and (tmp_path / "trace_model.tsv").exists()
+
+
+def test_strip_initial_values_leaves_only_the_time_zero_trigger():
+    text = generate.core_verilog(Params())
+    assert "initial begin" in text and re.search(r"reg \[2:0\] fsm_state = 3'h0;", text)
+    stripped = strip_initial_values(text)
+    assert "initial" not in stripped
+    inits = [line for line in stripped.splitlines() if re.match(r"\s*reg\b[^;]*=", line)]
+    assert inits and all("$auto$verilog_backend" in line for line in inits)
+    assert "reg [2:0] fsm_state ;" in stripped
+
+
+def test_the_core_without_initial_values_has_no_x_on_its_outputs(tmp_path):
+    # Every register and memory word starts as X under Icarus, as in silicon: after the
+    # reset every output is 0 or 1 on every clock (the Q read-back from the end of the
+    # clear), with the read-back addresses at random, and the run is the model's, through
+    # resets inside an add, a load and a PPC burst (random observations: bursts come often)
+    cfg = CosimConfig(learner="rp", seed=2, steps=1500, stalls=True, x_check=True,
+                      params={"trial_limit": 30, "success_run": 2, "rp_slots": 2},
+                      random_observations={"seed": 3, "p_reward": 0.5, "p_end": 0.3,
+                                           "p_jump": 0.5},
+                      resets=[{"after": 0, "in": "ADD", "at": 2},
+                              {"after": 30, "in": "LOAD", "at": 3},
+                              {"after": 30, "in": "PPC", "at": 7}], out_dir=str(tmp_path))
+    s = cosimulate(cfg, "icarus", root="build/sim", strip=True)
+    assert (s["mismatches"], s["steps"]) == (0, 1500), s["first_mismatch"]
+    assert s["resets_fired"] == ["ADD", "LOAD", "PPC"]
+    assert s["coverage"]["event_add"] and s["coverage"]["event_load"]
