@@ -1,4 +1,4 @@
-"""The 5x5 mazes: parsing the data file, validation, shortest paths.
+"""Mazes: parsing maze files, validation, moves, shortest paths.
 
 A maze is a grid of ``rows x cols`` cells, each free or blocked, with one start ``S`` and one
 goal ``G``. States are numbered ``s = cols*row + col``, row 0 at the top. Actions are
@@ -9,7 +9,8 @@ from collections import deque
 from dataclasses import dataclass
 from importlib import resources
 
-__all__ = ["MazeError", "Maze", "ACTIONS", "ACTION_NAMES", "load_mazes", "default_mazes"]
+__all__ = ["MazeError", "Maze", "ACTIONS", "ACTION_NAMES", "parse_mazes", "read_text",
+           "load_mazes", "default_mazes"]
 
 ACTIONS = ((-1, 0), (1, 0), (0, -1), (0, 1))
 ACTION_NAMES = ("up", "down", "left", "right")
@@ -45,9 +46,18 @@ class Maze:
     goal: int
 
     def __post_init__(self):
+        for what in ("rows", "cols"):
+            v = getattr(self, what)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise MazeError(f"maze {self.name!r}: {what}={v!r}: must be a positive integer")
         n = self.rows * self.cols
+        outside = sorted(w for w in self.walls
+                         if not isinstance(w, int) or isinstance(w, bool) or not 0 <= w < n)
+        if outside:
+            raise MazeError(f"maze {self.name!r}: walls {outside!r} are not among the {n} "
+                            f"cells")
         for what, s in (("start", self.start), ("goal", self.goal)):
-            if not 0 <= s < n:
+            if not isinstance(s, int) or isinstance(s, bool) or not 0 <= s < n:
                 raise MazeError(f"maze {self.name!r}: {what} {s} is outside the {n} cells")
             if s in self.walls:
                 raise MazeError(f"maze {self.name!r}: {what} {s} is a wall")
@@ -113,26 +123,61 @@ class Maze:
         return "\n".join(lines)
 
 
-def parse_mazes(text, source="<string>", rows=5, cols=5):
+def parse_mazes(text, source="<string>", rows=None, cols=None):
     """Parse maze definitions.
 
     The format: a line starting with ``;`` is a comment; a line ``maze NAME`` opens a maze,
-    followed by ``rows``
-    lines of ``cols`` cells each, cells written ``.`` free, ``#`` wall, ``S`` start, ``G``
-    goal, optionally separated by spaces.
+    followed by its grid rows, one line each, cells written ``.`` free, ``#`` wall, ``S``
+    start, ``G`` goal, optionally separated by blanks.
+
+    Parameters
+    ----------
+    text : str
+    source : str
+        Named in every error, with the line (``source:line: ...``).
+    rows, cols : int, optional
+        The grid size the mazes must have. By default it is the first maze's; every maze of
+        one text must have the same size either way.
+
+    Returns
+    -------
+    tuple of Maze
+
+    Raises
+    ------
+    MazeError
+        Naming the source, the line and the problem.
     """
     mazes = []
-    current = None  # (name, line number, list of rows)
+    current = None  # (name, line number, list of (line number, cells))
+    size = None     # (rows, cols) of the first maze, once known
+
+    def where(lineno):
+        return f"{source}:{lineno}"
+
+    def same_size(name):
+        if size is None:
+            return ""
+        return (f" (maze {name!r} must be {size[0]}x{size[1]}, the size of the first maze, "
+                f"{mazes[0].name!r})")
 
     def finish():
+        nonlocal size
         name, lineno, grid = current
-        if len(grid) != rows:
-            raise MazeError(f"{source}:{lineno}: maze {name!r} has {len(grid)} rows, "
-                            f"expected {rows}")
+        if not grid:
+            raise MazeError(f"{where(lineno)}: maze {name!r} has no grid rows")
+        want = size[0] if size is not None else rows
+        if want is not None and len(grid) != want:
+            raise MazeError(f"{where(lineno)}: maze {name!r} has {len(grid)} rows, expected "
+                            f"{want}{same_size(name)}")
+        shape = (len(grid), len(grid[0][1]))
+        if size is None:
+            size = shape
+        n_cols = shape[1]
         walls, starts, goals = set(), [], []
-        for r, line in enumerate(grid):
+        for r, (_, line) in enumerate(grid):
             for c, ch in enumerate(line):
-                s = r * cols + c
+                s = r * n_cols + c
                 if ch == "#":
                     walls.add(s)
                 elif ch == "S":
@@ -141,36 +186,47 @@ def parse_mazes(text, source="<string>", rows=5, cols=5):
                     goals.append(s)
         for what, found in (("start S", starts), ("goal G", goals)):
             if len(found) != 1:
-                raise MazeError(f"{source}:{lineno}: maze {name!r} has {len(found)} "
+                raise MazeError(f"{where(lineno)}: maze {name!r} has {len(found)} "
                                 f"{what} cells, expected exactly one")
-        mazes.append(Maze(name, rows, cols, frozenset(walls), starts[0], goals[0]))
+        try:
+            mazes.append(Maze(name, shape[0], n_cols, frozenset(walls), starts[0], goals[0]))
+        except MazeError as e:
+            raise MazeError(f"{where(lineno)}: {e}") from None
 
     for lineno, raw in enumerate(text.splitlines(), 1):
         line = raw.strip()
         if not line or line.startswith(";"):
             continue
-        if line.startswith("maze"):
-            parts = line.split()
+        parts = line.split()
+        if parts[0] == "maze":
             if len(parts) != 2:
-                raise MazeError(f"{source}:{lineno}: expected 'maze NAME', got {line!r}")
+                raise MazeError(f"{where(lineno)}: expected 'maze NAME', got {line!r}")
             if current is not None:
                 finish()
             if any(m.name == parts[1] for m in mazes):
-                raise MazeError(f"{source}:{lineno}: maze {parts[1]!r} is defined twice")
+                raise MazeError(f"{where(lineno)}: maze {parts[1]!r} is defined twice")
             current = (parts[1], lineno, [])
             continue
         if current is None:
-            raise MazeError(f"{source}:{lineno}: grid row before any 'maze NAME' line")
-        cells = line.replace(" ", "")
+            raise MazeError(f"{where(lineno)}: grid row before any 'maze NAME' line")
+        cells = "".join(parts)
         bad = sorted(set(cells) - set(_CELL_CHARS))
         if bad:
-            raise MazeError(f"{source}:{lineno}: unknown cell character(s) {''.join(bad)!r}; "
+            raise MazeError(f"{where(lineno)}: unknown cell character(s) {''.join(bad)!r}; "
                             f"use . # S G")
-        if len(cells) != cols:
-            raise MazeError(f"{source}:{lineno}: row has {len(cells)} cells, expected {cols}")
-        if len(current[2]) == rows:
-            raise MazeError(f"{source}:{lineno}: maze {current[0]!r} has more than {rows} rows")
-        current[2].append(cells)
+        grid = current[2]
+        # every row as wide as the first maze's, else as the cols asked for, else as the
+        # maze's first row
+        want = size[1] if size is not None else cols if cols is not None \
+            else len(grid[0][1]) if grid else None
+        if want is not None and len(cells) != want:
+            raise MazeError(f"{where(lineno)}: row has {len(cells)} cells, expected "
+                            f"{want}{same_size(current[0])}")
+        limit = size[0] if size is not None else rows
+        if limit is not None and len(grid) == limit:
+            raise MazeError(f"{where(lineno)}: maze {current[0]!r} has more than {limit} "
+                            f"rows{same_size(current[0])}")
+        grid.append((lineno, cells))
     if current is not None:
         finish()
     if not mazes:
@@ -178,14 +234,26 @@ def parse_mazes(text, source="<string>", rows=5, cols=5):
     return tuple(mazes)
 
 
-def load_mazes(path, rows=5, cols=5):
-    """Read mazes from a file (see :func:`parse_mazes` for the format)."""
+def read_text(path, what="maze file"):
+    """The text of a file, or a :class:`MazeError` that names the file and why it cannot be
+    read (missing, a folder, not UTF-8 text)."""
     try:
-        with open(path, encoding="utf-8") as f:
-            text = f.read()
+        with open(path, "rb") as f:
+            data = f.read()
     except OSError as e:
-        raise MazeError(f"cannot read maze file {path}: {e.strerror}") from None
-    return parse_mazes(text, source=str(path), rows=rows, cols=cols)
+        raise MazeError(f"cannot read {what} {path}: {e.strerror}") from None
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise MazeError(f"{path}: not a text file (byte {e.start} is not UTF-8)") from None
+    if "\0" in text:
+        raise MazeError(f"{path}: not a text file (it holds NUL bytes)")
+    return text
+
+
+def load_mazes(path, rows=None, cols=None):
+    """Read mazes from a file (see :func:`parse_mazes` for the format and the arguments)."""
+    return parse_mazes(read_text(path), source=str(path), rows=rows, cols=cols)
 
 
 def default_mazes():

@@ -1,6 +1,6 @@
 import pytest
 
-from model.maze import MazeError, default_mazes, load_mazes, parse_mazes
+from model.maze import Maze, MazeError, default_mazes, load_mazes, parse_mazes
 
 MAZES = {m.name: m for m in default_mazes()}
 OPEN = """maze o
@@ -71,7 +71,36 @@ def test_some_mazes_share_a_policy_and_b_conflicts_with_all():
 ])
 def test_malformed_maze_text_is_refused_by_name(text, message):
     with pytest.raises(MazeError, match=message):
-        parse_mazes(text)
+        parse_mazes(text, rows=5, cols=5)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("maze x\nS .\n. . .\n", ":3: row has 3 cells, expected 2"),
+    ("maze x\nmaze y\n", ":1: maze 'x' has no grid rows"),
+    ("maze x\nS .\n. G\nmaze y\nS . .\n", ":5: row has 3 cells, expected 2 \\(maze 'y' must "
+     "be 2x2, the size of the first maze, 'x'\\)"),
+    ("maze x\nS .\n. G\nmaze y\nS .\n. .\n. G\n", ":7: maze 'y' has more than 2 rows"),
+    ("maze x\nS .\n. G\nmaze y\nS .\n", ":4: maze 'y' has 1 rows, expected 2"),
+    ("maze x\nS #\n# G\n", ":1: maze 'x': the goal cannot be reached"),
+    ("maze x y\nS G\n", ":1: expected 'maze NAME'"),
+])
+def test_the_first_maze_gives_the_size_and_errors_name_line_and_maze(text, message):
+    with pytest.raises(MazeError, match="^f.txt" + message):
+        parse_mazes(text, "f.txt")
+
+
+def test_size_is_taken_from_the_file_and_checked_against_one_given():
+    text = "maze x\nS . .\n. # G\nmaze y\nG\t.\t.\n. # S\n"
+    x, y = parse_mazes(text)
+    assert (x.rows, x.cols, x.start, x.goal, x.walls) == (2, 3, 0, 5, {4})
+    assert (y.rows, y.cols, y.start, y.goal) == (2, 3, 5, 0)
+    assert parse_mazes(text, rows=2, cols=3) == (x, y)
+    with pytest.raises(MazeError, match=r":2: row has 3 cells, expected 5"):
+        parse_mazes(text, rows=2, cols=5)
+    with pytest.raises(MazeError, match=r":1: maze 'x' has 2 rows, expected 3"):
+        parse_mazes(text, rows=3, cols=3)
+    with pytest.raises(MazeError, match=r":3: maze 'x' has more than 1 rows"):
+        parse_mazes(text, rows=1)
 
 
 def test_maze_file_errors_name_the_file_and_line(tmp_path):
@@ -81,3 +110,25 @@ def test_maze_file_errors_name_the_file_and_line(tmp_path):
         load_mazes(path)
     with pytest.raises(MazeError, match="cannot read maze file"):
         load_mazes(tmp_path / "missing.txt")
+    with pytest.raises(MazeError, match="cannot read maze file .*: Is a directory"):
+        load_mazes(tmp_path)
+
+
+def test_a_file_that_is_not_text_is_named(tmp_path):
+    path = tmp_path / "b.bin"
+    path.write_bytes(b"maze x\n\xff\xfe\x00\x01\n")
+    with pytest.raises(MazeError, match=r"b\.bin: not a text file \(byte 7 is not UTF-8\)"):
+        load_mazes(path)
+    path.write_bytes(b"maze x\nS G\x00\n")
+    with pytest.raises(MazeError, match=r"b\.bin: not a text file \(it holds NUL bytes\)"):
+        load_mazes(path)
+    # a byte-order mark is text
+    path.write_bytes("\ufeffmaze x\nS G\n. .\n".encode())
+    assert load_mazes(path)[0].goal == 1
+
+
+def test_a_maze_made_in_code_is_checked():
+    with pytest.raises(MazeError, match=r"walls \[9\] are not among the 4 cells"):
+        Maze("m", 2, 2, frozenset({9}), 0, 3)
+    with pytest.raises(MazeError, match="rows=0: must be a positive integer"):
+        Maze("m", 0, 2, frozenset(), 0, 1)
