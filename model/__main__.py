@@ -10,18 +10,47 @@ from . import experiments
 from .maze import MazeError, load_mazes
 from .params import Params, ParamError
 from .run import ALL_LEARNERS, run
-from .trace import write_trace
+from .trace import OutputError, check_writable, write_trace
+from .world import check_mazes
 
 
 def _params(args):
-    p = Params()
-    if getattr(args, "set", None):
-        p = p.replace(**dict(Params.parse_assignment(a) for a in args.set))
+    """The parameters of a command: ``--set`` overrides and, with ``--mazes``, the grid
+    size of the maze file (a ``--set rows=``/``cols=`` that disagrees is refused). Without
+    ``--mazes`` the world's six mazes are 5x5, so a command with a world refuses another
+    grid (:func:`model.world.check_mazes`)."""
+    sets = dict(Params.parse_assignment(a) for a in args.set or [])
+    mazes = _mazes(args)
+    if mazes:
+        path, (rows, cols) = args.mazes, (mazes[0].rows, mazes[0].cols)
+        for name, v in (("rows", rows), ("cols", cols)):
+            if name in sets and sets[name] != v:
+                raise ParamError(f"--set {name}={sets[name]} disagrees with {path}, whose "
+                                 f"mazes are {rows}x{cols} (the grid comes from the maze "
+                                 f"file; leave rows and cols out)")
+        try:
+            Params(rows=rows, cols=cols)
+        except ParamError:
+            raise MazeError(f"{path}: the mazes are {rows}x{cols}; the learner takes grids "
+                            f"of 2x2 to 16x16") from None
+        sets.update(rows=rows, cols=cols)
+    p = Params().replace(**sets)
+    if hasattr(args, "mazes"):
+        check_mazes(mazes, p)
     return p
 
 
+def _mazes(args):
+    """The mazes of ``--mazes`` (read once per command), or ``None`` for the six."""
+    if not getattr(args, "mazes", None):
+        return None
+    if getattr(args, "_mazes", None) is None:
+        args._mazes = load_mazes(args.mazes)
+    return args._mazes
+
+
 def _write_json(path, data):
-    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    check_writable(path)
     with open(path, "w", encoding="utf-8") as f:
         json.dump(data, f, indent=1)
         f.write("\n")
@@ -51,11 +80,12 @@ def _memory_markdown(params, rps):
 
 def cmd_run(args):
     p = _params(args)
-    mazes = load_mazes(args.mazes) if args.mazes else None
+    mazes = _mazes(args)
+    if args.trace:
+        check_writable(args.trace)
     r = run(args.learner, args.nc, args.seed, args.steps, args.mode, p, mazes,
             trace=bool(args.trace))
     if args.trace:
-        os.makedirs(os.path.dirname(args.trace) or ".", exist_ok=True)
         write_trace(args.trace, r.records)
         print(f"wrote {args.trace} ({len(r.records)} records)", file=sys.stderr)
     s = r.summary()
@@ -65,7 +95,9 @@ def cmd_run(args):
 
 def cmd_fig3(args):
     from .plots import plot_fig3
-    data = experiments.fig3(args.nc, args.seed, args.steps, args.mode, _params(args))
+    p = _params(args)
+    check_writable(args.out, folder=True)
+    data = experiments.fig3(args.nc, args.seed, args.steps, args.mode, p, mazes=_mazes(args))
     _write_json(os.path.join(args.out, "fig3.json"), data)
     plot_fig3(data, os.path.join(args.out, "fig3.png"))
     print(f"wrote {os.path.join(args.out, 'fig3.png')}")
@@ -73,8 +105,10 @@ def cmd_fig3(args):
 
 def cmd_fig4(args):
     from .plots import plot_fig4
-    data = experiments.fig4(seeds=args.seeds, steps=args.steps, mode=args.mode,
-                            params=_params(args), workers=args.workers)
+    p = _params(args)
+    check_writable(args.out, folder=True)
+    data = experiments.fig4(seeds=args.seeds, steps=args.steps, mode=args.mode, params=p,
+                            workers=args.workers, mazes=_mazes(args))
     _write_json(os.path.join(args.out, "fig4.json"), data)
     plot_fig4(data, os.path.join(args.out, "fig4.png"))
     print(f"wrote {os.path.join(args.out, 'fig4.png')}")
@@ -90,7 +124,7 @@ def cmd_memory(args, rps=None):
     print(text)
     if args.out:
         path = os.path.join(args.out, "memory.md")
-        os.makedirs(args.out, exist_ok=True)
+        check_writable(path)
         with open(path, "w", encoding="utf-8") as f:
             f.write(text)
         print(f"wrote {path}")
@@ -98,8 +132,10 @@ def cmd_memory(args, rps=None):
 
 def cmd_sensitivity(args):
     from .plots import plot_sensitivity
-    data = experiments.sensitivity(seeds=args.seeds, mode=args.mode, params=_params(args),
-                                   workers=args.workers)
+    p = _params(args)
+    check_writable(args.out, folder=True)
+    data = experiments.sensitivity(seeds=args.seeds, mode=args.mode, params=p,
+                                   workers=args.workers, mazes=_mazes(args))
     plot_sensitivity(data, os.path.join(args.out, "sensitivity.png"))
     data["sweeps"] = {k: {str(v): r for v, r in by.items()} for k, by in data["sweeps"].items()}
     _write_json(os.path.join(args.out, "sensitivity.json"), data)
@@ -107,16 +143,18 @@ def cmd_sensitivity(args):
 
 def cmd_detection(args):
     data = experiments.detection_cost(args.nc, args.seeds, args.steps, args.mode,
-                                      _params(args))
+                                      _params(args), _mazes(args))
     print(json.dumps(data, indent=1))
 
 
 def cmd_mmrl(args):
     p = _params(args)
+    mazes = _mazes(args)
+    check_writable(args.out, folder=True)
     data = {"modules": experiments.mmrl_modules(seeds=args.seeds, params=p,
-                                                workers=args.workers),
+                                                workers=args.workers, mazes=mazes),
             "sensitivity": experiments.mmrl_sensitivity(seeds=args.seeds, params=p,
-                                                        workers=args.workers)}
+                                                        workers=args.workers, mazes=mazes)}
     sens = data["sensitivity"]
     sens["sweeps"] = {k: {str(v): r for v, r in by.items()} for k, by in sens["sweeps"].items()}
     _write_json(os.path.join(args.out, "mmrl.json"), data)
@@ -144,11 +182,15 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m model", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
 
-    def common(sp, out=True):
+    def common(sp, out=True, world=True):
         sp.add_argument("--mode", choices=("fixed", "float"), default="fixed",
                         help="arithmetic (default fixed, the hardware's)")
         sp.add_argument("--set", action="append", metavar="NAME=VALUE",
                         help="override a parameter (repeatable), e.g. --set alpha=0.25")
+        if world:
+            sp.add_argument("--mazes", metavar="FILE",
+                            help="maze file (default: the six 5x5 mazes); the grid size "
+                                 "comes from it")
         if out:
             sp.add_argument("--out", default="build/figures", help="output folder")
 
@@ -159,7 +201,6 @@ def main(argv=None):
     sp.add_argument("--seed", type=int, default=0)
     sp.add_argument("--steps", type=int, default=20000)
     sp.add_argument("--trace", metavar="FILE", help="write the step trace (TSV)")
-    sp.add_argument("--mazes", metavar="FILE", help="maze file (default: the six mazes)")
     common(sp, out=False)
     sp.set_defaults(func=cmd_run)
 
@@ -178,7 +219,7 @@ def main(argv=None):
         sp.set_defaults(func=func)
 
     sp = sub.add_parser("memory", help="data words and bits of each learner")
-    common(sp)
+    common(sp, world=False)
     sp.set_defaults(func=cmd_memory)
 
     sp = sub.add_parser("sensitivity", help="sweep K, Rg, V, S and c_th one at a time")
@@ -203,8 +244,11 @@ def main(argv=None):
     args = ap.parse_args(argv)
     try:
         args.func(args)
-    except (ParamError, MazeError) as e:
+    except (ParamError, MazeError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:    # an output that failed after the checks (a full disk, say)
+        print(f"error: {e.filename or 'output'}: {e.strerror}", file=sys.stderr)
         return 2
     return 0
 

@@ -12,7 +12,7 @@ from .learner import Learner
 from .mmrl import MMRL, run_batch
 from .params import LEARNERS, Params, ParamError
 from .run import ALL_LEARNERS, SOFTWARE_LEARNERS, run
-from .world import World
+from .world import World, check_mazes
 
 __all__ = ["FIG4_NC", "ALL_LEARNERS", "sweep", "fig3", "fig4", "oracle_reward",
            "memory_table", "memory_totals", "sensitivity", "ci95", "learner_mode",
@@ -63,36 +63,45 @@ def learner_mode(learner, mode):
 
 
 def _one(task):
-    learner, nc, seed, steps, mode, params = task
+    learner, nc, seed, steps, mode, params, mazes = task
     if learner == "oracle":
-        return task[:3], oracle_reward(nc, seed, steps, params), 0
-    r = run(learner, nc, seed, steps, learner_mode(learner, mode), params)
+        return task[:3], oracle_reward(nc, seed, steps, params, mazes), 0
+    r = run(learner, nc, seed, steps, learner_mode(learner, mode), params, mazes)
     return task[:3], r.total_reward, r.rps_built
 
 
 def _job(job):
     """A batch of MMRL runs, or one run of any other learner (see :func:`sweep`)."""
     if job[0] == "mmrl" and isinstance(job[1], list):
-        _, pairs, steps, params = job
-        worlds = run_batch(pairs, steps, params)
+        _, pairs, steps, params, mazes = job
+        worlds = run_batch(pairs, steps, params, mazes)
         return [(("mmrl", nc, s), w.total_reward, 0) for (nc, s), w in zip(pairs, worlds)]
     return [_one(job)]
 
 
+def _check_counts(**counts):
+    """Refuse a count (steps, seeds, workers) that is not a positive integer."""
+    for name, v in counts.items():
+        if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 1):
+            raise ParamError(f"{name}={v!r}: must be a positive integer")
+
+
 def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None,
-          workers=None, progress=True):
+          workers=None, progress=True, mazes=None):
     """Total reward (and RPs built) of every learner at every Nc over ``seeds`` seeds.
 
     Returns ``{(learner, nc): [(reward, rps), ...]}`` in seed order. ``"oracle"`` may be
     given as a learner. Runs are spread over ``workers`` processes (default: every core).
     ``mode`` is the arithmetic of the core's learners; MMRL always runs in float
-    (:func:`learner_mode`).
+    (:func:`learner_mode`). ``mazes`` (default: the six) must be of the grid of ``params``.
     """
     params = Params() if params is None else params
     if mode == "fixed":
         params.check_fixed()
-    if seeds < 1:
-        raise ParamError(f"seeds={seeds!r}: must be at least 1")
+    _check_counts(seeds=seeds, steps=steps, workers=workers)
+    for nc in ncs:
+        _check_counts(nc=nc)
+    mazes = check_mazes(mazes, params)
     workers = (os.cpu_count() or 1) if workers is None else workers
     # MMRL runs in lockstep batches (model.mmrl.run_batch), one per worker, queued first
     # as they are the longest; every other run is a job of its own.
@@ -100,8 +109,9 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
     if "mmrl" in learners:
         pairs = [(nc, s) for nc in ncs for s in range(seeds)]
         size = math.ceil(len(pairs) / max(1, workers))
-        jobs += [("mmrl", pairs[i:i + size], steps, params) for i in range(0, len(pairs), size)]
-    jobs += [(l, nc, s, steps, mode, params) for l in learners if l != "mmrl" for nc in ncs
+        jobs += [("mmrl", pairs[i:i + size], steps, params, mazes)
+                 for i in range(0, len(pairs), size)]
+    jobs += [(l, nc, s, steps, mode, params, mazes) for l in learners if l != "mmrl" for nc in ncs
              for s in range(seeds)]
     bar = Progress(f"sweep ({mode})", len(learners) * len(ncs) * seeds) if progress else None
     out = {}
@@ -123,13 +133,13 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
 
 
 def fig4(ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None, workers=None,
-         progress=True, learners=ALL_LEARNERS):
+         progress=True, learners=ALL_LEARNERS, mazes=None):
     """Total reward in ``steps`` steps against Nc: mean and 95% interval per learner, RPs
     built, the oracle bound and each learner's fraction of it. The dictionary is what
     ``build/figures/fig4.json`` holds; each learner's ``mode`` is the arithmetic it ran in
     (``"float"`` for MMRL whatever ``mode`` is)."""
     res = sweep(tuple(learners) + ("oracle",), ncs, seeds, steps, mode, params, workers,
-                progress)
+                progress, mazes)
     oracle = [statistics.mean(r for r, _ in res[("oracle", nc)]) for nc in ncs]
     out = {"nc": list(ncs), "seeds": seeds, "steps": steps, "mode": mode, "learners": {},
            "oracle": oracle}
@@ -145,13 +155,14 @@ def fig4(ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None, workers=
     return out
 
 
-def fig3(nc=1000, seed=0, steps=20000, mode="fixed", params=None, learners=ALL_LEARNERS):
+def fig3(nc=1000, seed=0, steps=20000, mode="fixed", params=None, learners=ALL_LEARNERS,
+         mazes=None):
     """Steps per trial over time and the active maze, for each learner (one seed; MMRL in
     float, see :func:`learner_mode`)."""
     out = {"nc": nc, "seed": seed, "steps": steps, "mode": mode, "learners": {}}
     for l in learners:
         m = learner_mode(l, mode)
-        r = run(l, nc, seed, steps, m, params)
+        r = run(l, nc, seed, steps, m, params, mazes)
         out["switches"] = r.switches
         out["learners"][l] = {"mode": m, "trials": r.trials, "total_reward": r.total_reward,
                               "rps_built": r.rps_built, "events": r.events}
@@ -162,7 +173,7 @@ def oracle_reward(nc, seed, steps=20000, params=None, mazes=None):
     """Reward of a robot that knows the active maze and walks its shortest path from where
     it stands, in the same world (same seed, same maze sequence) as the learners."""
     params = Params() if params is None else params
-    world = World(nc, seed, params.trial_limit, mazes)
+    world = World(nc, seed, params.trial_limit, check_mazes(mazes, params))
     policies = []
     for m in world.mazes:
         policies.append([(m.optimal_actions(s) or (0,))[0] for s in range(m.n_states)])
@@ -244,7 +255,7 @@ SENSITIVITY = {
 
 
 def sensitivity(ncs=(250, 1000, 5000), seeds=10, steps=20000, mode="fixed", params=None,
-                workers=None, progress=True, grid=None):
+                workers=None, progress=True, grid=None, mazes=None):
     """Mean total reward of the RP and PPC learners as one reconstructed constant at a time
     moves away from its default. Returns ``{name: {value: {learner: [mean per nc]}}}``."""
     base = Params() if params is None else params
@@ -254,7 +265,7 @@ def sensitivity(ncs=(250, 1000, 5000), seeds=10, steps=20000, mode="fixed", para
         out[name] = {}
         for v in values:
             p = base.replace(**{name: v})
-            res = sweep(("ppc", "rp"), ncs, seeds, steps, mode, p, workers, False)
+            res = sweep(("ppc", "rp"), ncs, seeds, steps, mode, p, workers, False, mazes)
             out[name][v] = {l: [statistics.mean(r for r, _ in res[(l, nc)]) for nc in ncs]
                             for l in ("ppc", "rp")}
             if progress:
@@ -272,8 +283,8 @@ MMRL_SENSITIVITY = {
 
 
 def _modules_job(job):
-    pairs, steps, params = job
-    worlds, (lam_sum, count) = run_batch(pairs, steps, params, by_maze=True)
+    pairs, steps, params, mazes = job
+    worlds, (lam_sum, count) = run_batch(pairs, steps, params, mazes, by_maze=True)
     out = []
     for k, w in enumerate(worlds):
         seen = [m for m in range(count.shape[1]) if count[k, m]]
@@ -284,19 +295,24 @@ def _modules_job(job):
     return out
 
 
-def mmrl_modules(ncs=(250, 1000, 5000), seeds=10, steps=20000, params=None, workers=None):
+def mmrl_modules(ncs=(250, 1000, 5000), seeds=10, steps=20000, params=None, workers=None,
+                 mazes=None):
     """Whether MMRL's modules specialise: per run, each maze's *owner* is the module with the
     largest mean responsibility over the decisions taken in that maze. Per Nc: the mean
     reward, the mean number of distinct owners over the mazes met (1: one module serves
     every maze), the mean number of mazes met, and the owners' mean responsibility."""
     params = Params() if params is None else params
+    _check_counts(seeds=seeds, steps=steps, workers=workers)
+    for nc in ncs:
+        _check_counts(nc=nc)
+    mazes = check_mazes(mazes, params)
     workers = (os.cpu_count() or 1) if workers is None else workers
     out = {"nc": list(ncs), "seeds": seeds, "steps": steps, "modules": params.mmrl_modules,
            "reward": [], "distinct_owners": [], "mazes_met": [], "owner_responsibility": []}
     for nc in ncs:
         pairs = [(nc, s) for s in range(seeds)]
         size = math.ceil(len(pairs) / max(1, workers))
-        jobs = [(pairs[i:i + size], steps, params) for i in range(0, len(pairs), size)]
+        jobs = [(pairs[i:i + size], steps, params, mazes) for i in range(0, len(pairs), size)]
         if workers > 1:
             with multiprocessing.get_context("fork").Pool(workers) as pool:
                 rows = [r for part in pool.map(_modules_job, jobs) for r in part]
@@ -309,20 +325,20 @@ def mmrl_modules(ncs=(250, 1000, 5000), seeds=10, steps=20000, params=None, work
 
 
 def mmrl_sensitivity(ncs=(250, 1000, 5000), seeds=10, steps=20000, params=None, workers=None,
-                     progress=True, grid=None):
+                     progress=True, grid=None, mazes=None):
     """Mean total reward of MMRL as one of its constants at a time moves away from its
     default, beside the float Q-learner's. Returns ``{"q": [mean per nc], "sweeps": {name:
     {value: [mean per nc]}}}``."""
     base = Params() if params is None else params
     grid = MMRL_SENSITIVITY if grid is None else grid
-    res = sweep(("q",), ncs, seeds, steps, "float", base, workers, False)
+    res = sweep(("q",), ncs, seeds, steps, "float", base, workers, False, mazes)
     out = {"nc": list(ncs), "seeds": seeds,
            "q": [statistics.mean(r for r, _ in res[("q", nc)]) for nc in ncs], "sweeps": {}}
     for name, values in grid.items():
         out["sweeps"][name] = {}
         for v in values:
             res = sweep(("mmrl",), ncs, seeds, steps, "float", base.replace(**{name: v}),
-                        workers, False)
+                        workers, False, mazes)
             out["sweeps"][name][v] = [statistics.mean(r for r, _ in res[("mmrl", nc)])
                                       for nc in ncs]
             if progress:
@@ -330,16 +346,17 @@ def mmrl_sensitivity(ncs=(250, 1000, 5000), seeds=10, steps=20000, params=None, 
     return out
 
 
-def detection_cost(nc=1000, seeds=20, steps=20000, mode="fixed", params=None):
+def detection_cost(nc=1000, seeds=20, steps=20000, mode="fixed", params=None, mazes=None):
     """What detecting a change costs the RP system: for every switch to a different maze,
     the steps until the next detection (within the same maze period), and how the steps of
     the run are spent (trying RPs, learning, holding)."""
     from .learner import TRY
     from .trace import Event
+    _check_counts(seeds=seeds)
     latencies, missed, switches = [], 0, 0
     loads = accepts = detects = try_steps = total = 0
     for seed in range(seeds):
-        r = run("rp", nc, seed, steps, mode, params, trace=True)
+        r = run("rp", nc, seed, steps, mode, params, mazes, trace=True)
         recs = r.records
         detect_steps = [x.step for x in recs if x.events & Event.DETECT]
         for (t0, m), (_, prev) in zip(r.switches[1:], r.switches):

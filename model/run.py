@@ -6,7 +6,7 @@ from .learner import Learner
 from .mmrl import MMRL
 from .params import LEARNERS, Params, ParamError
 from .trace import TraceRecord
-from .world import World
+from .world import World, check_mazes
 
 __all__ = ["RunResult", "run", "SOFTWARE_LEARNERS", "ALL_LEARNERS"]
 
@@ -49,14 +49,15 @@ def run(learner="rp", nc=1000, seed=0, steps=20000, mode="fixed", params=None, m
     :class:`~model.trace.TraceRecord` per step.
 
     ``"mmrl"`` (:class:`model.mmrl.MMRL`) has no fixed-point mode: it needs
-    ``mode="float"`` and is refused otherwise."""
+    ``mode="float"`` and is refused otherwise. ``mazes`` (default: the six) must be of the
+    grid of ``params`` (:func:`model.world.check_mazes`)."""
     params = Params() if params is None else params
     if not isinstance(steps, int) or steps < 1:
         raise ParamError(f"steps={steps!r}: must be a positive integer")
     if learner in SOFTWARE_LEARNERS and mode != "float":
         raise ParamError(f"learner {learner!r} with mode={mode!r}: it is a software baseline "
                          f"in floating point only, use mode='float'")
-    world = World(nc, seed, params.trial_limit, mazes, first_maze)
+    world = World(nc, seed, params.trial_limit, check_mazes(mazes, params), first_maze)
     if learner == "mmrl":
         agent = MMRL(params, seed, trace=trace)
     else:

@@ -6,10 +6,23 @@ built from :data:`FIELDS`; the cosimulation compares them field by field.
 """
 
 import csv
+import os
 from collections import namedtuple
 
 __all__ = ["FIELDS", "FIELD_NAMES", "CORE_FIELDS", "TraceRecord", "Event", "MODE_NAMES",
-           "event_names", "field_width", "write_trace", "read_trace"]
+           "MAZE_BITS", "MAX_MAZES", "event_names", "field_width", "OutputError",
+           "check_writable", "write_trace", "read_trace"]
+
+#: Width of the ``maze`` field, the world's index of the active maze: fixed, as every width
+#: here is a function of the parameters alone. Five bits is the widest that keeps the
+#: default record in three 32-bit words of the native trace file (94 + 2 = 96 bits,
+#: :mod:`sim.tracefile`); eight would make every record a word longer. The model's own
+#: trace (TSV) holds any index; the hardware closed loop (:class:`hdl.closed_loop.ClosedLoop`)
+#: refuses more than :data:`MAX_MAZES` mazes.
+MAZE_BITS = 5
+
+#: The most mazes the trace's ``maze`` field can name.
+MAX_MAZES = 1 << MAZE_BITS
 
 
 class Event:
@@ -37,7 +50,7 @@ def event_names(mask):
 # (name, width as a function of Params, signed, produced by the core, meaning)
 FIELDS = (
     ("step", lambda p: 32, False, True, "learner step, from 0"),
-    ("maze", lambda p: 3, False, False, "active maze (the world's, not the core's)"),
+    ("maze", lambda p: MAZE_BITS, False, False, "active maze (the world's, not the core's)"),
     ("state", lambda p: p.state_bits, False, True, "observed state"),
     ("reward", lambda p: 1, False, True, "observed reward"),
     ("end", lambda p: 1, False, True, "the observation ends a trial"),
@@ -64,6 +77,25 @@ def field_width(name, params):
         if f[0] == name:
             return f[1](params)
     raise KeyError(name)
+
+
+class OutputError(ValueError):
+    """An output path that cannot be written; the message names it."""
+
+
+def check_writable(path, folder=False):
+    """Make sure ``path`` (a file, or with ``folder`` a folder) can be written, before any
+    work is done for it: its folder is made, and :class:`OutputError` names what stands in
+    the way."""
+    parent = path if folder else os.path.dirname(path) or "."
+    if not folder and os.path.isdir(path):
+        raise OutputError(f"cannot write {path}: it is a folder")
+    try:
+        os.makedirs(parent, exist_ok=True)
+    except OSError as e:
+        raise OutputError(f"cannot write {path}: {e.strerror} ({e.filename})") from None
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f"cannot write {path}: the folder {parent} is not writable")
 
 
 def write_trace(path, records):

@@ -1,4 +1,4 @@
-"""The six-maze world of SPEC section 1: trials, the step limit and maze switching.
+"""The world of SPEC section 1: trials, the step limit and maze switching.
 
 The world is the robot's environment, outside the learner: it takes an action and gives
 the next observation ``(state, reward, end)``. Maze draws come from its own
@@ -8,10 +8,35 @@ same sequence of mazes.
 
 import random
 
-from .maze import default_mazes
+from .maze import Maze, default_mazes
 from .params import ParamError
 
-__all__ = ["World"]
+__all__ = ["World", "check_mazes"]
+
+
+def check_mazes(mazes, params=None):
+    """The mazes as a tuple (by default the project's six), checked: at least one, each a
+    :class:`~model.maze.Maze`, all of one size and, with ``params``, of its grid (a learner
+    of ``params.n_states`` states in mazes of another size would run without error and
+    mean nothing). Raises :class:`ParamError` naming what is wrong."""
+    default = mazes is None
+    mazes = tuple(default_mazes() if default else mazes)
+    if not mazes:
+        raise ParamError("mazes: at least one maze is needed")
+    for m in mazes:
+        if not isinstance(m, Maze):
+            raise ParamError(f"mazes: {m!r} is not a Maze (model.maze.load_mazes reads a "
+                             f"maze file)")
+    sizes = sorted({(m.rows, m.cols) for m in mazes})
+    if len(sizes) != 1:
+        raise ParamError(f"mazes: all must have the same size, got "
+                         f"{', '.join(f'{r}x{c}' for r, c in sizes)}")
+    if params is not None and sizes[0] != (params.rows, params.cols):
+        (r, c), = sizes
+        raise ParamError(f"rows={params.rows}, cols={params.cols}: the "
+                         f"{'default ' if default else ''}mazes are {r}x{c}; give mazes of "
+                         f"{params.rows}x{params.cols} (a maze file: --mazes FILE)")
+    return mazes
 
 
 class World:
@@ -27,7 +52,8 @@ class World:
     trial_limit : int
         Steps after which a trial that has not reached the goal fails.
     mazes : sequence of Maze
-        Defaults to the project's six mazes.
+        Defaults to the project's six mazes; any number from one, all of one size
+        (:func:`check_mazes`).
 
     On a switch the robot stays in its cell and the trial goes on; if the cell is a wall or
     the goal of the new maze, the robot is put back at the new maze's start. A trial that
@@ -35,11 +61,12 @@ class World:
     """
 
     def __init__(self, nc, seed=0, trial_limit=100, mazes=None, first_maze=None):
-        if not isinstance(nc, int) or nc < 1:
+        if not isinstance(nc, int) or isinstance(nc, bool) or nc < 1:
             raise ParamError(f"nc={nc!r}: must be a positive integer")
-        self.mazes = tuple(default_mazes() if mazes is None else mazes)
-        if not self.mazes:
-            raise ParamError("mazes: at least one maze is needed")
+        if not isinstance(trial_limit, int) or isinstance(trial_limit, bool) \
+                or trial_limit < 1:
+            raise ParamError(f"trial_limit={trial_limit!r}: must be a positive integer")
+        self.mazes = check_mazes(mazes)
         self.nc = nc
         self.trial_limit = trial_limit
         self.rng = random.Random(seed)

@@ -71,9 +71,9 @@ def test_command_line_errors_name_the_problem(tmp_path, capsys):
     assert main(["run", "--set", "gamma=1.0", "--steps", "10"]) == 2
     assert "gamma=1.0" in capsys.readouterr().err
     bad = tmp_path / "m.txt"
-    bad.write_text("maze x\nS . G\n")
+    bad.write_text("maze x\nS . G\n. . . .\n")
     assert main(["run", "--mazes", str(bad), "--steps", "10"]) == 2
-    assert "m.txt:2: row has 3 cells" in capsys.readouterr().err
+    assert "m.txt:3: row has 4 cells, expected 3" in capsys.readouterr().err
 
 
 def test_run_command_writes_a_trace(tmp_path, capsys):
