@@ -15,7 +15,9 @@ from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from model.lfsr import WIDTH as LFSR_WIDTH
-from model.trace import FIELDS
+from model.params import ParamError
+from model.trace import FIELDS, MAX_MAZES
+from model.world import check_mazes
 
 from .core import LearnerCore, step_burst_cycles
 from .world import NC_BITS, MazeWorld
@@ -53,7 +55,8 @@ class ClosedLoop(wiring.Component):
         Steps between maze draws [Nc]; ``None`` makes it the ``nc`` input (one netlist
         serves every Nc: the Verilator fast path, :mod:`sim.fastpath`).
     mazes : sequence of Maze, optional
-        Defaults to the project's six.
+        Defaults to the project's six; at most :data:`model.trace.MAX_MAZES`, as many as the
+        trace's ``maze`` field can name.
 
     Attributes
     ----------
@@ -71,7 +74,14 @@ class ClosedLoop(wiring.Component):
 
     def __init__(self, params, nc, mazes=None):
         self.params = params
-        self.mazes = mazes
+        try:
+            self.mazes = check_mazes(mazes, params)
+            if len(self.mazes) > MAX_MAZES:
+                raise ParamError(f"mazes: {len(self.mazes)} mazes, but the trace's maze field "
+                                 f"names at most {MAX_MAZES}")
+        except ParamError:
+            self._MustUse__silence = True   # refused: not an unused design
+            raise
         members = {
             "learner": In(2),
             "seed": In(LFSR_WIDTH),

@@ -29,8 +29,8 @@ from amaranth.lib.wiring import In, Out
 from model.lfsr import WIDTH as LFSR_WIDTH
 from model.lfsr import Lfsr as RefLfsr
 from model.lfsr import seed_state
-from model.maze import default_mazes
 from model.params import ParamError
+from model.world import check_mazes
 
 from .core import obs_layout
 from .lfsr import Lfsr
@@ -109,7 +109,7 @@ class WorldReference:
     def __init__(self, nc, seed=0, trial_limit=100, mazes=None, draw=None):
         if not isinstance(nc, int) or nc < 1:
             raise ParamError(f"nc={nc!r}: must be a positive integer")
-        self.mazes = tuple(default_mazes() if mazes is None else mazes)
+        self.mazes = check_mazes(mazes)
         self.nc = nc
         self.trial_limit = trial_limit
         self.draw = draw or LfsrMazeDraw(world_seed_state(seed), len(self.mazes))
@@ -175,8 +175,8 @@ class MazeWorld(wiring.Component):
         ``nc`` input instead (one netlist for every Nc, as the Verilator fast path builds
         it; the same records as the constant for the same value).
     mazes : sequence of Maze, optional
-        Defaults to :func:`model.maze.default_mazes` (``model/mazes.txt``), read at
-        elaboration.
+        Defaults to the project's six (``model/mazes.txt``); one or more, of
+        the grid of ``params`` (:func:`model.world.check_mazes`).
 
     Attributes
     ----------
@@ -202,10 +202,11 @@ class MazeWorld(wiring.Component):
             self._MustUse__silence = True   # refused: not an unused design
             raise ParamError(f"nc={nc!r}: must be a positive integer or None")
         self.params = params
-        self.mazes = tuple(default_mazes() if mazes is None else mazes)
-        if any(m.n_states != params.n_states for m in self.mazes):
+        try:
+            self.mazes = check_mazes(mazes, params)
+        except ParamError:
             self._MustUse__silence = True
-            raise ParamError(f"mazes: every maze must have {params.n_states} cells")
+            raise
         members = {
             "action": In(stream.Signature(2)),
             "obs": Out(stream.Signature(obs_layout(params))),

@@ -21,12 +21,13 @@ Example::
 """
 
 import operator
+import os
 
 import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from .maze import ACTION_NAMES, default_mazes
+from .maze import ACTION_NAMES, load_mazes
 from .params import ParamError
 from .world import World
 
@@ -48,8 +49,9 @@ class SixMazeEnv(gymnasium.Env):
         Steps between maze draws [Nc]; a draw may pick the same maze.
     trial_limit : int
         Steps after which a trial that has not reached the goal is truncated.
-    mazes : sequence of Maze
-        Defaults to the project's six mazes; all must have the same size.
+    mazes : sequence of Maze, or str or path-like
+        Defaults to the project's six mazes; any number from one, all of one size. A path
+        is read as a maze file (:func:`model.maze.load_mazes`).
     first_maze : str
         Name of the maze to start each run in; by default it is drawn from the seed.
     render_mode : None or "ansi"
@@ -74,13 +76,10 @@ class SixMazeEnv(gymnasium.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r}: must be None or one of "
                              f"{', '.join(self.metadata['render_modes'])}")
-        mazes = tuple(default_mazes() if mazes is None else mazes)
+        if isinstance(mazes, (str, os.PathLike)):
+            mazes = load_mazes(mazes)
         # Build one world now so that bad arguments fail here, not at the first reset.
-        World(nc, trial_limit=trial_limit, mazes=mazes, first_maze=first_maze)
-        sizes = {(m.rows, m.cols) for m in mazes}
-        if len(sizes) != 1:
-            raise ParamError(f"mazes: all must have the same size, got "
-                             f"{', '.join(f'{r}x{c}' for r, c in sorted(sizes))}")
+        mazes = World(nc, trial_limit=trial_limit, mazes=mazes, first_maze=first_maze).mazes
         self.nc = nc
         self.trial_limit = trial_limit
         self.mazes = mazes
