@@ -28,15 +28,20 @@ verilog: $(STAMP)
 	$(PY) -m hdl.generate --out build/verilog --lint
 
 # make sim [LEARNER=q|ppc|rp] [NC=1000] [SEED=0] [STEPS=20000] [SIM=verilator|icarus]
-#          [STALLS=1] [ACTION_RX=mode] [TRACE_RX=mode] [WAVES=1]
+#          [STALLS=1] [ACTION_RX=mode] [TRACE_RX=mode] [WAVES=1] [MAZES=file]
 #   receiver modes: ready, random, after-valid, stretches, toggle
+#   STALLS, WAVES: 1, yes or true is on; 0, no, false or nothing is off; else an error
+#   MAZES: a maze file (model/mazes.txt's format); the grid size comes from it
 # make sim CONFIG=file: replay a configuration file (make regress writes one per divergence)
-SIM_OPTS := $(if $(LEARNER),--learner $(LEARNER)) $(if $(NC),--nc $(NC)) \
+SIM_FLAG = $(if $(filter-out 0 1 yes no true false,$($(1))),$(error $(1)=$($(1)): must be \
+           1, yes or true (on) or 0, no or false (off)),$(filter 1 yes true,$($(1))))
+SIM_OPTS = $(if $(LEARNER),--learner $(LEARNER)) $(if $(NC),--nc $(NC)) \
             $(if $(SEED),--seed $(SEED)) $(if $(STEPS),--steps $(STEPS)) \
-            $(if $(SIM),--sim $(SIM)) $(if $(STALLS),--stalls) $(if $(WAVES),--waves) \
+            $(if $(SIM),--sim $(SIM)) $(if $(call SIM_FLAG,STALLS),--stalls) \
+            $(if $(call SIM_FLAG,WAVES),--waves) \
             $(if $(ACTION_RX),--action-receiver $(ACTION_RX)) \
             $(if $(TRACE_RX),--trace-receiver $(TRACE_RX)) \
-            $(if $(CONFIG),--config $(CONFIG))
+            $(if $(MAZES),--mazes $(MAZES)) $(if $(CONFIG),--config $(CONFIG))
 
 sim: $(STAMP)
 	$(PY) -m sim $(SIM_OPTS)

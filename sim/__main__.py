@@ -10,7 +10,10 @@ import json
 import os
 import sys
 
+from model.maze import MazeError, parse_mazes, read_text
 from model.params import LEARNERS, Params, ParamError
+from model.trace import check_writable
+from model.world import check_mazes
 
 from .config import SIMULATORS, CosimConfig
 from .plot import plot_cosim
@@ -24,7 +27,7 @@ def main(argv=None):
     ap.add_argument("--nc", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--steps", type=int, default=20000)
-    ap.add_argument("--sim", choices=SIMULATORS, default=os.environ.get("SIM") or None,
+    ap.add_argument("--sim", choices=SIMULATORS, default=None,
                     help="simulator (default: $SIM, else Verilator where it works)")
     ap.add_argument("--stalls", action="store_true",
                     help="hold observations back and refuse actions at random")
@@ -42,29 +45,26 @@ def main(argv=None):
                     help="override a parameter (repeatable)")
     ap.add_argument("--corrupt-step", type=int, default=None,
                     help="corrupt the model's record at this step (the check must fail)")
+    ap.add_argument("--mazes", metavar="FILE", default=None,
+                    help="maze file (default: the six 5x5 mazes); the grid size comes from it")
     ap.add_argument("--config", metavar="FILE", default=None,
                     help="replay a configuration file (one written by make regress, say); "
                          "the options above then do not apply, but --out, --sim, --waves")
     args = ap.parse_args(argv)
     try:
-        if args.config:
-            cfg = CosimConfig.read(args.config)
-            cfg = CosimConfig(**{**cfg.to_dict(), "out_dir": args.out})
-        else:
-            overrides = dict(Params.parse_assignment(a) for a in args.set)
-            cfg = CosimConfig(learner=args.learner, nc=args.nc, seed=args.seed,
-                              steps=args.steps, stalls=args.stalls, out_dir=args.out,
-                              params=overrides, corrupt_step=args.corrupt_step,
-                              action_receiver=args.action_receiver,
-                              trace_receiver=args.trace_receiver,
-                              bad_state_at=args.bad_state_at)
-    except (ParamError, ValueError) as e:
+        cfg = _config(ap, args)
+        simulator = _simulator(args.sim)
+        check_writable(args.out, folder=True)
+    except ValueError as e:      # ParamError, MazeError, OutputError
         print(f"error: {e}", file=sys.stderr)
         return 2
-    simulator = args.sim or default_simulator()
     print(f"cosimulating {cfg.learner}, Nc={cfg.nc}, seed {cfg.seed}, {cfg.steps} steps on "
           f"{simulator}{' with stalls' if cfg.stalls else ''}", file=sys.stderr)
-    summary = cosimulate(cfg, simulator, waves=args.waves, root=args.out, quiet=False)
+    try:
+        summary = cosimulate(cfg, simulator, waves=args.waves, root=args.out, quiet=False)
+    except ParamError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     wrote = "the traces"
     if cfg.random_observations is None:
         plot = os.path.join(args.out, "fig3_cosim.png")
@@ -80,6 +80,66 @@ def main(argv=None):
               f"simulator's output above)", file=sys.stderr)
         return 1
     return 0
+
+
+#: Options that a configuration file replaces (``--config``): given with it, they are refused.
+_RUN_OPTIONS = ("learner", "nc", "seed", "steps", "stalls", "action_receiver",
+                "trace_receiver", "bad_state_at", "set", "corrupt_step", "mazes")
+
+
+def _config(ap, args):
+    """The run's :class:`CosimConfig` from the options, or from ``--config``."""
+    if args.config:
+        given = [name for name in _RUN_OPTIONS if getattr(args, name) != ap.get_default(name)]
+        if given:
+            names = ", ".join("--" + n.replace("_", "-") for n in given)
+            raise ParamError(f"{names}: not with --config {args.config} (the file gives the "
+                             f"run; only --out, --sim and --waves apply)")
+        try:
+            cfg = CosimConfig.read(args.config)
+        except TypeError as e:      # a field of the wrong kind (params not a dict, say)
+            raise ParamError(f"{args.config}: {e}") from None
+        return CosimConfig(**{**cfg.to_dict(), "out_dir": args.out})
+    overrides = dict(Params.parse_assignment(a) for a in args.set)
+    mazes = None
+    if args.mazes:
+        mazes = read_text(args.mazes)
+        first = parse_mazes(mazes, args.mazes)[0]
+        for name, v in (("rows", first.rows), ("cols", first.cols)):
+            if name in overrides and overrides[name] != v:
+                raise ParamError(f"--set {name}={overrides[name]} disagrees with {args.mazes}, "
+                                 f"whose mazes are {first.rows}x{first.cols} (the grid comes "
+                                 f"from the maze file; leave rows and cols out)")
+        try:
+            Params(rows=first.rows, cols=first.cols)
+        except ParamError:
+            raise MazeError(f"{args.mazes}: the mazes are {first.rows}x{first.cols}; the "
+                            f"learner takes grids of 2x2 to 16x16") from None
+        overrides.update(rows=first.rows, cols=first.cols)
+    else:
+        check_mazes(None, Params().replace(**overrides))   # the six are 5x5
+    for name in ("corrupt_step", "bad_state_at"):
+        v = getattr(args, name)
+        if v is not None and not 0 <= v < args.steps:
+            raise ParamError(f"--{name.replace('_', '-')} {v}: must be a step of the run, "
+                             f"0 to {args.steps - 1}")
+    return CosimConfig(learner=args.learner, nc=args.nc, seed=args.seed, steps=args.steps,
+                       stalls=args.stalls, out_dir=args.out, params=overrides,
+                       corrupt_step=args.corrupt_step, action_receiver=args.action_receiver,
+                       trace_receiver=args.trace_receiver, bad_state_at=args.bad_state_at,
+                       mazes=mazes)
+
+
+def _simulator(option):
+    """The simulator: ``--sim``, else ``$SIM``, else the default; checked either way."""
+    if option:
+        return option
+    env = os.environ.get("SIM")
+    if env:
+        if env not in SIMULATORS:
+            raise ParamError(f"SIM={env}: must be one of {', '.join(SIMULATORS)}")
+        return env
+    return default_simulator()
 
 
 if __name__ == "__main__":
