@@ -32,7 +32,7 @@ from .regress_draw import draw_group
 from .runner import cosimulate, cosimulate_many
 from .shrink import shrink
 
-__all__ = ["draw", "failure", "regress", "main"]
+__all__ = ["draw", "failure", "regress", "coverage_table", "main"]
 
 SIMULATOR = "icarus"
 
@@ -166,6 +166,21 @@ def regress(n=1000, seed=1, out="build/regress", jobs=None, shrink_budget=40, in
     return summary
 
 
+def coverage_table(summary, columns=4):
+    """The summary's coverage as a Markdown table: each bin with its hit count, required
+    bins first, then the others (unreachable ones marked)."""
+    cov = summary["coverage"]
+    names = [b for b in REQUIRED] + sorted(set(cov) - set(REQUIRED))
+    cells = [f"`{b}` {cov.get(b, 0):,}" + (" (unreachable)" if b in UNREACHABLE else "")
+             for b in names]
+    cells += [""] * (-len(cells) % columns)
+    lines = ["| " + " | ".join(["bin: hits"] * columns) + " |",
+             "|" + "---|" * columns]
+    for i in range(0, len(cells), columns):
+        lines.append("| " + " | ".join(cells[i:i + columns]) + " |")
+    return "\n".join(lines)
+
+
 def _command(n, seed):
     return shlex.join(["python", "-m", "sim.regress", "--n", str(n), "--seed", str(seed)])
 
@@ -196,6 +211,7 @@ def main(argv=None):
     print(json.dumps({k: s[k] for k in ("configs", "builds", "steps", "divergences",
                                         "generator_errors", "wall_s", "bins_missed")},
                      indent=1))
+    print(coverage_table(s))
     print(f"wrote {Path(args.out) / 'summary.json'}", file=sys.stderr)
     return 1 if s["divergences"] or s["bins_missed"] else 0
 

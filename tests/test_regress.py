@@ -12,7 +12,7 @@ import pytest
 from model.params import ParamError
 from sim.config import CosimConfig, FILE_FORMAT
 from sim.coverage import REQUIRED, UNREACHABLE
-from sim.regress import draw, regress
+from sim.regress import coverage_table, draw, regress
 from sim.regress_draw import maze_text, random_maze
 from sim.shrink import shrink
 
@@ -31,6 +31,9 @@ def test_quick_regression_on_the_generated_verilog(tmp_path):
     assert saved == json.loads(json.dumps(s))
     assert saved["made_by"].startswith("python -m sim.regress") and saved["version"]
     assert saved["steps"] > 10000 and saved["wall_s"] > 0
+    table = coverage_table(s)
+    assert all(f"`{b}` {s['coverage'][b]:,}" in table for b in REQUIRED)
+    assert "`saturate_bottom` 0 (unreachable)" in table
 
 
 def test_draws_are_deterministic_valid_and_cover_the_parameters():
