@@ -121,10 +121,11 @@ def cmd_fig4(args):
 
 def cmd_memory(args, rps=None):
     text = _memory_markdown(_params(args), rps)
-    print(text)
-    if args.out:
-        path = os.path.join(args.out, "memory.md")
+    path = os.path.join(args.out, "memory.md") if args.out else None
+    if path:
         check_writable(path)
+    print(text)
+    if path:
         with open(path, "w", encoding="utf-8") as f:
             f.write(text)
         print(f"wrote {path}")

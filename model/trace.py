@@ -92,6 +92,11 @@ def check_writable(path, folder=False):
         raise OutputError(f"cannot write {path}: it is a folder")
     try:
         os.makedirs(parent, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        block = parent
+        while not os.path.exists(block):
+            block = os.path.dirname(block)
+        raise OutputError(f"cannot write {path}: {block} is a file, not a folder") from None
     except OSError as e:
         raise OutputError(f"cannot write {path}: {e.strerror} ({e.filename})") from None
     if not os.access(parent, os.W_OK | os.X_OK):

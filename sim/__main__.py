@@ -118,16 +118,18 @@ def _config(ap, args):
         overrides.update(rows=first.rows, cols=first.cols)
     else:
         check_mazes(None, Params().replace(**overrides))   # the six are 5x5
+    cfg = CosimConfig(learner=args.learner, nc=args.nc, seed=args.seed, steps=args.steps,
+                      stalls=args.stalls, out_dir=args.out, params=overrides,
+                      corrupt_step=args.corrupt_step, action_receiver=args.action_receiver,
+                      trace_receiver=args.trace_receiver, bad_state_at=args.bad_state_at,
+                      mazes=mazes)
     for name in ("corrupt_step", "bad_state_at"):
         v = getattr(args, name)
         if v is not None and not 0 <= v < args.steps:
+            # a step the run never reaches would do nothing, silently
             raise ParamError(f"--{name.replace('_', '-')} {v}: must be a step of the run, "
                              f"0 to {args.steps - 1}")
-    return CosimConfig(learner=args.learner, nc=args.nc, seed=args.seed, steps=args.steps,
-                       stalls=args.stalls, out_dir=args.out, params=overrides,
-                       corrupt_step=args.corrupt_step, action_receiver=args.action_receiver,
-                       trace_receiver=args.trace_receiver, bad_state_at=args.bad_state_at,
-                       mazes=mazes)
+    return cfg
 
 
 def _simulator(option):

@@ -194,6 +194,43 @@ def test_bad_arguments():
         SixMazeEnv(render_mode="human")
     with pytest.raises(ValueError, match="options"):
         SixMazeEnv().reset(seed=0, options={"x": 1})
+    with pytest.raises(ParamError, match="nc=True"):
+        SixMazeEnv(nc=True)
+    with pytest.raises(ParamError, match="nc='5'"):
+        SixMazeEnv(nc="5")
+    with pytest.raises(ParamError, match="trial_limit=2.5"):
+        SixMazeEnv(trial_limit=2.5)
+
+
+def test_bad_mazes_are_refused_by_name(tmp_path):
+    from model.maze import MazeError, parse_mazes
+    with pytest.raises(ParamError, match="at least one maze"):
+        SixMazeEnv(mazes=[])
+    with pytest.raises(ParamError, match="3 is not a Maze"):
+        SixMazeEnv(mazes=[3])
+    small = parse_mazes("maze s\nS .\n. G\n")
+    with pytest.raises(ParamError, match="all must have the same size, got 2x2, 5x5"):
+        SixMazeEnv(mazes=[default_mazes()[0], small[0]])
+    with pytest.raises(MazeError, match="cannot read maze file"):
+        SixMazeEnv(mazes=str(tmp_path / "none.txt"))
+    bad = tmp_path / "b.bin"
+    bad.write_bytes(b"\xff\x00")
+    with pytest.raises(MazeError, match="b.bin: not a text file"):
+        SixMazeEnv(mazes=bad)
+
+
+def test_a_maze_file_of_another_size(tmp_path):
+    path = tmp_path / "4x4.txt"
+    path.write_text("maze x\nS . . .\n. # . .\n. . . .\n. . . G\n")
+    env = SixMazeEnv(nc=50, mazes=path)
+    assert env.observation_space.n == 16
+    obs, info = env.reset(seed=0)
+    assert obs == 0 and info["maze"] == "x"
+    # right along the top row, then down the right column: 6 steps to the goal
+    for a in (3, 3, 3, 1, 1):
+        assert not env.step(a)[2]
+    obs, reward, terminated, truncated, info = env.step(1)
+    assert (obs, reward, terminated, info["final_obs"]) == (0, 1.0, True, 15)
 
 
 def test_model_package_does_not_import_gymnasium():

@@ -65,3 +65,18 @@ def test_widths_follow_the_parameters():
     assert field_width("q_value", p) == 16 and field_width("r_count", p) == 3
     assert "maze" not in CORE_FIELDS and "q_value" in CORE_FIELDS
     assert dataclasses.is_dataclass(p)
+
+
+def test_the_maze_field_is_the_world_s_and_fits_the_native_record():
+    from sim.tracefile import decode, encode, layout_fields, record_words
+    from model.trace import MAX_MAZES, MAZE_BITS
+    p = Params()
+    assert field_width("maze", p) == MAZE_BITS == 5 and MAX_MAZES == 32
+    assert field_width("maze", Params(rows=16, cols=16)) == MAZE_BITS    # not the grid's
+    # the default record fills three 32-bit words exactly
+    layout = layout_fields(p)
+    assert sum(w for _, _, w, _ in layout) == 96 and record_words(p) == 3
+    rec = [[0] * len(layout), [0] * len(layout)]
+    rec[0][FIELD_NAMES.index("maze")] = MAX_MAZES - 1
+    rec[1][FIELD_NAMES.index("step")] = 7
+    assert decode(encode(rec, layout, 3), layout).tolist() == rec

@@ -1,0 +1,289 @@
+"""The command lines (``python -m model``, ``python -m sim``, ``make sim``) with maze files of
+other sizes, and bad input: each refused with one ``error:`` line and exit code 2."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from model.__main__ import main as model_main
+from model.trace import read_trace
+from sim.__main__ import main as sim_main
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# Two 4x4 mazes; the goal of x is 6 steps from its start, y's is 6 from its.
+FOUR = """; two 4x4 mazes
+maze x
+S . . .
+. # . .
+. . . .
+. . . G
+
+maze y
+. . . S
+. # . .
+. . # .
+G . . .
+"""
+
+
+@pytest.fixture
+def four(tmp_path):
+    path = tmp_path / "four.txt"
+    path.write_text(FOUR)
+    return path
+
+
+def refused(capsys, code, *parts):
+    """The command gave exit code 2 and one ``error:`` line holding every part."""
+    err = capsys.readouterr().err
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    for part in parts:
+        assert part in lines[0], (part, lines[0])
+    return lines[0]
+
+
+# --- python -m model: other grids ---------------------------------------------------------
+
+def test_run_takes_the_grid_from_the_maze_file(four, tmp_path, capsys):
+    trace = tmp_path / "t.tsv"
+    assert model_main(["run", "--mazes", str(four), "--steps", "400", "--nc", "100",
+                       "--trace", str(trace)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["steps"] == 400 and summary["oracle_reward"] > 0
+    records = read_trace(trace)
+    assert len(records) == 400
+    assert {r.maze for r in records} == {0, 1}
+    assert all(0 <= r.state < 16 and 0 <= r.q_state < 16 for r in records)
+    # the two starts: 0 in x, 3 in y
+    assert records[0].state in (0, 3)
+
+
+def test_fig3_and_fig4_run_in_the_file_s_world(four, tmp_path, capsys):
+    out = tmp_path / "fig"
+    assert model_main(["fig3", "--mazes", str(four), "--steps", "300", "--nc", "50",
+                       "--out", str(out)]) == 0
+    data = json.loads((out / "fig3.json").read_text())
+    assert {m for _, m in data["switches"]} <= {0, 1}
+    # the oracle knows the 4x4 shortest paths: 6 steps in either maze
+    assert model_main(["fig4", "--mazes", str(four), "--steps", "200", "--seeds", "1",
+                       "--workers", "1", "--out", str(out)]) == 0
+    data = json.loads((out / "fig4.json").read_text())
+    assert all(o >= 200 // 6 for o in data["oracle"])     # no trial is longer
+    assert (out / "fig4.png").stat().st_size > 0
+
+
+def test_detection_runs_in_the_file_s_world(four, capsys):
+    assert model_main(["detection", "--mazes", str(four), "--steps", "500", "--nc", "100",
+                       "--seeds", "2"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["seeds"] == 2 and data["switches_to_another_maze"] > 0
+
+
+@pytest.mark.parametrize("command", ["run", "fig3", "fig4", "figures", "sensitivity", "mmrl",
+                                     "detection"])
+def test_every_command_with_a_world_reads_the_maze_file(command, tmp_path, capsys):
+    bad = tmp_path / "bad.txt"
+    bad.write_text("maze x\nS . .\n. # G\nmaze y\nS . .\n. # #\n. . G\n")
+    code = model_main([command, "--mazes", str(bad), *(
+        ["--out", str(tmp_path / "o")] if command not in ("run", "detection") else [])])
+    refused(capsys, code, "bad.txt:7: maze 'y' has more than 2 rows",
+            "maze 'y' must be 2x3, the size of the first maze, 'x'")
+
+
+@pytest.mark.parametrize("sets, parts", [
+    (["rows=4"], ["rows=4, cols=5: the default mazes are 5x5; give mazes of 4x5",
+                  "--mazes FILE"]),
+    (["rows=6", "cols=6"], ["rows=6, cols=6: the default mazes are 5x5"]),
+])
+def test_another_grid_without_a_maze_file_is_refused(sets, parts, capsys):
+    argv = ["run", "--steps", "10"]
+    for s in sets:
+        argv += ["--set", s]
+    refused(capsys, model_main(argv), *parts)
+
+
+def test_a_grid_that_disagrees_with_the_maze_file_is_refused(four, capsys):
+    refused(capsys, model_main(["run", "--mazes", str(four), "--set", "rows=5"]),
+            "--set rows=5 disagrees with", "four.txt, whose mazes are 4x4")
+    refused(capsys, model_main(["run", "--mazes", str(four), "--set", "cols=6"]),
+            "--set cols=6 disagrees with")
+    # agreeing is fine
+    assert model_main(["run", "--mazes", str(four), "--set", "rows=4", "--steps", "10"]) == 0
+
+
+def test_a_maze_file_of_a_grid_the_learner_cannot_take(tmp_path, capsys):
+    path = tmp_path / "line.txt"
+    path.write_text("maze x\nS . . . G\n")
+    refused(capsys, model_main(["run", "--mazes", str(path)]),
+            "line.txt: the mazes are 1x5; the learner takes grids of 2x2 to 16x16")
+
+
+def test_memory_takes_any_grid_without_mazes(capsys):
+    assert model_main(["memory", "--set", "rows=4", "--out", ""]) == 0
+    assert "| q | Q-table | 80 |" in capsys.readouterr().out     # 4x5 states, 4 actions
+
+
+# --- python -m model: bad input -----------------------------------------------------------
+
+def test_binary_and_non_utf8_maze_files_are_named(tmp_path, capsys):
+    path = tmp_path / "b.bin"
+    path.write_bytes(b"\x7fELF\x02\x01\x01\x00\xd0\xff")
+    refused(capsys, model_main(["run", "--mazes", str(path)]), "b.bin: not a text file")
+    path.write_bytes(b"maze x\nS . G\x00\n")
+    refused(capsys, model_main(["run", "--mazes", str(path)]), "b.bin: not a text file")
+    refused(capsys, model_main(["run", "--mazes", str(tmp_path)]),
+            "cannot read maze file", "Is a directory")
+
+
+def test_an_unreachable_goal_names_the_file_the_maze_and_its_line(tmp_path, capsys):
+    path = tmp_path / "u.txt"
+    path.write_text(FOUR + "\nmaze z\nS . . .\n. . . .\n# # # #\n. . . G\n")
+    refused(capsys, model_main(["run", "--mazes", str(path)]),
+            "u.txt:14: maze 'z': the goal cannot be reached from the start")
+
+
+@pytest.mark.parametrize("argv, parts", [
+    (["run", "--steps", "0"], ["steps=0: must be a positive integer"]),
+    (["run", "--nc", "0"], ["nc=0: must be a positive integer"]),
+    (["run", "--learner", "mmrl"], ["learner 'mmrl' with mode='fixed'"]),
+    (["run", "--set", "alpha=0.1"], ["alpha=0.1: not a multiple of 2**-8"]),
+    (["run", "--set", "nope=1"], ["'nope=1': expected NAME=VALUE"]),
+    (["run", "--set", "rows=x"], ["rows='x': not a valid int"]),
+    (["fig4", "--seeds", "0"], ["seeds=0: must be a positive integer"]),
+    (["fig4", "--workers", "0"], ["workers=0: must be a positive integer"]),
+    (["fig4", "--steps", "-5"], ["steps=-5: must be a positive integer"]),
+    (["fig3", "--steps", "0"], ["steps=0: must be a positive integer"]),
+    (["sensitivity", "--seeds", "0"], ["seeds=0: must be a positive integer"]),
+    (["mmrl", "--workers", "-1"], ["workers=-1: must be a positive integer"]),
+    (["detection", "--seeds", "0"], ["seeds=0: must be a positive integer"]),
+    (["detection", "--nc", "-1"], ["nc=-1: must be a positive integer"]),
+])
+def test_bad_options_are_refused_by_name(argv, parts, tmp_path, capsys):
+    if argv[0] in ("fig3", "fig4", "sensitivity", "mmrl"):
+        argv = argv + ["--out", str(tmp_path / "o")]
+    refused(capsys, model_main(argv), *parts)
+
+
+def test_outputs_that_cannot_be_written_are_refused_before_the_work(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    refused(capsys, model_main(["run", "--trace", str(blocker / "t.tsv")]),
+            f"cannot write {blocker / 't.tsv'}: {blocker} is a file, not a folder")
+    refused(capsys, model_main(["run", "--trace", str(tmp_path)]),
+            f"cannot write {tmp_path}: it is a folder")
+    for command in ("fig3", "fig4", "figures", "sensitivity", "mmrl", "memory"):
+        refused(capsys, model_main([command, "--out", str(blocker / "o" / "p")]),
+                f"cannot write {blocker / 'o' / 'p'}", f"{blocker} is a file, not a folder")
+
+
+def test_no_traceback_from_a_real_process(tmp_path):
+    path = tmp_path / "b.bin"
+    path.write_bytes(bytes(range(256)))
+    for argv in (["run", "--mazes", str(path)], ["run", "--trace", "/proc/none/t.tsv"],
+                 ["run", "--set", "rows=6", "--set", "cols=6"]):
+        p = subprocess.run([sys.executable, "-m", "model", *argv], cwd=ROOT,
+                           capture_output=True, text=True)
+        assert p.returncode == 2, p.stderr
+        assert p.stderr.startswith("error: ") and "Traceback" not in p.stderr
+        assert len(p.stderr.strip().splitlines()) == 1, p.stderr
+
+
+# --- python -m sim: refused before any build ----------------------------------------------
+
+@pytest.mark.parametrize("argv, parts", [
+    (["--set", "alpha=0.1"], ["alpha=0.1: not a multiple of 2**-8"]),
+    (["--set", "rp_slots=0"], ["rp_slots=0"]),
+    (["--set", "rows=4"], ["rows=4, cols=5: the default mazes are 5x5", "--mazes FILE"]),
+    (["--set", "rows=6", "--set", "cols=6"], ["rows=6, cols=6: the default mazes are 5x5"]),
+    (["--corrupt-step", "200", "--steps", "200"], ["--corrupt-step 200: must be a step of "
+                                                   "the run, 0 to 199"]),
+    (["--bad-state-at", "-1"], ["--bad-state-at -1: must be a step of the run"]),
+    (["--nc", "0"], ["nc=0: must be a positive integer"]),
+])
+def test_sim_refuses_bad_options(argv, parts, tmp_path, capsys):
+    refused(capsys, sim_main(argv + ["--out", str(tmp_path / "o")]), *parts)
+
+
+def test_sim_refuses_bad_maze_files(four, tmp_path, capsys):
+    out = ["--out", str(tmp_path / "o")]
+    refused(capsys, sim_main(["--mazes", str(four), "--set", "cols=5", *out]),
+            "--set cols=5 disagrees with", "whose mazes are 4x4")
+    path = tmp_path / "b.bin"
+    path.write_bytes(b"\xff\xfe")
+    refused(capsys, sim_main(["--mazes", str(path), *out]), "b.bin: not a text file")
+    path = tmp_path / "u.txt"
+    path.write_text("maze x\nS #\n# G\n")
+    refused(capsys, sim_main(["--mazes", str(path), *out]),
+            "u.txt:1: maze 'x': the goal cannot be reached")
+    refused(capsys, sim_main(["--mazes", str(tmp_path / "none.txt"), *out]),
+            "cannot read maze file")
+
+
+def test_sim_checks_the_simulator_from_the_environment(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("SIM", "modelsim")
+    refused(capsys, sim_main(["--steps", "10", "--out", str(tmp_path / "o")]),
+            "SIM=modelsim: must be one of verilator, icarus")
+
+
+def test_sim_refuses_options_a_config_file_replaces(tmp_path, capsys):
+    from sim.config import CosimConfig
+    path = tmp_path / "c.json"
+    CosimConfig(steps=50).write(path)
+    refused(capsys, sim_main(["--config", str(path), "--steps", "10", "--seed", "3"]),
+            "--seed, --steps: not with --config")
+    path.write_text(json.dumps({"format": "rp-brain cosimulation config 1",
+                                "config": {"params": [1]}}))
+    refused(capsys, sim_main(["--config", str(path)]), "c.json:")
+
+
+def test_sim_refuses_an_output_folder_it_cannot_write(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    refused(capsys, sim_main(["--out", str(blocker / "o")]), "cannot write")
+
+
+def test_sim_runs_a_4x4_maze_file_on_icarus(four, tmp_path, capsys):
+    out = tmp_path / "o"
+    assert sim_main(["--sim", "icarus", "--steps", "150", "--nc", "40", "--mazes", str(four),
+                     "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["mismatches"] == 0 and summary["steps"] == 150
+    records = read_trace(out / "trace_model.tsv")
+    assert {r.maze for r in records} == {0, 1}
+    assert all(r.state < 16 for r in records)
+
+
+# --- make sim -----------------------------------------------------------------------------
+
+def make_sim(*assignments):
+    """The command ``make sim`` would run (``make -n``), and make's exit code."""
+    p = subprocess.run(["make", "-n", "-s", "sim", *assignments], cwd=ROOT,
+                       capture_output=True, text=True, env={**os.environ, "SIM": ""})
+    return p.returncode, (p.stdout.strip().splitlines() or [""])[-1], p.stderr
+
+
+@pytest.mark.parametrize("assignments, on", [
+    (("STALLS=0", "WAVES=0"), ()),
+    (("STALLS=no", "WAVES=false"), ()),
+    (("STALLS=1", "WAVES=0"), ("--stalls",)),
+    (("STALLS=yes", "WAVES=true"), ("--stalls", "--waves")),
+])
+def test_make_sim_flags_are_on_for_1_yes_true_only(assignments, on):
+    code, line, _ = make_sim(*assignments)
+    assert code == 0 and "-m sim" in line
+    for flag in ("--stalls", "--waves"):
+        assert (flag in line.split()) == (flag in on), line
+
+
+def test_make_sim_passes_the_maze_file_and_refuses_bad_flags():
+    code, line, _ = make_sim("MAZES=m4.txt")
+    assert code == 0 and "--mazes m4.txt" in line
+    code, _, err = make_sim("STALLS=on")
+    assert code == 2 and "STALLS=on: must be 1, yes or true (on) or 0, no or false" in err
