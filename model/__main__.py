@@ -11,7 +11,7 @@ from .maze import MazeError, load_mazes
 from .params import Params, ParamError
 from .run import ALL_LEARNERS, run
 from .trace import OutputError, check_writable, write_trace
-from .world import check_mazes
+from .world import check_mazes, grid_overrides
 
 
 def _params(args):
@@ -22,18 +22,7 @@ def _params(args):
     sets = dict(Params.parse_assignment(a) for a in args.set or [])
     mazes = _mazes(args)
     if mazes:
-        path, (rows, cols) = args.mazes, (mazes[0].rows, mazes[0].cols)
-        for name, v in (("rows", rows), ("cols", cols)):
-            if name in sets and sets[name] != v:
-                raise ParamError(f"--set {name}={sets[name]} disagrees with {path}, whose "
-                                 f"mazes are {rows}x{cols} (the grid comes from the maze "
-                                 f"file; leave rows and cols out)")
-        try:
-            Params(rows=rows, cols=cols)
-        except ParamError:
-            raise MazeError(f"{path}: the mazes are {rows}x{cols}; the learner takes grids "
-                            f"of 2x2 to 16x16") from None
-        sets.update(rows=rows, cols=cols)
+        sets = grid_overrides(sets, mazes, args.mazes)
     p = Params().replace(**sets)
     if hasattr(args, "mazes"):
         check_mazes(mazes, p)

@@ -8,10 +8,29 @@ same sequence of mazes.
 
 import random
 
-from .maze import Maze, default_mazes
-from .params import ParamError
+from .maze import Maze, MazeError, default_mazes
+from .params import Params, ParamError
 
-__all__ = ["World", "check_mazes"]
+__all__ = ["World", "check_mazes", "grid_overrides"]
+
+
+def grid_overrides(overrides, mazes, source):
+    """The parameter overrides of a command line (``--set``) with the grid of a maze file:
+    ``rows`` and ``cols`` of ``mazes`` (read from ``source``, named in the errors). A
+    ``rows`` or ``cols`` among ``overrides`` that disagrees is refused (:class:`ParamError`),
+    and so is a grid the learner cannot take (:class:`~model.maze.MazeError`)."""
+    rows, cols = mazes[0].rows, mazes[0].cols
+    for name, v in (("rows", rows), ("cols", cols)):
+        if name in overrides and overrides[name] != v:
+            raise ParamError(f"--set {name}={overrides[name]} disagrees with {source}, whose "
+                             f"mazes are {rows}x{cols} (the grid comes from the maze file; "
+                             f"leave rows and cols out)")
+    try:
+        Params(rows=rows, cols=cols)
+    except ParamError:
+        raise MazeError(f"{source}: the mazes are {rows}x{cols}; the learner takes grids of "
+                        f"2x2 to 16x16") from None
+    return {**overrides, "rows": rows, "cols": cols}
 
 
 def check_mazes(mazes, params=None):

@@ -10,10 +10,10 @@ import json
 import os
 import sys
 
-from model.maze import MazeError, parse_mazes, read_text
+from model.maze import parse_mazes, read_text
 from model.params import LEARNERS, Params, ParamError
 from model.trace import check_writable
-from model.world import check_mazes
+from model.world import check_mazes, grid_overrides
 
 from .config import SIMULATORS, CosimConfig
 from .plot import plot_cosim
@@ -104,18 +104,7 @@ def _config(ap, args):
     mazes = None
     if args.mazes:
         mazes = read_text(args.mazes)
-        first = parse_mazes(mazes, args.mazes)[0]
-        for name, v in (("rows", first.rows), ("cols", first.cols)):
-            if name in overrides and overrides[name] != v:
-                raise ParamError(f"--set {name}={overrides[name]} disagrees with {args.mazes}, "
-                                 f"whose mazes are {first.rows}x{first.cols} (the grid comes "
-                                 f"from the maze file; leave rows and cols out)")
-        try:
-            Params(rows=first.rows, cols=first.cols)
-        except ParamError:
-            raise MazeError(f"{args.mazes}: the mazes are {first.rows}x{first.cols}; the "
-                            f"learner takes grids of 2x2 to 16x16") from None
-        overrides.update(rows=first.rows, cols=first.cols)
+        overrides = grid_overrides(overrides, parse_mazes(mazes, args.mazes), args.mazes)
     else:
         check_mazes(None, Params().replace(**overrides))   # the six are 5x5
     cfg = CosimConfig(learner=args.learner, nc=args.nc, seed=args.seed, steps=args.steps,
