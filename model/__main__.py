@@ -14,6 +14,13 @@ from .trace import OutputError, check_writable, write_trace
 from .world import check_mazes, grid_overrides
 
 
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line, ``error: ...``, and exit code 2."""
+
+    def error(self, message):
+        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
+
+
 def _params(args):
     """The parameters of a command: ``--set`` overrides and, with ``--mazes``, the grid
     size of the maze file (a ``--set rows=``/``cols=`` that disagrees is refused). Without
@@ -169,7 +176,7 @@ def cmd_figures(args):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m model", description=__doc__)
+    ap = Parser(prog="python -m model", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
 
     def common(sp, out=True, world=True):

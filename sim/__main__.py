@@ -5,11 +5,11 @@ seed 0) on Verilator where it works, Icarus otherwise. Writes ``build/sim/summar
 both traces, the simulator's log and a plot of the run.
 """
 
-import argparse
 import json
 import os
 import sys
 
+from model.__main__ import Parser
 from model.maze import parse_mazes, read_text
 from model.params import LEARNERS, Params, ParamError
 from model.trace import check_writable
@@ -22,7 +22,7 @@ from .streams import RECEIVER_MODES
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m sim", description=__doc__)
+    ap = Parser(prog="python -m sim", description=__doc__)
     ap.add_argument("--learner", choices=LEARNERS, default="rp")
     ap.add_argument("--nc", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=0)

@@ -287,3 +287,16 @@ def test_make_sim_passes_the_maze_file_and_refuses_bad_flags():
     assert code == 0 and "--mazes m4.txt" in line
     code, _, err = make_sim("STALLS=on")
     assert code == 2 and "STALLS=on: must be 1, yes or true (on) or 0, no or false" in err
+
+
+@pytest.mark.parametrize("main, argv, part", [
+    (model_main, ["run", "--nc", "x"], "argument --nc: invalid int value: 'x' (see python -m "
+                                       "model run --help)"),
+    (model_main, ["bogus"], "argument command: invalid choice: 'bogus'"),
+    (sim_main, ["--sim", "modelsim"], "argument --sim: invalid choice: 'modelsim'"),
+    (sim_main, ["--steps", "many"], "argument --steps: invalid int value: 'many'"),
+])
+def test_a_malformed_command_line_is_one_error_line(main, argv, part, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    refused(capsys, e.value.code, part)
