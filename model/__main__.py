@@ -21,6 +21,17 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {message} (see {self.prog} --help)\n")
 
 
+def positive(text):
+    """An option's value that must be a positive integer (counts of steps, seeds, ...)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive integer")
+    return value
+
+
 def _params(args):
     """The parameters of a command: ``--set`` overrides and, with ``--mazes``, the grid
     size of the maze file (a ``--set rows=``/``cols=`` that disagrees is refused). Without
@@ -194,9 +205,9 @@ def main(argv=None):
     sp = sub.add_parser("run", help="one run: summary (and a trace file)")
     sp.add_argument("--learner", choices=ALL_LEARNERS, default="rp",
                     help="learner (mmrl: float mode only)")
-    sp.add_argument("--nc", type=int, default=1000)
+    sp.add_argument("--nc", type=positive, default=1000)
     sp.add_argument("--seed", type=int, default=0)
-    sp.add_argument("--steps", type=int, default=20000)
+    sp.add_argument("--steps", type=positive, default=20000)
     sp.add_argument("--trace", metavar="FILE", help="write the step trace (TSV)")
     common(sp, out=False)
     sp.set_defaults(func=cmd_run)
@@ -206,11 +217,11 @@ def main(argv=None):
                                  ("figures", cmd_figures, "Fig. 3, Fig. 4 and the memory "
                                                           "table")):
         sp = sub.add_parser(name, help=helptext)
-        sp.add_argument("--nc", type=int, default=1000, help="Nc of Fig. 3")
+        sp.add_argument("--nc", type=positive, default=1000, help="Nc of Fig. 3")
         sp.add_argument("--seed", type=int, default=0, help="seed of Fig. 3")
-        sp.add_argument("--steps", type=int, default=20000)
-        sp.add_argument("--seeds", type=int, default=20, help="seeds of Fig. 4")
-        sp.add_argument("--workers", type=int, default=None, help="processes (default: all "
+        sp.add_argument("--steps", type=positive, default=20000)
+        sp.add_argument("--seeds", type=positive, default=20, help="seeds of Fig. 4")
+        sp.add_argument("--workers", type=positive, default=None, help="processes (default: all "
                                                                    "cores)")
         common(sp)
         sp.set_defaults(func=func)
@@ -220,21 +231,21 @@ def main(argv=None):
     sp.set_defaults(func=cmd_memory)
 
     sp = sub.add_parser("sensitivity", help="sweep K, Rg, V, S and c_th one at a time")
-    sp.add_argument("--seeds", type=int, default=10)
-    sp.add_argument("--workers", type=int, default=None)
+    sp.add_argument("--seeds", type=positive, default=10)
+    sp.add_argument("--workers", type=positive, default=None)
     common(sp)
     sp.set_defaults(func=cmd_sensitivity)
 
     sp = sub.add_parser("mmrl", help="MMRL: do its modules specialise, and its constants")
-    sp.add_argument("--seeds", type=int, default=10)
-    sp.add_argument("--workers", type=int, default=None)
+    sp.add_argument("--seeds", type=positive, default=10)
+    sp.add_argument("--workers", type=positive, default=None)
     common(sp)
     sp.set_defaults(func=cmd_mmrl)
 
     sp = sub.add_parser("detection", help="what detecting a change costs the RP system")
-    sp.add_argument("--nc", type=int, default=1000)
-    sp.add_argument("--seeds", type=int, default=20)
-    sp.add_argument("--steps", type=int, default=20000)
+    sp.add_argument("--nc", type=positive, default=1000)
+    sp.add_argument("--seeds", type=positive, default=20)
+    sp.add_argument("--steps", type=positive, default=20000)
     common(sp, out=False)
     sp.set_defaults(func=cmd_detection)
 

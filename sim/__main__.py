@@ -97,8 +97,10 @@ def _config(ap, args):
                              f"run; only --out, --sim and --waves apply)")
         try:
             cfg = CosimConfig.read(args.config)
-        except TypeError as e:      # a field of the wrong kind (params not a dict, say)
-            raise ParamError(f"{args.config}: {e}") from None
+        except (TypeError, ValueError) as e:    # TypeError: params not a dict, say
+            # the file named in every message (its fields' errors name only the field)
+            raise ParamError(str(e) if str(args.config) in str(e)
+                             else f"{args.config}: {e}") from None
         return CosimConfig(**{**cfg.to_dict(), "out_dir": args.out})
     overrides = dict(Params.parse_assignment(a) for a in args.set)
     mazes = None

@@ -150,25 +150,50 @@ def test_an_unreachable_goal_names_the_file_the_maze_and_its_line(tmp_path, caps
 
 
 @pytest.mark.parametrize("argv, parts", [
-    (["run", "--steps", "0"], ["steps=0: must be a positive integer"]),
-    (["run", "--nc", "0"], ["nc=0: must be a positive integer"]),
     (["run", "--learner", "mmrl"], ["learner 'mmrl' with mode='fixed'"]),
     (["run", "--set", "alpha=0.1"], ["alpha=0.1: not a multiple of 2**-8"]),
+    (["run", "--set", "alpha=nan"], ["alpha=nan: must be a finite number"]),
     (["run", "--set", "nope=1"], ["'nope=1': expected NAME=VALUE"]),
     (["run", "--set", "rows=x"], ["rows='x': not a valid int"]),
-    (["fig4", "--seeds", "0"], ["seeds=0: must be a positive integer"]),
-    (["fig4", "--workers", "0"], ["workers=0: must be a positive integer"]),
-    (["fig4", "--steps", "-5"], ["steps=-5: must be a positive integer"]),
-    (["fig3", "--steps", "0"], ["steps=0: must be a positive integer"]),
-    (["sensitivity", "--seeds", "0"], ["seeds=0: must be a positive integer"]),
-    (["mmrl", "--workers", "-1"], ["workers=-1: must be a positive integer"]),
-    (["detection", "--seeds", "0"], ["seeds=0: must be a positive integer"]),
-    (["detection", "--nc", "-1"], ["nc=-1: must be a positive integer"]),
+    (["fig3", "--set", "trial_limit=0"], ["trial_limit=0: must be from 1 to 65535"]),
+    (["memory", "--set", "rp_slots=99"], ["rp_slots=99: [N_max] must be from 0 to 64"]),
 ])
-def test_bad_options_are_refused_by_name(argv, parts, tmp_path, capsys):
-    if argv[0] in ("fig3", "fig4", "sensitivity", "mmrl"):
+def test_bad_parameters_are_refused_by_name(argv, parts, tmp_path, capsys):
+    if argv[0] in ("fig3", "memory"):
         argv = argv + ["--out", str(tmp_path / "o")]
     refused(capsys, model_main(argv), *parts)
+
+
+@pytest.mark.parametrize("argv, part", [
+    (["run", "--steps", "0"], "argument --steps: '0' is not a positive integer"),
+    (["run", "--nc", "-1"], "argument --nc: '-1' is not a positive integer"),
+    (["fig3", "--nc", "0"], "argument --nc: '0' is not a positive integer"),
+    (["fig4", "--seeds", "0"], "argument --seeds: '0' is not a positive integer"),
+    (["fig4", "--workers", "0"], "argument --workers: '0' is not a positive integer"),
+    (["figures", "--seeds", "0"], "argument --seeds"),     # before Fig. 3 is run
+    (["fig4", "--steps", "-5"], "argument --steps: '-5' is not a positive integer"),
+    (["sensitivity", "--seeds", "0"], "argument --seeds"),
+    (["mmrl", "--workers", "-1"], "argument --workers: '-1' is not a positive integer"),
+    (["detection", "--seeds", "0"], "argument --seeds"),
+    (["detection", "--steps", "x"], "argument --steps: 'x' is not a positive integer"),
+])
+def test_bad_counts_are_refused_before_any_work(argv, part, capsys):
+    with pytest.raises(SystemExit) as e:
+        model_main(argv)
+    refused(capsys, e.value.code, part)
+
+
+def test_the_library_refuses_bad_counts_too():
+    from model import experiments
+    from model.params import ParamError
+    with pytest.raises(ParamError, match="seeds=0: must be a positive integer"):
+        experiments.fig4(seeds=0)
+    with pytest.raises(ParamError, match="workers=0: must be a positive integer"):
+        experiments.sweep(workers=0)
+    with pytest.raises(ParamError, match="steps=0: must be a positive integer"):
+        experiments.mmrl_modules(steps=0)
+    with pytest.raises(ParamError, match="seeds=0: must be a positive integer"):
+        experiments.detection_cost(seeds=0)
 
 
 def test_outputs_that_cannot_be_written_are_refused_before_the_work(tmp_path, capsys):
@@ -241,6 +266,12 @@ def test_sim_refuses_options_a_config_file_replaces(tmp_path, capsys):
     path.write_text(json.dumps({"format": "rp-brain cosimulation config 1",
                                 "config": {"params": [1]}}))
     refused(capsys, sim_main(["--config", str(path)]), "c.json:")
+    path.write_text(json.dumps({"format": "rp-brain cosimulation config 1",
+                                "config": {"nc": 0}}))
+    refused(capsys, sim_main(["--config", str(path)]), "c.json: nc=0: must be a positive")
+    path.write_text(json.dumps({"format": "rp-brain cosimulation config 1",
+                                "config": {"mazes": "maze x\nS G\n"}}))
+    refused(capsys, sim_main(["--config", str(path)]), "c.json: ", "mazes:2: row has 2 cells")
 
 
 def test_sim_refuses_an_output_folder_it_cannot_write(tmp_path, capsys):
@@ -290,8 +321,8 @@ def test_make_sim_passes_the_maze_file_and_refuses_bad_flags():
 
 
 @pytest.mark.parametrize("main, argv, part", [
-    (model_main, ["run", "--nc", "x"], "argument --nc: invalid int value: 'x' (see python -m "
-                                       "model run --help)"),
+    (model_main, ["run", "--seed", "x"], "argument --seed: invalid int value: 'x' (see "
+                                         "python -m model run --help)"),
     (model_main, ["bogus"], "argument command: invalid choice: 'bogus'"),
     (sim_main, ["--sim", "modelsim"], "argument --sim: invalid choice: 'modelsim'"),
     (sim_main, ["--steps", "many"], "argument --steps: invalid int value: 'many'"),
