@@ -217,8 +217,12 @@ def parse_mazes(text, source="<string>", rows=None, cols=None):
         grid = current[2]
         # every row as wide as the first maze's, else as the cols asked for, else as the
         # maze's first row
-        want = size[1] if size is not None else cols if cols is not None \
-            else len(grid[0][1]) if grid else None
+        if size is not None:
+            want = size[1]
+        elif cols is not None:
+            want = cols
+        else:
+            want = len(grid[0][1]) if grid else None
         if want is not None and len(cells) != want:
             raise MazeError(f"{where(lineno)}: row has {len(cells)} cells, expected "
                             f"{want}{same_size(current[0])}")
