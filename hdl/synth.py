@@ -35,8 +35,9 @@ import subprocess
 import sys
 import time
 
-from model.params import Params
+from model.params import Params, ParamError
 
+from .core import check_params
 from .synth_harness import DESIGNS, design_verilog
 from .synth_report import (TARGETS, parse_nextpnr_report, parse_yosys_stat, summarize,
                            summary_markdown)
@@ -206,7 +207,12 @@ def main(argv=None):
     ap.add_argument("--nc", type=int, default=1000, help="closed loop: steps between draws")
     ap.add_argument("--jobs", type=int, default=2)
     args = ap.parse_args(argv)
-    params = Params().replace(**dict(Params.parse_assignment(a) for a in args.set))
+    try:
+        params = Params().replace(**dict(Params.parse_assignment(a) for a in args.set))
+        check_params(params)
+    except ParamError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     entries = run(args.out, tuple(args.design or DESIGNS), tuple(args.target or TARGETS),
                   params, args.nc, args.jobs, report=lambda s: print(s, flush=True))
     return 1 if any("error" in e for e in entries) else 0

@@ -75,6 +75,10 @@ def main(argv=None):
         wrote += f" and {plot}"
     print(json.dumps(summary, indent=1))
     print(f"wrote {os.path.join(args.out, 'summary.json')}, {wrote}", file=sys.stderr)
+    if summary["testbench_error"]:
+        print(f"TESTBENCH ERROR (not a verdict on the core): {summary['testbench_error']} "
+              f"(the traceback is in the simulator's output above)", file=sys.stderr)
+        return 1
     if summary["mismatches"]:
         print(f"MISMATCH: {summary['first_mismatch']} (the whole report is in the "
               f"simulator's output above)", file=sys.stderr)

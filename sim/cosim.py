@@ -160,7 +160,7 @@ async def run(dut, cfg, debug):
     cycles = 0
     model_s = 0.0               # time spent in the model, the world and the checker
     last_step_cycle = 0
-    mismatch = error = None
+    mismatch = error = crash = None
     falling = FallingEdge(dut.clk)
     settle = Timer(1, unit="ns")
     start = time.perf_counter()
@@ -271,8 +271,10 @@ async def run(dut, cfg, debug):
                                              f"{obs[0]}, outside the grid")
             if hold:
                 hold -= 1
-    except Exception as e:      # a mismatch, a broken stream rule, or the core stopped
-        mismatch = e
+    except AssertionError as e:     # a mismatch, a broken stream rule, X on an output, or
+        mismatch = e                # the core stopped
+    except Exception as e:          # the testbench or the model broke: neither the core's
+        crash = e                   # fault nor a pass
     wall = time.perf_counter() - start
     dut.rst.value = 0
     finished.append(checker)
@@ -283,6 +285,7 @@ async def run(dut, cfg, debug):
                          os.path.join(cfg.out_dir, "trace_model.tsv"), hw, model)
     summary = _summary(cfg, hw, sum(c.world.total_reward for c in finished), cycles, wall,
                        mismatch, error)
+    summary["testbench_error"] = f"{type(crash).__name__}: {crash}" if crash else None
     summary["model_and_checker_s"] = round(model_s, 3)
     summary["resets_fired"] = fired
     summary["coverage"] = dict(sorted((coverage.counts + run_bins(cfg, params, fired))
@@ -290,7 +293,7 @@ async def run(dut, cfg, debug):
     with open(os.path.join(cfg.out_dir, "summary.json"), "w", encoding="utf-8") as f:
         json.dump(summary, f, indent=1)
         f.write("\n")
-    return mismatch
+    return mismatch or crash
 
 
 @cocotb.test()

@@ -57,10 +57,12 @@ def _index(cfg):
 
 def failure(cfg, summary):
     """Why a run failed, or None: a mismatch (or a broken stream rule, a stopped core), a
-    run that ended short of its steps with no bad observation to end it, or an error
-    raised with none."""
+    run that ended short of its steps with no bad observation to end it, an error raised
+    with none, or the testbench itself broken."""
     if summary is None:
         return "no summary"
+    if summary["testbench_error"]:
+        return f"testbench error: {summary['testbench_error']}"
     if summary["mismatches"]:
         return summary["first_mismatch"]
     if cfg.bad_state_at is None:

@@ -331,3 +331,13 @@ def test_a_malformed_command_line_is_one_error_line(main, argv, part, capsys):
     with pytest.raises(SystemExit) as e:
         main(argv)
     refused(capsys, e.value.code, part)
+
+
+@pytest.mark.parametrize("setting,message", [
+    ("rp_slots=0", "rp_slots=0: the core needs at least one RP slot"),
+    ("alpha=0.1", "alpha=0.1: not a multiple of 2**-8")])
+def test_synth_refuses_parameters_the_core_cannot_take(setting, message, tmp_path, capsys):
+    from hdl import synth
+    assert synth.main(["--set", setting, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and message in err and len(err.splitlines()) == 1

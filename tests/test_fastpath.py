@@ -95,7 +95,7 @@ def test_trace_layout_round_trips():
     p = Params()
     layout = layout_fields(p)
     assert [e[0] for e in layout] == list(FIELD_NAMES)
-    assert record_words(p) == 3                  # 94 bits
+    assert record_words(p) == 3                  # 96 bits
     rng = np.random.default_rng(1)
     rec = np.stack([rng.integers(-(1 << (w - 1)) if s else 0, 1 << (w - 1 if s else w),
                                  size=500, dtype=np.int64) for _, _, w, s in layout], axis=1)
