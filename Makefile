@@ -6,7 +6,22 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: test figures bench sim verilog synth clean rtl-fig4 formal regress
+.PHONY: help test figures bench sim verilog synth clean rtl-fig4 formal regress
+.DEFAULT_GOAL := help
+
+help:
+	@echo "make sim       cosimulate the paper's Fig. 3 run on the generated Verilog"
+	@echo "               (LEARNER= NC= SEED= STEPS= SIM= STALLS=1 WAVES=1 MAZES=file CONFIG=file)"
+	@echo "make test      every test, warnings as errors (quick tiers of the long ones)"
+	@echo "make figures   Fig. 3, Fig. 4 and the memory table (build/figures)"
+	@echo "make verilog   the core's Verilog, port map and instance template (build/verilog)"
+	@echo "make bench     one table of the figures that matter"
+	@echo "make regress   the constrained-random regression (N=1000 SEED=1 JOBS=n)"
+	@echo "make rtl-fig4  the whole Fig. 4 sweep on the closed loop's Verilog (JOBS=n)"
+	@echo "make formal    SymbiYosys proofs of the core (build/formal)"
+	@echo "make synth     synthesis and place and route for iCE40 and ECP5 (build/synth)"
+	@echo "make clean     remove build/"
+	@echo "Each target sets up .venv on first use."
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
