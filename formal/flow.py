@@ -21,7 +21,7 @@ import sys
 import time
 
 from eda import yowasp
-from hdl.portmap import PACKAGE, project_version
+from model.output import PACKAGE, project_version
 
 from . import cone
 

@@ -14,7 +14,6 @@ be diffed and checked in to an FPGA or LSI flow as they are; each file is replac
 import argparse
 import os
 import re
-import secrets
 import shlex
 import shutil
 import subprocess
@@ -25,12 +24,13 @@ from collections import namedtuple
 from amaranth.back import verilog
 
 from eda.verilator import verilator_bin, verilator_env
+from model.output import write_atomic
 from model.params import Params, ParamError
 
 from .core import LearnerCore
 from .portmap import core_params, instance_template, port_map, port_map_json, verilog_ports
 
-__all__ = ["Outputs", "build", "core_verilog", "command_line", "write_atomic", "lint",
+__all__ = ["Outputs", "build", "core_verilog", "command_line", "lint",
            "lint_instance", "main"]
 
 WAIVERS = os.path.join(os.path.dirname(__file__), "verilator.vlt")
@@ -87,25 +87,6 @@ def command_line(name="learner_core", assignments=(), lookahead=False, trace=Tru
     if not trace:
         words.append("--no-trace")
     return shlex.join(words)
-
-
-def write_atomic(path, text):
-    """Write ``text`` to ``path`` through a temporary file in the same folder and
-    :func:`os.replace`: the file holds either its old or its whole new content."""
-    folder, base = os.path.split(os.path.abspath(path))
-    tmp = os.path.join(folder, f".{base}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
-    # os.open, not mkstemp: the file gets the mode open() would give it (umask applied).
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _verilator(args, cwd):

@@ -15,14 +15,14 @@ generator checks the map against it).
 """
 
 import enum as py_enum
-import importlib.metadata
 import json
-import os
 import re
 
 import amaranth
 from amaranth.hdl import ClockDomain, Shape
 from amaranth.lib import data, wiring
+
+from model.output import PACKAGE, project_version
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "core_params", "project_version", "port_map",
            "port_map_json", "instance_template", "verilog_ports"]
@@ -32,29 +32,12 @@ __all__ = ["FORMAT", "FORMAT_VERSION", "core_params", "project_version", "port_m
 FORMAT = "rp-robot-brain/port-map"
 FORMAT_VERSION = 1
 
-PACKAGE = "rp-robot-brain"
 
 
 def core_params(params):
     """The parameters the core is made from: every field of ``params`` but the ``mmrl_*``
     ones, which belong to the software baseline."""
     return {k: v for k, v in params.to_dict().items() if not k.startswith("mmrl_")}
-
-
-def project_version():
-    """The installed project's version; without an installed distribution, the version in
-    the source tree's ``pyproject.toml``; ``"unknown"`` if neither is there."""
-    try:
-        return importlib.metadata.version(PACKAGE)
-    except importlib.metadata.PackageNotFoundError:
-        pass
-    try:
-        import tomllib
-        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-        with open(os.path.join(root, "pyproject.toml"), "rb") as f:
-            return str(tomllib.load(f)["project"]["version"])
-    except (ImportError, OSError, KeyError, ValueError):
-        return "unknown"
 
 
 def _member_name(path):

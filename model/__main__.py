@@ -10,7 +10,8 @@ from . import experiments
 from .maze import MazeError, load_mazes
 from .params import Params, ParamError
 from .run import ALL_LEARNERS, run
-from .trace import OutputError, check_writable, write_trace
+from .output import OutputError, check_writable, manifest, write_atomic
+from .trace import write_trace
 from .world import check_mazes, grid_overrides
 
 
@@ -56,11 +57,13 @@ def _mazes(args):
     return args._mazes
 
 
-def _write_json(path, data):
+def _write_json(path, data, params, args):
+    """Write ``data`` with a manifest of what made it (the parameters, the ``--set``
+    overrides, the maze file, the command, version, commit and tools), at once."""
     check_writable(path)
-    with open(path, "w", encoding="utf-8") as f:
-        json.dump(data, f, indent=1)
-        f.write("\n")
+    data = {**data, "manifest": manifest(params, overrides=list(args.set or []),
+                                         mazes=getattr(args, "mazes", None))}
+    write_atomic(path, json.dumps(data, indent=1) + "\n")
     print(f"wrote {path}")
 
 
@@ -105,7 +108,7 @@ def cmd_fig3(args):
     p = _params(args)
     check_writable(args.out, folder=True)
     data = experiments.fig3(args.nc, args.seed, args.steps, args.mode, p, mazes=_mazes(args))
-    _write_json(os.path.join(args.out, "fig3.json"), data)
+    _write_json(os.path.join(args.out, "fig3.json"), data, p, args)
     plot_fig3(data, os.path.join(args.out, "fig3.png"))
     print(f"wrote {os.path.join(args.out, 'fig3.png')}")
 
@@ -116,7 +119,7 @@ def cmd_fig4(args):
     check_writable(args.out, folder=True)
     data = experiments.fig4(seeds=args.seeds, steps=args.steps, mode=args.mode, params=p,
                             workers=args.workers, mazes=_mazes(args))
-    _write_json(os.path.join(args.out, "fig4.json"), data)
+    _write_json(os.path.join(args.out, "fig4.json"), data, p, args)
     plot_fig4(data, os.path.join(args.out, "fig4.png"))
     print(f"wrote {os.path.join(args.out, 'fig4.png')}")
     for l, v in data["learners"].items():
@@ -133,8 +136,7 @@ def cmd_memory(args, rps=None):
         check_writable(path)
     print(text)
     if path:
-        with open(path, "w", encoding="utf-8") as f:
-            f.write(text)
+        write_atomic(path, text)
         print(f"wrote {path}")
 
 
@@ -146,7 +148,7 @@ def cmd_sensitivity(args):
                                    workers=args.workers, mazes=_mazes(args))
     plot_sensitivity(data, os.path.join(args.out, "sensitivity.png"))
     data["sweeps"] = {k: {str(v): r for v, r in by.items()} for k, by in data["sweeps"].items()}
-    _write_json(os.path.join(args.out, "sensitivity.json"), data)
+    _write_json(os.path.join(args.out, "sensitivity.json"), data, p, args)
 
 
 def cmd_detection(args):
@@ -165,7 +167,7 @@ def cmd_mmrl(args):
                                                         workers=args.workers, mazes=mazes)}
     sens = data["sensitivity"]
     sens["sweeps"] = {k: {str(v): r for v, r in by.items()} for k, by in sens["sweeps"].items()}
-    _write_json(os.path.join(args.out, "mmrl.json"), data)
+    _write_json(os.path.join(args.out, "mmrl.json"), data, p, args)
     m = data["modules"]
     print("Nc                     " + " ".join(f"{nc:7d}" for nc in m["nc"]))
     print("MMRL reward            " + " ".join(f"{v:7.1f}" for v in m["reward"]))

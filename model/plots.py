@@ -5,6 +5,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from .output import atomic_file  # noqa: E402
+
 __all__ = ["plot_fig3", "plot_fig4", "plot_sensitivity"]
 
 LABELS = {"q": "Q-learning", "ppc": "partial policy correction", "rp": "RP system (proposed)",
@@ -54,7 +56,8 @@ def plot_fig3(data, path, maze_names="abcdef"):
     axes[-1].set_xlabel("step")
     axes[1].legend(loc="upper right", fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_file(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
 
 
@@ -80,7 +83,8 @@ def plot_fig4(data, path):
     ax2.grid(alpha=0.3)
     ax2.set_ylim(bottom=0)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_file(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
 
 
@@ -101,5 +105,6 @@ def plot_sensitivity(data, path):
     axes[0].set_ylabel(f"mean total reward ({data['seeds']} seeds)")
     axes[-1].legend(fontsize=6)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_file(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)

@@ -6,12 +6,13 @@ built from :data:`FIELDS`; the cosimulation compares them field by field.
 """
 
 import csv
-import os
 from collections import namedtuple
 
+from .output import atomic_file
+
 __all__ = ["FIELDS", "FIELD_NAMES", "CORE_FIELDS", "TraceRecord", "Event", "MODE_NAMES",
-           "MAZE_BITS", "MAX_MAZES", "event_names", "field_width", "OutputError",
-           "check_writable", "write_trace", "read_trace"]
+           "MAZE_BITS", "MAX_MAZES", "event_names", "field_width", "write_trace",
+           "read_trace"]
 
 #: Width of the ``maze`` field, the world's index of the active maze: fixed, as every width
 #: here is a function of the parameters alone. Five bits is the widest that keeps the
@@ -79,33 +80,10 @@ def field_width(name, params):
     raise KeyError(name)
 
 
-class OutputError(ValueError):
-    """An output path that cannot be written; the message names it."""
-
-
-def check_writable(path, folder=False):
-    """Make sure ``path`` (a file, or with ``folder`` a folder) can be written, before any
-    work is done for it: its folder is made, and :class:`OutputError` names what stands in
-    the way."""
-    parent = path if folder else os.path.dirname(path) or "."
-    if not folder and os.path.isdir(path):
-        raise OutputError(f"cannot write {path}: it is a folder")
-    try:
-        os.makedirs(parent, exist_ok=True)
-    except (FileExistsError, NotADirectoryError):
-        block = parent
-        while not os.path.exists(block):
-            block = os.path.dirname(block)
-        raise OutputError(f"cannot write {path}: {block} is a file, not a folder") from None
-    except OSError as e:
-        raise OutputError(f"cannot write {path}: {e.strerror} ({e.filename})") from None
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise OutputError(f"cannot write {path}: the folder {parent} is not writable")
-
-
 def write_trace(path, records):
-    """Write records as tab-separated values with a header line of :data:`FIELD_NAMES`."""
-    with open(path, "w", newline="", encoding="utf-8") as f:
+    """Write records as tab-separated values with a header line of :data:`FIELD_NAMES`;
+    the file is replaced at once (:func:`model.output.atomic_file`)."""
+    with atomic_file(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f, delimiter="\t", lineterminator="\n")
         w.writerow(FIELD_NAMES)
         w.writerows(records)

@@ -12,7 +12,7 @@ import sys
 from model.__main__ import Parser
 from model.maze import parse_mazes, read_text
 from model.params import LEARNERS, Params, ParamError
-from model.trace import check_writable
+from model.output import check_writable
 from model.world import check_mazes, grid_overrides
 
 from .config import SIMULATORS, CosimConfig

@@ -11,7 +11,7 @@ from model.params import LEARNERS, Params, ParamError
 from model.world import World
 
 from hdl.core import burst_cycles, check_params
-from hdl.generate import write_atomic
+from model.output import write_atomic
 
 from .stimulus import RandomObservations
 from .streams import LONGEST_LOW, RECEIVER_MODES

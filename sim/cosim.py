@@ -20,6 +20,7 @@ from cocotb.triggers import FallingEdge, RisingEdge, Timer
 
 from hdl.core import LEARNER_CODES, ErrorCode
 from model.learner import ObservationError
+from model.output import write_atomic
 from model.lfsr import seed_state
 from model.trace import Event, FIELD_NAMES
 from sim.checker import Checker
@@ -290,9 +291,8 @@ async def run(dut, cfg, debug):
     summary["resets_fired"] = fired
     summary["coverage"] = dict(sorted((coverage.counts + run_bins(cfg, params, fired))
                                       .items()))
-    with open(os.path.join(cfg.out_dir, "summary.json"), "w", encoding="utf-8") as f:
-        json.dump(summary, f, indent=1)
-        f.write("\n")
+    write_atomic(os.path.join(cfg.out_dir, "summary.json"),
+                 json.dumps(summary, indent=1) + "\n")
     return mismatch or crash
 
 

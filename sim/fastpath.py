@@ -37,7 +37,7 @@ from amaranth.hdl import Signal, Value
 from eda.verilator import verilator_bin, verilator_env
 from hdl.closed_loop import START_CYCLES, ClosedLoop, loop_trace_layout
 from hdl.core import LEARNER_CODES, step_burst_cycles
-from hdl.generate import write_atomic
+from model.output import write_atomic
 from hdl.world import world_seed_state
 from model.lfsr import seed_state
 from model.params import LEARNERS, Params, ParamError

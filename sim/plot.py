@@ -6,6 +6,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from model.output import atomic_file  # noqa: E402
 from model.trace import read_trace  # noqa: E402
 
 __all__ = ["trial_lengths", "plot_cosim"]
@@ -40,5 +41,6 @@ def plot_cosim(core_trace, model_trace, path, title):
                      fontsize=9)
     axes[-1].set_xlabel("step")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_file(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)

@@ -23,8 +23,8 @@ from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from hdl.generate import write_atomic
-from hdl.portmap import project_version
+from model.output import write_atomic
+from model.output import project_version
 
 from .config import CosimConfig
 from .coverage import REQUIRED, UNREACHABLE

@@ -4,10 +4,11 @@ solvable mazes of the grid's size, learners, seeds, Nc, stalls, receiver modes, 
 random observation sequences, all from one :class:`random.Random`.
 
 A draw is a *group*: one parameter set and two to four runs on it (four for the resets
-focus, one aimed into each burst kind), which share one build and one simulation. Groups rotate through :data:`FOCUSES`, each of which leans the draw
-towards corners that plain draws reach rarely (a memory that fills and wraps, saturation,
-ties, resets inside bursts, the smallest limits, the largest grids), so that a short
-regression reaches every coverage bin too.
+focus, one aimed into each burst kind), which share one build and one simulation. Groups
+rotate through :data:`FOCUSES`, each of which leans the draw towards corners that plain
+draws reach rarely (a memory that fills and wraps, saturation, ties, resets inside bursts,
+the smallest limits, the largest grids), so that a short regression reaches every coverage
+bin too.
 """
 
 import random
@@ -136,7 +137,8 @@ def _run(rng, focus, params, index, turn, out_dir):
         nc = 1
     obs = None
     mazes = None
-    if focus in ("saturate", "resets", "rp_memory") or (focus == "ties" and rng.random() < 0.5) \
+    if focus in ("saturate", "resets", "rp_memory") \
+            or (focus == "ties" and rng.random() < 0.5) \
             or (focus == "plain" and rng.random() < 0.3):
         obs = {"seed": rng.randint(0, 1 << 30), "p_reward": round(rng.random(), 3),
                "p_end": round(rng.random() * 0.4, 3), "p_jump": round(rng.random(), 3)}

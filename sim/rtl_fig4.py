@@ -28,20 +28,18 @@ import json
 import multiprocessing
 import os
 import statistics
-import subprocess
 import sys
 import time
-from importlib import metadata
 from pathlib import Path
 
-from hdl.generate import write_atomic
 from model.experiments import FIG4_NC, ci95
+from model.output import git_commit, project_version, write_atomic
 from model.params import LEARNERS, Params, ParamError
 
 from . import fastpath
 from .tracefile import golden_records
 
-__all__ = ["run_batch", "sweep", "project_version", "plot", "main"]
+__all__ = ["run_batch", "sweep", "plot", "main"]
 
 
 def _wait_for_build(path, poll=0.2):
@@ -135,22 +133,6 @@ def sweep(params, learners=LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, jobs=No
     return native, results
 
 
-def project_version():
-    """The package's version, and the git commit of the working tree where there is one
-    (``+dirty`` with uncommitted changes)."""
-    try:
-        version = metadata.version("rp-robot-brain")
-    except metadata.PackageNotFoundError:
-        version = "unknown"
-    root = Path(__file__).resolve().parent.parent
-    try:
-        commit = subprocess.run(["git", "describe", "--always", "--dirty"], cwd=root,
-                                capture_output=True, text=True, timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        commit = ""
-    return f"{version}+{commit}" if commit else version
-
-
 def _stats(checks, learners, ncs, key):
     out = {}
     for l in learners:
@@ -222,7 +204,7 @@ def main(argv=None):
     summary = {
         "command": " ".join(["python", "-m", "sim.rtl_fig4", *(argv if argv is not None
                                                                else sys.argv[1:])]),
-        "version": project_version(),
+        "version": project_version(), "commit": git_commit(),
         "params": params.to_dict(), "nc": args.nc, "seeds": args.seeds,
         "steps_per_run": args.steps, "learners": args.learners,
         "jobs": args.jobs or os.cpu_count() or 1, "build": native.folder.name,

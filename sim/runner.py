@@ -13,6 +13,7 @@ from cocotb_tools.runner import get_runner
 
 from eda.verilator import verilator_env
 from hdl import generate
+from model.output import manifest, write_atomic
 from model.params import ParamError
 
 from .config import DEBUG_ENV, SIMULATORS, CosimConfig
@@ -21,6 +22,9 @@ __all__ = ["default_simulator", "icarus_compatible", "strip_initial_values", "bu
            "cosimulate", "cosimulate_many"]
 
 TOPLEVEL = "learner_core"
+#: The files a run writes in its folder, removed before the next run there.
+STALE_OUTPUTS = ("summary.json", "trace_core.tsv", "trace_model.tsv", "fig3_cosim.png",
+                 "waves.fst", "waves.vcd", "results.xml")
 _TRIGGER = re.compile(r"^(\s*)reg (\\\$auto\$verilog_backend\S*) += 0;$", re.MULTILINE)
 _INITIAL_BLOCK = re.compile(r"^\s*initial begin\n.*?^\s*end\n", re.MULTILINE | re.DOTALL)
 _REG_INIT = re.compile(r"^(\s*reg\b[^=;]*?)\s*=\s*[^;]+;$", re.MULTILINE)
@@ -101,16 +105,16 @@ def build(simulator, params, root="build/sim", waves=False, strip=False):
                      build_args=build_args, timescale=("1ns", "1ps"), waves=waves,
                      always=True, log_file=build_dir / "build.log")
         stamp.write_text("")
-    debug = {"fsm": out.fsm_encoding,
-             "outputs": [p["name"] for p in out.port_map["ports"] if p["direction"] == "output"]}
+    outputs = [p["name"] for p in out.port_map["ports"] if p["direction"] == "output"]
+    debug = {"fsm": out.fsm_encoding, "outputs": outputs}
     return runner, build_dir, (time.perf_counter() - t) if fresh else 0.0, debug
 
 
 def cosimulate(cfg, simulator=None, waves=False, root="build/sim", quiet=True, strip=False):
     """Run ``cfg`` (a :class:`~sim.config.CosimConfig`) on ``simulator``; return the summary
     the testbench wrote, with the simulator and the build time added (a mismatch is in
-    the summary). With ``quiet``, the simulator's output goes to ``sim.log`` only; with ``strip``, the
-    core is built without initial values."""
+    the summary). With ``quiet``, the simulator's output goes to ``sim.log`` only; with
+    ``strip``, the core is built without initial values."""
     return cosimulate_many([cfg], simulator, waves, root, quiet, strip)[0]
 
 
@@ -131,17 +135,18 @@ def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quie
     for c in configs:
         Path(c.out_dir).mkdir(parents=True, exist_ok=True)
         path = Path(c.out_dir, "summary.json")
-        if path.exists():
-            path.unlink()
+        # what an earlier run left here would pass for this run's
+        for stale in STALE_OUTPUTS:
+            Path(c.out_dir, stale).unlink(missing_ok=True)
         paths.append(path)
     out = Path(log_dir or configs[0].out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
     env = {**CosimConfig.to_env(configs), DEBUG_ENV: json.dumps(debug),
            "RP_COSIM_SIMULATOR": simulator}
     try:
-        runner.test(test_module="sim.cosim", hdl_toplevel=TOPLEVEL, hdl_toplevel_lang="verilog",
-                    build_dir=build_dir, test_dir=out, extra_env=env, waves=waves,
-                    timescale=("1ns", "1ps"), results_xml=str(out / "results.xml"),
+        runner.test(test_module="sim.cosim", hdl_toplevel=TOPLEVEL,
+                    hdl_toplevel_lang="verilog", build_dir=build_dir, test_dir=out,
+                    extra_env=env, waves=waves, timescale=("1ns", "1ps"), results_xml=str(out / "results.xml"),
                     log_file=out / "sim.log" if quiet else None)
     except SystemExit:
         pass        # cocotb's runner ends a failed test so under pytest; the summaries say
@@ -160,5 +165,6 @@ def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quie
     for path, summary in zip(paths, summaries):
         summary["simulator"] = simulator
         summary["build_s"] = round(build_s, 2)
-        path.write_text(json.dumps(summary, indent=1) + "\n")
+        summary["manifest"] = manifest(params, simulator=simulator)
+        write_atomic(str(path), json.dumps(summary, indent=1) + "\n")
     return summaries

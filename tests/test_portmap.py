@@ -19,7 +19,8 @@ from amaranth.lib.wiring import In, Out
 
 from eda.verilator import verilator_bin, verilator_env
 from hdl.core import ErrorCode, obs_layout, trace_layout
-from hdl.generate import WAIVERS, build, main, write_atomic
+from hdl.generate import WAIVERS, build, main
+from model.output import write_atomic
 from hdl.portmap import (FORMAT_VERSION, instance_template, port_map, port_map_json,
                          project_version, verilog_ports)
 from hdl.qtable import row_layout
