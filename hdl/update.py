@@ -1,10 +1,19 @@
 """The fixed-point TD update datapath."""
 
-from amaranth.hdl import Module, Mux, Signal, signed
+from amaranth.hdl import Module, Mux, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
+from amaranth.utils import bits_for
 
 __all__ = ["UpdateDatapath", "const_mul", "csd_terms"]
+
+
+def _range_shape(low, high):
+    """The shape of ``range(low, high + 1)`` (as :meth:`Shape.cast` gives it), without the
+    range: a span of 2**63 values or more is too long for one."""
+    is_signed = low < 0 or high < 0
+    width = max(bits_for(low, is_signed), bits_for(high, is_signed))
+    return signed(width) if is_signed else unsigned(width)
 
 
 class UpdateDatapath(wiring.Component):
@@ -84,7 +93,7 @@ class UpdateDatapath(wiring.Component):
 
         def exact(name, expr, low, high):
             # A signal for every value in [low, high], the range of expr over all inputs.
-            sig = Signal(range(low, high + 1), name=name)
+            sig = Signal(_range_shape(low, high), name=name)
             m.d.comb += sig.eq(expr)
             return sig
 

@@ -16,6 +16,10 @@ PARAMS = {
     "q16": Params(q_width=16, q_frac=14, alpha=0.25, gamma=0.75),
     "gamma0": Params(gamma=0),
     "cf12": Params(q_width=32, q_frac=30, coef_frac=12, alpha=2 ** -12, gamma=1 - 2 ** -12),
+    # the widest: intermediate values span more than 2**63 (found by the regression: a
+    # signal's range was too long for Python to build)
+    "cf16": Params(q_width=32, q_frac=30, coef_frac=16, alpha=0.4232025146484375,
+                   gamma=0.875),
 }
 TINY = Params(q_width=4, q_frac=2, coef_frac=2, alpha=0.75, gamma=0.5)
 
