@@ -48,6 +48,8 @@ verilog: $(STAMP)
 #   STALLS, WAVES: 1, yes or true is on; 0, no, false or nothing is off; else an error
 #   MAZES: a maze file (model/mazes.txt's format); the grid size comes from it
 # make sim CONFIG=file: replay a configuration file (make regress writes one per divergence)
+# make sim OUT=dir: write the run's outputs there (default build/sim), so runs need not
+#   overwrite each other
 SIM_FLAG = $(if $(filter-out 0 1 yes no true false,$($(1))),$(error $(1)=$($(1)): must be \
            1, yes or true (on) or 0, no or false (off)),$(filter 1 yes true,$($(1))))
 SIM_OPTS = $(if $(LEARNER),--learner $(LEARNER)) $(if $(NC),--nc $(NC)) \
@@ -56,7 +58,8 @@ SIM_OPTS = $(if $(LEARNER),--learner $(LEARNER)) $(if $(NC),--nc $(NC)) \
             $(if $(call SIM_FLAG,WAVES),--waves) \
             $(if $(ACTION_RX),--action-receiver $(ACTION_RX)) \
             $(if $(TRACE_RX),--trace-receiver $(TRACE_RX)) \
-            $(if $(MAZES),--mazes $(MAZES)) $(if $(CONFIG),--config $(CONFIG))
+            $(if $(MAZES),--mazes $(MAZES)) $(if $(CONFIG),--config $(CONFIG)) \
+            $(if $(OUT),--out $(OUT))
 
 sim: $(STAMP)
 	$(PY) -m sim $(SIM_OPTS)

@@ -316,6 +316,8 @@ def test_make_sim_flags_are_on_for_1_yes_true_only(assignments, on):
 def test_make_sim_passes_the_maze_file_and_refuses_bad_flags():
     code, line, _ = make_sim("MAZES=m4.txt")
     assert code == 0 and "--mazes m4.txt" in line
+    code, line, _ = make_sim("OUT=build/sim-2", "CONFIG=r.json")
+    assert code == 0 and "--config r.json --out build/sim-2" in line
     code, _, err = make_sim("STALLS=on")
     assert code == 2 and "STALLS=on: must be 1, yes or true (on) or 0, no or false" in err
 
