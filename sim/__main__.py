@@ -5,6 +5,7 @@ seed 0) on Verilator where it works, Icarus otherwise. Writes ``build/sim/summar
 both traces, the simulator's log and a plot of the run.
 """
 
+import dataclasses
 import json
 import os
 import sys
@@ -105,7 +106,7 @@ def _config(ap, args):
             # the file named in every message (its fields' errors name only the field)
             raise ParamError(str(e) if str(args.config) in str(e)
                              else f"{args.config}: {e}") from None
-        return CosimConfig(**{**cfg.to_dict(), "out_dir": args.out})
+        return dataclasses.replace(cfg, out_dir=args.out)
     overrides = dict(Params.parse_assignment(a) for a in args.set)
     mazes = None
     if args.mazes:

@@ -122,7 +122,6 @@ class Checker:
             lines.append("  " + "\t".join(map(str, model_rec)))
         return "\n".join(lines)
 
-    def write_traces(self, hw_path, model_path, hw=None, model=None):
-        """Write the core's and the model's records (by default this checker's)."""
-        write_trace(hw_path, self.hw_records if hw is None else hw)
-        write_trace(model_path, self.model_records if model is None else model)
+    def write_traces(self, hw_path, model_path):
+        write_trace(hw_path, self.hw_records)
+        write_trace(model_path, self.model_records)

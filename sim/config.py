@@ -6,12 +6,11 @@ import json
 import os
 from dataclasses import dataclass, field
 
-from model.maze import parse_mazes
-from model.params import LEARNERS, Params, ParamError
-from model.world import World
-
 from hdl.core import burst_cycles, check_params
+from model.maze import parse_mazes
 from model.output import write_atomic
+from model.params import LEARNERS, Params, ParamError
+from model.world import World, check_mazes
 
 from .stimulus import RandomObservations
 from .streams import LONGEST_LOW, RECEIVER_MODES
@@ -146,10 +145,7 @@ class CosimConfig:
         mazes = None
         if self.mazes is not None:
             mazes = parse_mazes(self.mazes, "mazes", params.rows, params.cols)
-        elif (params.rows, params.cols) != (5, 5):
-            raise ParamError(f"rows={params.rows}, cols={params.cols}: the default mazes "
-                             f"are 5x5; give mazes of that size")
-        return World(self.nc, self.seed, params.trial_limit, mazes)
+        return World(self.nc, self.seed, params.trial_limit, check_mazes(mazes, params))
 
     def to_dict(self):
         return dataclasses.asdict(self)

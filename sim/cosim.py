@@ -20,9 +20,9 @@ from cocotb.triggers import FallingEdge, RisingEdge, Timer
 
 from hdl.core import LEARNER_CODES, ErrorCode
 from model.learner import ObservationError
-from model.output import write_atomic
 from model.lfsr import seed_state
-from model.trace import Event, FIELD_NAMES
+from model.output import write_atomic
+from model.trace import Event, FIELD_NAMES, write_trace
 from sim.checker import Checker
 from sim.codec import Codec
 from sim.config import DEBUG_ENV, CosimConfig
@@ -105,11 +105,10 @@ class _XCheck:
 
     def clock(self, step):
         dut = self.dut
-        outputs = self.outputs
-        self.cleared = self.cleared or dut.obs__ready.value == 1
-        if self.cleared:
-            outputs = outputs + [("q_rb_data", self.q_rb)]
-        for name, handle in outputs:
+        if not self.cleared and dut.obs__ready.value == 1:
+            self.cleared = True
+            self.outputs.append(("q_rb_data", self.q_rb))
+        for name, handle in self.outputs:
             value = handle.value
             if not value.is_resolvable:
                 raise AssertionError(f"step {step}: output {name} is {value}")
@@ -282,8 +281,8 @@ async def run(dut, cfg, debug):
     os.makedirs(cfg.out_dir, exist_ok=True)
     hw = [r for c in finished for r in c.hw_records]
     model = [r for c in finished for r in c.model_records]
-    checker.write_traces(os.path.join(cfg.out_dir, "trace_core.tsv"),
-                         os.path.join(cfg.out_dir, "trace_model.tsv"), hw, model)
+    write_trace(os.path.join(cfg.out_dir, "trace_core.tsv"), hw)
+    write_trace(os.path.join(cfg.out_dir, "trace_model.tsv"), model)
     summary = _summary(cfg, hw, sum(c.world.total_reward for c in finished), cycles, wall,
                        mismatch, error)
     summary["testbench_error"] = f"{type(crash).__name__}: {crash}" if crash else None

@@ -26,7 +26,6 @@ from pathlib import Path
 from model.output import write_atomic
 from model.output import project_version
 
-from .config import CosimConfig
 from .coverage import REQUIRED, UNREACHABLE
 from .regress_draw import draw_group
 from .runner import cosimulate, cosimulate_many
@@ -85,7 +84,7 @@ def _run_group(configs, root):
 
 def _shrink_one(cfg, summary, out, root, budget, log):
     def run(candidate):
-        candidate = CosimConfig(**{**candidate.to_dict(), "out_dir": str(out / "shrinking")})
+        candidate = dataclasses.replace(candidate, out_dir=str(out / "shrinking"))
         s = cosimulate(candidate, SIMULATOR, root=root)
         return None if failure(candidate, s) is None else s["steps"]
     failed_at = summary["steps"] if summary else None

@@ -11,7 +11,6 @@ the smallest limits, the largest grids), so that a short regression reaches ever
 bin too.
 """
 
-import random
 from fractions import Fraction
 
 from hdl.core import check_params

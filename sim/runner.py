@@ -1,6 +1,7 @@
 """Building the generated Verilog for a simulator and running the cosimulation on it, through
 cocotb's Python runner (``cocotb_tools.runner``)."""
 
+import dataclasses
 import hashlib
 import json
 import re
@@ -129,7 +130,7 @@ def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quie
     if any(c.make_params() != params for c in configs):
         raise ParamError("configs run on one build must share their parameters")
     runner, build_dir, build_s, debug = build(simulator, params, root, waves, strip)
-    configs = [CosimConfig(**{**c.__dict__, "out_dir": str(Path(c.out_dir).resolve())})
+    configs = [dataclasses.replace(c, out_dir=str(Path(c.out_dir).resolve()))
                for c in configs]
     paths = []
     for c in configs:
@@ -146,7 +147,8 @@ def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quie
     try:
         runner.test(test_module="sim.cosim", hdl_toplevel=TOPLEVEL,
                     hdl_toplevel_lang="verilog", build_dir=build_dir, test_dir=out,
-                    extra_env=env, waves=waves, timescale=("1ns", "1ps"), results_xml=str(out / "results.xml"),
+                    extra_env=env, waves=waves, timescale=("1ns", "1ps"),
+                    results_xml=str(out / "results.xml"),
                     log_file=out / "sim.log" if quiet else None)
     except SystemExit:
         pass        # cocotb's runner ends a failed test so under pytest; the summaries say
@@ -162,9 +164,10 @@ def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quie
                 target = out / f"waves{found.suffix}"
                 shutil.move(found, target)
                 summaries[0]["waves"] = str(target)
+    made_by = manifest(params, simulator=simulator)
     for path, summary in zip(paths, summaries):
         summary["simulator"] = simulator
         summary["build_s"] = round(build_s, 2)
-        summary["manifest"] = manifest(params, simulator=simulator)
+        summary["manifest"] = made_by
         write_atomic(str(path), json.dumps(summary, indent=1) + "\n")
     return summaries
