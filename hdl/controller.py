@@ -1,5 +1,5 @@
 """The controller: the learner's mode, detection episode, RP cursor and count, and what a
-trial end sets off (SPEC 2.2 and 2.3; the contract's step 2)."""
+trial end sets off (spec 2.2 and 2.3; the contract's step 2)."""
 
 from amaranth.hdl import Cat, Const, Module, Mux, Signal
 from amaranth.lib import wiring

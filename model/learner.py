@@ -1,4 +1,4 @@
-"""The three learners of SPEC section 2 behind one step function: Q-learning, partial policy
+"""The three learners of spec section 2 behind one step function: Q-learning, partial policy
 correction (PPC) and the representation-policy (RP) system.
 
 The learner sees only observations ``(state, reward, end)`` and answers each with an action,

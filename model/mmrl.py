@@ -1,5 +1,5 @@
 """Doya's multiple model-based reinforcement learning (MMRL), tabular: the paper's comparison
-(SPEC 2.4).
+(spec 2.4).
 
 Doya, Samejima, Katagiri and Kawato, *Multiple model-based reinforcement learning*, Neural
 Computation 14(6), 2002. Software only, in floating point (numpy float64): it is the baseline

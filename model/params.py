@@ -2,7 +2,7 @@
 
 Every field is validated when the object is made; a value that cannot work is refused with a
 :class:`ParamError` that names the field and the value. Symbols in brackets are the paper's
-and SPEC's names.
+and the names of docs/spec.md.
 """
 
 import dataclasses
@@ -12,7 +12,7 @@ from fractions import Fraction
 
 __all__ = ["ParamError", "Params", "LEARNERS"]
 
-#: The learners the core runs, chosen at run time (SPEC 2.1 to 2.3).
+#: The learners the core runs, chosen at run time (spec 2.1 to 2.3).
 LEARNERS = ("q", "ppc", "rp")
 
 #: Rounding of the fixed-point TD step.
@@ -73,7 +73,7 @@ class Params:
         How the fixed-point TD step is rounded to ``q_frac`` bits: ``"nearest"`` (half up)
         or ``"floor"`` (truncation toward minus infinity).
     mmrl_modules : int
-        [M] modules of the MMRL comparison (SPEC 2.4), each a transition predictor and a
+        [M] modules of the MMRL comparison (spec 2.4), each a transition predictor and a
         Q-table. The ``mmrl_*`` fields are used by :mod:`model.mmrl` only (software, float).
     mmrl_rho : float
         [rho] exponent of MMRL's temporal prior,

@@ -1,4 +1,4 @@
-"""The rate of reach achievement R over the last K trials (SPEC section 2)."""
+"""The rate of reach achievement R over the last K trials (spec section 2)."""
 
 __all__ = ["RateCounter"]
 

@@ -10,7 +10,7 @@ from .world import World, check_mazes
 
 __all__ = ["RunResult", "run", "SOFTWARE_LEARNERS", "ALL_LEARNERS"]
 
-#: Learners of the model only, in float mode only (not in the core: SPEC 2.4).
+#: Learners of the model only, in float mode only (not in the core: spec 2.4).
 SOFTWARE_LEARNERS = ("mmrl",)
 
 #: Every learner the experiments know: the core's (``LEARNERS``), then the software ones.

@@ -1,4 +1,4 @@
-"""The world of SPEC section 1: trials, the step limit and maze switching.
+"""The world of spec section 1: trials, the step limit and maze switching.
 
 The world is the robot's environment, outside the learner: it takes an action and gives
 the next observation ``(state, reward, end)``. Maze draws come from its own
