@@ -7,6 +7,7 @@ import json
 import re
 import os
 import shutil
+import sys
 import time
 from pathlib import Path
 
@@ -99,6 +100,11 @@ def build(simulator, params, root="build/sim", waves=False, strip=False):
     t = time.perf_counter()
     fresh = not stamp.exists()
     if fresh:
+        # a Verilator build takes a minute or two (Icarus's a second): say so
+        slow = simulator == "verilator"
+        if slow:
+            print(f"building the core for Verilator in {build_dir} (a minute or two) ...",
+                  file=sys.stderr, flush=True)
         build_dir.mkdir(parents=True, exist_ok=True)
         source.write_text(text)
         build_args = ["-Wno-fatal", "-O3"] if simulator == "verilator" else []
@@ -106,6 +112,8 @@ def build(simulator, params, root="build/sim", waves=False, strip=False):
                      build_args=build_args, timescale=("1ns", "1ps"), waves=waves,
                      always=True, log_file=build_dir / "build.log")
         stamp.write_text("")
+        if slow:
+            print(f"built in {time.perf_counter() - t:.0f} s", file=sys.stderr, flush=True)
     outputs = [p["name"] for p in out.port_map["ports"] if p["direction"] == "output"]
     debug = {"fsm": out.fsm_encoding, "outputs": outputs}
     return runner, build_dir, (time.perf_counter() - t) if fresh else 0.0, debug
