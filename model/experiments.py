@@ -16,7 +16,7 @@ from .world import World, check_mazes
 
 __all__ = ["FIG4_NC", "ALL_LEARNERS", "sweep", "fig3", "fig4", "oracle_reward",
            "memory_table", "memory_totals", "sensitivity", "ci95", "learner_mode",
-           "mmrl_modules", "mmrl_sensitivity"]
+           "mmrl_modules", "mmrl_sensitivity", "param_docs", "Progress"]
 
 FIG4_NC = (100, 250, 500, 1000, 2000, 5000, 10000)
 
@@ -150,6 +150,7 @@ def fig4(ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None, workers=
             "mean": [statistics.mean(v) for v in rewards],
             "ci95": [ci95(v) for v in rewards],
             "rps": [statistics.mean(b for _, b in res[(l, nc)]) for nc in ncs],
+            "rps_ci95": [ci95([b for _, b in res[(l, nc)]]) for nc in ncs],
             "oracle_fraction": [statistics.mean(v) / o for v, o in zip(rewards, oracle)],
         }
     return out
@@ -158,14 +159,33 @@ def fig4(ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None, workers=
 def fig3(nc=1000, seed=0, steps=20000, mode="fixed", params=None, learners=ALL_LEARNERS,
          mazes=None):
     """Steps per trial over time and the active maze, for each learner (one seed; MMRL in
-    float, see :func:`learner_mode`)."""
-    out = {"nc": nc, "seed": seed, "steps": steps, "mode": mode, "learners": {}}
+    float, see :func:`learner_mode`).
+
+    Returns what ``build/figures/fig3.json`` holds: ``switches``, the ``(step, maze)`` from
+    which each maze is active, within the run (the world also draws a maze on the last
+    step, for a step that is never taken: it is left out); ``maze_names``; and per learner
+    its ``trials`` (``(step, length, success, maze)``), ``total_reward``, ``rps_built``,
+    the ``events`` counted and, for the learners that detect changes, ``event_steps``: the
+    steps of each event that happened (``{name: [step, ...]}``, the names of
+    :data:`model.trace.Event.NAMES`; an event comes with the end of a trial and has
+    that trial's step in ``trials``).
+    """
+    from .trace import Event
+    mazes = check_mazes(mazes, params if params is not None else Params())
+    out = {"nc": nc, "seed": seed, "steps": steps, "mode": mode,
+           "maze_names": [m.name for m in mazes], "learners": {}}
     for l in learners:
         m = learner_mode(l, mode)
-        r = run(l, nc, seed, steps, m, params, mazes)
-        out["switches"] = r.switches
-        out["learners"][l] = {"mode": m, "trials": r.trials, "total_reward": r.total_reward,
-                              "rps_built": r.rps_built, "events": r.events}
+        traced = l in ("ppc", "rp")       # the learners with events
+        r = run(l, nc, seed, steps, m, params, mazes, trace=traced)
+        out["switches"] = [list(sw) for sw in r.switches if sw[0] < steps]
+        info = {"mode": m, "trials": r.trials, "total_reward": r.total_reward,
+                "rps_built": r.rps_built, "events": r.events}
+        if traced:
+            info["event_steps"] = {
+                name: [x.step for x in r.records if x.events >> i & 1]
+                for i, name in enumerate(Event.NAMES) if r.events[name]}
+        out["learners"][l] = info
     return out
 
 
@@ -257,20 +277,72 @@ SENSITIVITY = {
 def sensitivity(ncs=(250, 1000, 5000), seeds=10, steps=20000, mode="fixed", params=None,
                 workers=None, progress=True, grid=None, mazes=None):
     """Mean total reward of the RP and PPC learners as one reconstructed constant at a time
-    moves away from its default. Returns ``{name: {value: {learner: [mean per nc]}}}``."""
+    moves away from its default.
+
+    Returns ``{"nc", "seeds", "steps", "sweeps", "q", "defaults", "symbols"}``:
+    ``sweeps[name][value]`` is ``{learner: [mean per nc], "ci95": {learner: [95% interval
+    per nc]}}``; ``q`` is Q-learning's ``{"mean", "ci95"}`` per nc, the reference (it has no
+    detection, so none of these constants moves it); ``defaults[name]`` is the value of
+    ``params`` each sweep moves away from; ``symbols[name]`` the paper's symbol
+    (:func:`param_docs`).
+    """
     base = Params() if params is None else params
     grid = SENSITIVITY if grid is None else grid
+    start = time.monotonic()
+    runs = (1 + sum(len(v) for v in grid.values()) * 2) * len(ncs) * seeds
+    if progress:
+        sys.stderr.write(f"sensitivity: {runs} runs ({len(grid)} constants, "
+                         f"{sum(len(v) for v in grid.values())} settings x PPC and RP, and "
+                         f"Q-learning once; {len(ncs)} Nc x {seeds} seeds, {steps} steps)\n")
+    res = sweep(("q",), ncs, seeds, steps, mode, base, workers, False, mazes)
+    q = [[r for r, _ in res[("q", nc)]] for nc in ncs]
     out = {}
     for name, values in grid.items():
         out[name] = {}
         for v in values:
+            t0 = time.monotonic()
             p = base.replace(**{name: v})
             res = sweep(("ppc", "rp"), ncs, seeds, steps, mode, p, workers, False, mazes)
-            out[name][v] = {l: [statistics.mean(r for r, _ in res[(l, nc)]) for nc in ncs]
-                            for l in ("ppc", "rp")}
+            rewards = {l: [[r for r, _ in res[(l, nc)]] for nc in ncs] for l in ("ppc", "rp")}
+            out[name][v] = {l: [statistics.mean(x) for x in rewards[l]] for l in rewards}
+            out[name][v]["ci95"] = {l: [ci95(x) for x in rewards[l]] for l in rewards}
             if progress:
-                sys.stderr.write(f"sensitivity: {name}={v} done\n")
-    return {"nc": list(ncs), "seeds": seeds, "sweeps": out}
+                sys.stderr.write(f"sensitivity: {name}={v} done, {time.monotonic() - t0:.1f} s "
+                                 f"({time.monotonic() - start:.1f} s in all)\n")
+    symbols = {name: doc[0] for name, doc in param_docs().items() if name in grid and doc[0]}
+    return {"nc": list(ncs), "seeds": seeds, "steps": steps, "sweeps": out,
+            "q": {"mean": [statistics.mean(x) for x in q], "ci95": [ci95(x) for x in q]},
+            "defaults": {name: getattr(base, name) for name in grid}, "symbols": symbols}
+
+
+def param_docs(keep_together=" "):
+    """Each :class:`~model.params.Params` field's symbol in the paper (``"K"``, ``"c_th"``;
+    None where it has none) and its description, read from the class's docstring, where
+    they are written once: ``{name: (symbol, description)}`` in the order of the fields.
+
+    The spaces inside the docstring's literals (``0 < Rg <= 1``) become ``keep_together``:
+    a character a text wrapper does not break at keeps each on one line."""
+    import dataclasses
+    import re
+    docs, names, lines = {}, [], []
+    text = Params.__doc__.split("----------", 1)[1]
+    for line in text.splitlines() + ["end : end"]:
+        head = re.fullmatch(r"    (\w+(?:, \w+)*) : .*", line)
+        if head or not line.strip():
+            if names and lines:
+                desc = re.sub(r"``([^`]*)``|:\w+:`~?([^`]*)`",
+                              lambda m: (m[1] or m[2]).replace(" ", keep_together),
+                              " ".join(lines))
+                symbol = re.match(r"\[([^\]]+)\]\s*", desc)
+                for name in names:
+                    docs[name] = (symbol[1] if symbol else None,
+                                  desc[symbol.end():] if symbol else desc)
+                names, lines = [], []
+            if head:
+                names = head[1].split(", ")
+        elif names:
+            lines.append(line.strip())
+    return {f.name: docs.get(f.name, (None, "")) for f in dataclasses.fields(Params)}
 
 
 MMRL_SENSITIVITY = {
