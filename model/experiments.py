@@ -38,19 +38,42 @@ def ci95(values):
 
 
 class Progress:
-    """A one-line progress report on standard error."""
+    """A progress report on standard error: the counter of runs done and the time taken.
 
-    def __init__(self, what, total, stream=None):
+    On a terminal the line is rewritten in place (twice a second at most); into a file or
+    a pipe a line is written every ``every`` seconds, so that a log is not one long line.
+
+    Parameters
+    ----------
+    what : str
+        What is counted, the start of each line (``"fig4"``).
+    total : int
+        Runs to be done.
+    stream : file, optional
+        Default: standard error.
+    intro : str, optional
+        A line written first: what the phase is about to do.
+    every : float
+        Seconds between lines when ``stream`` is not a terminal.
+    """
+
+    def __init__(self, what, total, stream=None, intro=None, every=10.0):
         self.what, self.total, self.done = what, total, 0
         self.stream = sys.stderr if stream is None else stream
+        self.tty = getattr(self.stream, "isatty", lambda: False)()
+        self.every = 0.5 if self.tty else every
         self.start = self.last = time.monotonic()
+        if intro:
+            self.stream.write(f"{what}: {intro}\n")
+            self.stream.flush()
 
     def tick(self, n=1):
+        """Count ``n`` runs done (0: only refresh the time shown)."""
         self.done += n
         now = time.monotonic()
-        if now - self.last >= 0.5 or self.done == self.total:
+        if now - self.last >= self.every or self.done == self.total and n:
             self.last = now
-            end = "\n" if self.done == self.total else "\r"
+            end = "\n" if self.done == self.total or not self.tty else "\r"
             self.stream.write(f"{self.what}: {self.done}/{self.total} runs, "
                               f"{now - self.start:.1f} s{end}")
             self.stream.flush()
@@ -94,6 +117,8 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
     given as a learner. Runs are spread over ``workers`` processes (default: every core).
     ``mode`` is the arithmetic of the core's learners; MMRL always runs in float
     (:func:`learner_mode`). ``mazes`` (default: the six) must be of the grid of ``params``.
+    ``progress`` reports on standard error (:class:`Progress`): what is run, then the runs
+    done; a string is the name the lines start with (default ``"sweep (mode)"``).
     """
     params = Params() if params is None else params
     if mode == "fixed":
@@ -103,41 +128,63 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
         _check_counts(nc=nc)
     mazes = check_mazes(mazes, params)
     workers = (os.cpu_count() or 1) if workers is None else workers
-    # MMRL runs in lockstep batches (model.mmrl.run_batch), one per worker, queued first
-    # as they are the longest; every other run is a job of its own.
-    jobs = []
+    # Every table learner's run is a job of its own, queued first, so the counter moves
+    # from the start; MMRL runs in lockstep batches (model.mmrl.run_batch), one per worker,
+    # queued last. The batches are of one size, so the workers finish them together either
+    # way round.
+    jobs = [(l, nc, s, steps, mode, params, mazes) for l in learners if l != "mmrl"
+            for nc in ncs for s in range(seeds)]
+    batches = 0
     if "mmrl" in learners:
         pairs = [(nc, s) for nc in ncs for s in range(seeds)]
         size = math.ceil(len(pairs) / max(1, workers))
+        batches = math.ceil(len(pairs) / size)
         jobs += [("mmrl", pairs[i:i + size], steps, params, mazes)
                  for i in range(0, len(pairs), size)]
-    jobs += [(l, nc, s, steps, mode, params, mazes) for l in learners if l != "mmrl" for nc in ncs
-             for s in range(seeds)]
-    bar = Progress(f"sweep ({mode})", len(learners) * len(ncs) * seeds) if progress else None
+    total = len(learners) * len(ncs) * seeds
+    bar = None
+    if progress:
+        names = ", ".join(l for l in learners if l != "oracle") \
+            + (" and the oracle" if "oracle" in learners else "")
+        intro = (f"{total} runs ({names}; {len(ncs)} Nc x {seeds} seeds, {steps} steps, "
+                 f"{mode}) on {workers} process{'es' if workers > 1 else ''}")
+        if batches:
+            intro += (f"; MMRL's {len(ncs) * seeds} in {batches} lockstep "
+                      f"batch{'es' if batches > 1 else ''}, last and longest")
+        bar = Progress(progress if isinstance(progress, str) else f"sweep ({mode})", total,
+                       intro=intro)
     out = {}
+
+    def collect(results):
+        for key, reward, rps in results:
+            out[key] = (reward, rps)
+        if bar:
+            bar.tick(len(results))
+
     if workers > 1:
         with multiprocessing.get_context("fork").Pool(workers) as pool:
-            for results in pool.imap_unordered(_job, jobs, chunksize=1):
-                for key, reward, rps in results:
-                    out[key] = (reward, rps)
-                if bar:
-                    bar.tick(len(results))
+            it = pool.imap_unordered(_job, jobs, chunksize=1)
+            for _ in jobs:
+                while True:
+                    try:
+                        results = it.next(timeout=1.0)
+                        break
+                    except multiprocessing.TimeoutError:
+                        if bar:     # a long batch under way: the time still moves
+                            bar.tick(0)
+                collect(results)
     else:
         for job in jobs:
-            results = _job(job)
-            for key, reward, rps in results:
-                out[key] = (reward, rps)
-            if bar:
-                bar.tick(len(results))
+            collect(_job(job))
     return {(l, nc): [out[(l, nc, s)] for s in range(seeds)] for l in learners for nc in ncs}
 
 
 def fig4(ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None, workers=None,
          progress=True, learners=ALL_LEARNERS, mazes=None):
     """Total reward in ``steps`` steps against Nc: mean and 95% interval per learner, RPs
-    built, the oracle bound and each learner's fraction of it. The dictionary is what
-    ``build/figures/fig4.json`` holds; each learner's ``mode`` is the arithmetic it ran in
-    (``"float"`` for MMRL whatever ``mode`` is)."""
+    built (mean and 95% interval), the oracle bound and each learner's fraction of it. The
+    dictionary is what ``build/figures/fig4.json`` holds; each learner's ``mode`` is the
+    arithmetic it ran in (``"float"`` for MMRL whatever ``mode`` is)."""
     res = sweep(tuple(learners) + ("oracle",), ncs, seeds, steps, mode, params, workers,
                 progress, mazes)
     oracle = [statistics.mean(r for r, _ in res[("oracle", nc)]) for nc in ncs]
