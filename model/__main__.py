@@ -1,10 +1,13 @@
-"""Command line: ``python -m model COMMAND`` (``--help`` lists them)."""
+"""Command line of the golden model: ``python -m model COMMAND`` (``--help`` lists the
+commands, ``python -m model COMMAND --help`` the options of one)."""
 
 import argparse
 import json
 import math
 import os
 import sys
+import textwrap
+import time
 
 from . import experiments
 from .maze import MazeError, load_mazes
@@ -57,14 +60,16 @@ def _mazes(args):
     return args._mazes
 
 
-def _write_json(path, data, params, args):
+def _write_json(path, data, params, args, quiet=False):
     """Write ``data`` with a manifest of what made it (the parameters, the ``--set``
-    overrides, the maze file, the command, version, commit and tools), at once."""
+    overrides, the maze file, the command, version, commit and tools), at once; say so
+    unless ``quiet``."""
     check_writable(path)
     data = {**data, "manifest": manifest(params, overrides=list(args.set or []),
                                          mazes=getattr(args, "mazes", None))}
     write_atomic(path, json.dumps(data, indent=1) + "\n")
-    print(f"wrote {path}")
+    if not quiet:
+        print(f"wrote {path}")
 
 
 def _memory_markdown(params, rps):
@@ -88,6 +93,70 @@ def _memory_markdown(params, rps):
     return "\n".join(lines) + "\n"
 
 
+#: Width of the help texts written here: argparse's own without a terminal (80 - 2).
+WIDTH = 78
+
+#: Short names of the learners in printed tables.
+SHORT = {"q": "Q-learning", "ppc": "PPC", "rp": "RP system", "mmrl": "MMRL"}
+
+
+class _Phase:
+    """A long phase of a command on standard error: ``what ...`` when it starts, the time
+    it took when it ends (``fig3: 4 runs (...) ... 4.1 s``)."""
+
+    def __init__(self, what):
+        self.what = what
+
+    def __enter__(self):
+        sys.stderr.write(f"{self.what} ... ")
+        sys.stderr.flush()
+        self.start = time.monotonic()
+        return self
+
+    def __exit__(self, kind, *_):
+        sys.stderr.write(f"{time.monotonic() - self.start:.1f} s\n" if kind is None
+                         else "failed\n")
+        sys.stderr.flush()
+
+
+def _table(header, rows):
+    """Lines of a table: ``header`` and each row's cells right-aligned in columns as wide
+    as their widest cell, the first column left-aligned."""
+    widths = [max(len(str(r[i])) for r in [header] + rows) for i in range(len(header))]
+    return ["  ".join(f"{c:<{w}}" if i == 0 else f"{c:>{w}}"
+                      for i, (c, w) in enumerate(zip(r, widths))).rstrip()
+            for r in [header] + rows]
+
+
+def _fig4_table(data):
+    """Fig. 4 as printed lines, one row per Nc: each learner's mean total reward and 95%
+    interval, the oracle's reward and the RPs built (mean and 95% interval)."""
+    learners = data["learners"]
+    header = ["Nc"] + [SHORT.get(l, l) + (f" ({v['mode']})" if v["mode"] != data["mode"]
+                                          else "") for l, v in learners.items()] + ["oracle"]
+    built = [l for l, v in learners.items() if any(v["rps"])]
+    header += [f"RPs built ({SHORT.get(l, l)})" for l in built]
+    rows = []
+    for i, nc in enumerate(data["nc"]):
+        row = [str(nc)] + [f"{v['mean'][i]:.0f} ± {v['ci95'][i]:.0f}" for v in learners.values()]
+        row.append(f"{data['oracle'][i]:.0f}")
+        row += [f"{learners[l]['rps'][i]:.2f} ± {learners[l]['rps_ci95'][i]:.2f}" for l in built]
+        rows.append(row)
+    return [f"Fig. 4: total reward in {data['steps']} steps, mean ± 95% interval over "
+            f"{data['seeds']} seeds ({data['mode']} mode)"] + _table(header, rows)
+
+
+def _memory_summary(params, rps):
+    """The memory table's totals as printed lines: data words and bits per learner."""
+    totals = experiments.memory_totals(experiments.memory_table(params, rps))
+    used = ", ".join(f"{n} RP{'s' if n != 1 else ''} counted as used by {SHORT.get(k, k)}"
+                     for k, n in rps.items())
+    return [f"Memory ({used}):"] + _table(
+        ["", *(SHORT.get(k, k) for k in totals)],
+        [["data words", *(str(t["data_words"]) for t in totals.values())],
+         ["bits held", *(str(t["bits"]) for t in totals.values())]])
+
+
 def cmd_run(args):
     p = _params(args)
     mazes = _mazes(args)
@@ -103,41 +172,74 @@ def cmd_run(args):
     print(json.dumps(s, indent=1))
 
 
-def cmd_fig3(args):
+def _fig3(args, files):
+    """Fig. 3 with its phases on standard error; the files written are added to ``files``."""
     from .plots import plot_fig3
     p = _params(args)
+    if args.mode == "fixed":
+        p.check_fixed()     # refused before a phase line is begun: the error is one line
     check_writable(args.out, folder=True)
-    data = experiments.fig3(args.nc, args.seed, args.steps, args.mode, p, mazes=_mazes(args))
-    _write_json(os.path.join(args.out, "fig3.json"), data, p, args)
-    plot_fig3(data, os.path.join(args.out, "fig3.png"))
-    print(f"wrote {os.path.join(args.out, 'fig3.png')}")
+    learners = experiments.ALL_LEARNERS
+    with _Phase(f"fig3: {len(learners)} runs ({', '.join(learners)}; Nc = {args.nc}, "
+                f"seed {args.seed}, {args.steps} steps, {args.mode})"):
+        data = experiments.fig3(args.nc, args.seed, args.steps, args.mode, p,
+                                mazes=_mazes(args))
+    with _Phase("fig3: plot and data"):
+        _write_json(os.path.join(args.out, "fig3.json"), data, p, args, quiet=True)
+        plot_fig3(data, os.path.join(args.out, "fig3.png"))
+    files += ["fig3.png", "fig3.json"]
+    return data
 
 
-def cmd_fig4(args):
+def _fig4(args, files):
+    """Fig. 4 with its progress on standard error; the files written are added to ``files``."""
     from .plots import plot_fig4
     p = _params(args)
     check_writable(args.out, folder=True)
     data = experiments.fig4(seeds=args.seeds, steps=args.steps, mode=args.mode, params=p,
-                            workers=args.workers, mazes=_mazes(args))
-    _write_json(os.path.join(args.out, "fig4.json"), data, p, args)
-    plot_fig4(data, os.path.join(args.out, "fig4.png"))
-    print(f"wrote {os.path.join(args.out, 'fig4.png')}")
-    for l, v in data["learners"].items():
-        print(f"{l:4s} " + " ".join(f"{m:7.1f}" for m in v["mean"])
-              + (f"  ({v['mode']})" if v["mode"] != data["mode"] else ""))
-    print("orac " + " ".join(f"{m:7.1f}" for m in data["oracle"]))
+                            workers=args.workers, mazes=_mazes(args), progress="fig4")
+    with _Phase("fig4: plot and data"):
+        _write_json(os.path.join(args.out, "fig4.json"), data, p, args, quiet=True)
+        plot_fig4(data, os.path.join(args.out, "fig4.png"))
+    files += ["fig4.png", "fig4.json"]
     return data
 
 
-def cmd_memory(args, rps=None):
+def _wrote(folder, files):
+    print(f"wrote {', '.join(files)} in {folder}")
+
+
+def cmd_fig3(args):
+    files = []
+    data = _fig3(args, files)
+    for l, v in data["learners"].items():
+        counts = {k: n for k, n in v["events"].items() if n}
+        print(f"{SHORT.get(l, l):10s} total reward {v['total_reward']:5d}"
+              + (f", RPs built {v['rps_built']}" if l == "rp" else "")
+              + (", events: " + ", ".join(f"{k} {n}" for k, n in counts.items())
+                 if counts else ""))
+    _wrote(args.out, files)
+
+
+def cmd_fig4(args):
+    files = []
+    data = _fig4(args, files)
+    print("\n".join(_fig4_table(data)))
+    _wrote(args.out, files)
+
+
+def cmd_memory(args, rps=None, quiet=False):
     text = _memory_markdown(_params(args), rps)
     path = os.path.join(args.out, "memory.md") if args.out else None
     if path:
         check_writable(path)
-    print(text)
+    if not quiet:
+        print(text)
     if path:
         write_atomic(path, text)
-        print(f"wrote {path}")
+        if not quiet:
+            print(f"wrote {path}")
+    return text
 
 
 def cmd_sensitivity(args):
@@ -147,8 +249,21 @@ def cmd_sensitivity(args):
     data = experiments.sensitivity(seeds=args.seeds, mode=args.mode, params=p,
                                    workers=args.workers, mazes=_mazes(args))
     plot_sensitivity(data, os.path.join(args.out, "sensitivity.png"))
+    print(f"RP system, mean ± 95% interval over {data['seeds']} seeds ({args.mode} mode)")
+    first = 24
+    print(f"{'Nc':<{first}}" + "".join(f"{nc:>12}" for nc in data["nc"]))
+    q = data["q"]
+    print(f"{'Q-learning (reference)':<{first}}"
+          + "".join(f"{f'{m:.0f} ± {c:.0f}':>12}" for m, c in zip(q["mean"], q["ci95"])))
+    for name, by in data["sweeps"].items():
+        symbol = data["symbols"].get(name, name)
+        for v, r in by.items():
+            mark = " (default)" if str(v) == str(data["defaults"][name]) else ""
+            print(f"{f'{symbol} = {v}{mark}':<{first}}" + "".join(
+                f"{f'{m:.0f} ± {c:.0f}':>12}" for m, c in zip(r["rp"], r["ci95"]["rp"])))
     data["sweeps"] = {k: {str(v): r for v, r in by.items()} for k, by in data["sweeps"].items()}
-    _write_json(os.path.join(args.out, "sensitivity.json"), data, p, args)
+    _write_json(os.path.join(args.out, "sensitivity.json"), data, p, args, quiet=True)
+    _wrote(args.out, ["sensitivity.png", "sensitivity.json"])
 
 
 def cmd_detection(args):
@@ -181,77 +296,209 @@ def cmd_mmrl(args):
 
 
 def cmd_figures(args):
-    cmd_fig3(args)
-    data = cmd_fig4(args)
+    start = time.monotonic()
+    files = []
+    _fig3(args, files)
+    data = _fig4(args, files)
     # RPs counted as used: the most the RP system built on average at any Nc, rounded up.
     used = math.ceil(max(data["learners"]["rp"]["rps"]))
-    cmd_memory(args, {"rp": used})
+    cmd_memory(args, {"rp": used}, quiet=True)
+    files.append("memory.md")
+    print("\n".join(_fig4_table(data)))
+    print()
+    print("\n".join(_memory_summary(_params(args), {"rp": used})))
+    print(f"wrote {', '.join(files)} in {args.out} ({time.monotonic() - start:.1f} s)")
+
+
+# -- the parser ----------------------------------------------------------------------------
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Help texts with each option's default (unless it has none, or its text says it),
+    descriptions and epilogs as written (:func:`build_parser` wraps them), and the
+    commands listed without argparse's line of their metavar above them."""
+
+    def add_argument(self, action):
+        super().add_argument(action)
+        if action.nargs == argparse.PARSER:     # the commands are indented 2 more
+            longest = max(len(name) for name in action.choices)
+            self._action_max_length = max(self._action_max_length,
+                                          longest + self._current_indent + 4)
+
+    def _format_action(self, action):
+        text = super()._format_action(action)
+        if action.nargs == argparse.PARSER:
+            text = text.split("\n", 1)[1]
+        return text
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "%(default)" in text or "default:" in text or not action.option_strings \
+                or action.default is None or action.default is False \
+                or action.default == argparse.SUPPRESS:
+            return text
+        return text + " (default: %(default)s)"
+
+
+def parameters_epilog(mmrl=True, width=WIDTH):
+    """The names ``--set`` takes: each with its symbol in the paper, its default and what
+    it is (from :class:`~model.params.Params`' docstring, :func:`model.experiments.
+    param_docs`); fields documented together (``rows, cols``) are listed together. Without
+    ``mmrl``, MMRL's own fields are left out."""
+    defaults = Params()
+    groups = []
+    for name, (symbol, desc) in experiments.param_docs(keep_together="\0").items():
+        if name.startswith("mmrl_") and not mmrl:
+            continue
+        if groups and groups[-1][2] == desc and groups[-1][1] == symbol:
+            groups[-1][0].append(name)
+        else:
+            groups.append([[name], symbol, desc])
+    lines = ["parameters --set takes (NAME = default  [its symbol in the paper]):"]
+    for names, symbol, desc in groups:
+        first = desc.split(". ")[0].rstrip(".")
+        default = ", ".join(str(getattr(defaults, n)) for n in names)
+        head = f"  {', '.join(names)} = {default}" + (f"  [{symbol}]" if symbol else "")
+        text = first[0].upper() + first[1:] if first else ""
+        lines += textwrap.wrap(text, width, initial_indent=f"{head:<30} ",
+                               subsequent_indent=" " * 31) or [head]
+    return "\n".join(lines).replace("\0", " ")
+
+
+DESCRIPTION = textwrap.fill(
+    "The golden model of the module-based learning system of Ono, Sasaki and Iwata: a "
+    "robot in a world of mazes that change every Nc steps, learning with Q-learning (q), "
+    "partial policy correction (ppc), the RP system, which keeps a few representation "
+    "policies (rp), or Doya's MMRL (mmrl, a software baseline). It runs one learner, the "
+    "paper's Fig. 3 and Fig. 4, the memory table and the studies around them, in the "
+    "hardware's bit-exact fixed point or in floating point.", WIDTH)
+
+EPILOG = """\
+examples:
+  python -m model figures                 Fig. 3, Fig. 4 and the memory table in
+                                          build/figures (what make figures runs)
+  python -m model run --learner rp --nc 1000 --seed 3 --trace build/trace.tsv
+  python -m model fig3 --nc 250 --seed 4
+  python -m model fig4 --seeds 40 --set corr_threshold=0.8
+  python -m model memory
+  python -m model sensitivity --seeds 10
+  python -m model mmrl
+  python -m model detection --nc 1000
+
+Every command takes --set NAME=VALUE to change a parameter: python -m model
+COMMAND --help lists the names with the paper's symbols (K is rate_window,
+Rg rate_threshold, V visit_threshold, S success_run, c_th corr_threshold) and
+their defaults. Every command with a world takes --mazes FILE. Bad input ends
+in one line, error: ..., with exit code 2."""
+
+
+def build_parser():
+    """The parser of ``python -m model``."""
+    ap = Parser(prog="python -m model", description=DESCRIPTION, epilog=EPILOG,
+                formatter_class=HelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True, metavar="command",
+                            title="commands")
+
+    def command(name, func, helptext, description, mmrl=True):
+        sp = sub.add_parser(name, help=helptext, description=textwrap.fill(description, WIDTH),
+                            epilog=parameters_epilog(mmrl), formatter_class=HelpFormatter)
+        sp.set_defaults(func=func)
+        return sp
+
+    def common(sp, out=None, world=True, mode="", mmrl=True):
+        if mode is not None:
+            sp.add_argument("--mode", choices=("fixed", "float"), default="fixed",
+                            help="arithmetic: fixed, the hardware's bit-exact fixed point, "
+                                 "or float" + (mode or (" (MMRL runs in float either way)"
+                                                        if mmrl else "")))
+        sp.add_argument("--set", action="append", metavar="NAME=VALUE",
+                        help="change a parameter (repeatable), e.g. --set rate_window=5 for "
+                             "K = 5; the names are listed below")
+        if world:
+            sp.add_argument("--mazes", metavar="FILE",
+                            help="maze file, in model/mazes.txt's format; the grid size comes "
+                                 "from it (default: the six 5x5 mazes)")
+        if out:
+            sp.add_argument("--out", default="build/figures", metavar="FOLDER",
+                            help=f"output folder, for {out}")
+
+    nc_help = "Nc: steps between maze changes"
+    sp = command("run", cmd_run, "one run of one learner: its summary (JSON), a trace file",
+                 "One run of one learner in the world: its summary as JSON on standard "
+                 "output (reward, trials, RPs built, events, the oracle's reward).")
+    sp.add_argument("--learner", choices=ALL_LEARNERS, default="rp",
+                    help="Q-learning (q), partial policy correction (ppc), the RP system "
+                         "(rp) or MMRL (mmrl, with --mode float)")
+    sp.add_argument("--nc", type=positive, default=1000, help=nc_help)
+    sp.add_argument("--seed", type=int, default=0, help="seed of the world and the learner")
+    sp.add_argument("--steps", type=positive, default=20000, help="learning steps")
+    sp.add_argument("--trace", metavar="FILE", help="write the step trace (TSV) to FILE")
+    common(sp, mode=" (MMRL: float only)")
+
+    sp = command("fig3", cmd_fig3, "Fig. 3: steps per trial over time, one seed",
+                 "Fig. 3: each learner's steps per trial over time under the active maze, "
+                 "one run each, with the RP system's events (fig3.png, fig3.json).")
+    sp.add_argument("--nc", type=positive, default=1000, help=nc_help)
+    sp.add_argument("--seed", type=int, default=0, help="seed of the runs")
+    sp.add_argument("--steps", type=positive, default=20000, help="steps of each run")
+    common(sp, out="fig3.png and fig3.json")
+
+    ncs = ", ".join(str(n) for n in experiments.FIG4_NC)
+    sp = command("fig4", cmd_fig4, "Fig. 4: total reward against Nc, over seeds",
+                 f"Fig. 4: each learner's total reward against Nc ({ncs}), mean and 95% "
+                 f"interval over seeds, the oracle and the RPs built (fig4.png, fig4.json); "
+                 f"the table is printed.")
+    sp.add_argument("--seeds", type=positive, default=20, help="seeds per learner and Nc")
+    sp.add_argument("--steps", type=positive, default=20000, help="steps of each run")
+    sp.add_argument("--workers", type=positive, default=None,
+                    help="processes (default: one per core)")
+    common(sp, out="fig4.png and fig4.json")
+
+    sp = command("figures", cmd_figures, "Fig. 3, Fig. 4 and the memory table (make figures)",
+                 "Fig. 3, Fig. 4 and the memory table, as make figures makes them: "
+                 "fig3.png, fig3.json, fig4.png, fig4.json and memory.md; a summary (the "
+                 "Fig. 4 table, the memory) is printed at the end.")
+    sp.add_argument("--nc", type=positive, default=1000, help="Nc of Fig. 3")
+    sp.add_argument("--seed", type=int, default=0, help="seed of Fig. 3")
+    sp.add_argument("--seeds", type=positive, default=20, help="seeds of Fig. 4")
+    sp.add_argument("--steps", type=positive, default=20000, help="steps of every run")
+    sp.add_argument("--workers", type=positive, default=None,
+                    help="processes for Fig. 4 (default: one per core)")
+    common(sp, out="every file")
+
+    sp = command("memory", cmd_memory, "data words and bits each learner holds",
+                 "Data words and bits each learner holds, counted from its real structures "
+                 "(printed, and memory.md).")
+    common(sp, out="memory.md", world=False, mode=None)
+
+    sp = command("sensitivity", cmd_sensitivity, "sweep K, Rg, V, S and c_th one at a time",
+                 "The RP system's and PPC's total reward as K, Rg, V, S and c_th move one at "
+                 "a time from their defaults (Nc = 250, 1000, 5000; 20000 steps), Q-learning "
+                 "as the reference (sensitivity.png, sensitivity.json).", mmrl=False)
+    sp.add_argument("--seeds", type=positive, default=10, help="seeds per setting and Nc")
+    sp.add_argument("--workers", type=positive, default=None,
+                    help="processes (default: one per core)")
+    common(sp, out="sensitivity.png and sensitivity.json", mmrl=False)
+
+    sp = command("mmrl", cmd_mmrl, "MMRL: do its modules specialise, and its constants",
+                 "Whether MMRL's modules specialise, and its reward as its constants move "
+                 "(Nc = 250, 1000, 5000; float, as MMRL always runs; mmrl.json).")
+    sp.add_argument("--seeds", type=positive, default=10, help="seeds per setting and Nc")
+    sp.add_argument("--workers", type=positive, default=None,
+                    help="processes (default: one per core)")
+    common(sp, out="mmrl.json", mode=None)
+
+    sp = command("detection", cmd_detection, "what detecting a change costs the RP system",
+                 "What detecting a change costs the RP system: the steps from a maze change "
+                 "to its detection, the RPs tried (JSON on standard output).", mmrl=False)
+    sp.add_argument("--nc", type=positive, default=1000, help=nc_help)
+    sp.add_argument("--seeds", type=positive, default=20, help="seeds")
+    sp.add_argument("--steps", type=positive, default=20000, help="steps of each run")
+    common(sp, mmrl=False)
+    return ap
 
 
 def main(argv=None):
-    ap = Parser(prog="python -m model", description=__doc__)
-    sub = ap.add_subparsers(dest="command", required=True)
-
-    def common(sp, out=True, world=True):
-        sp.add_argument("--mode", choices=("fixed", "float"), default="fixed",
-                        help="arithmetic (default fixed, the hardware's)")
-        sp.add_argument("--set", action="append", metavar="NAME=VALUE",
-                        help="override a parameter (repeatable), e.g. --set alpha=0.25")
-        if world:
-            sp.add_argument("--mazes", metavar="FILE",
-                            help="maze file (default: the six 5x5 mazes); the grid size "
-                                 "comes from it")
-        if out:
-            sp.add_argument("--out", default="build/figures", help="output folder")
-
-    sp = sub.add_parser("run", help="one run: summary (and a trace file)")
-    sp.add_argument("--learner", choices=ALL_LEARNERS, default="rp",
-                    help="learner (mmrl: float mode only)")
-    sp.add_argument("--nc", type=positive, default=1000)
-    sp.add_argument("--seed", type=int, default=0)
-    sp.add_argument("--steps", type=positive, default=20000)
-    sp.add_argument("--trace", metavar="FILE", help="write the step trace (TSV)")
-    common(sp, out=False)
-    sp.set_defaults(func=cmd_run)
-
-    for name, func, helptext in (("fig3", cmd_fig3, "Fig. 3: steps per trial over time"),
-                                 ("fig4", cmd_fig4, "Fig. 4: total reward against Nc"),
-                                 ("figures", cmd_figures, "Fig. 3, Fig. 4 and the memory "
-                                                          "table")):
-        sp = sub.add_parser(name, help=helptext)
-        sp.add_argument("--nc", type=positive, default=1000, help="Nc of Fig. 3")
-        sp.add_argument("--seed", type=int, default=0, help="seed of Fig. 3")
-        sp.add_argument("--steps", type=positive, default=20000)
-        sp.add_argument("--seeds", type=positive, default=20, help="seeds of Fig. 4")
-        sp.add_argument("--workers", type=positive, default=None, help="processes (default: all "
-                                                                   "cores)")
-        common(sp)
-        sp.set_defaults(func=func)
-
-    sp = sub.add_parser("memory", help="data words and bits of each learner")
-    common(sp, world=False)
-    sp.set_defaults(func=cmd_memory)
-
-    sp = sub.add_parser("sensitivity", help="sweep K, Rg, V, S and c_th one at a time")
-    sp.add_argument("--seeds", type=positive, default=10)
-    sp.add_argument("--workers", type=positive, default=None)
-    common(sp)
-    sp.set_defaults(func=cmd_sensitivity)
-
-    sp = sub.add_parser("mmrl", help="MMRL: do its modules specialise, and its constants")
-    sp.add_argument("--seeds", type=positive, default=10)
-    sp.add_argument("--workers", type=positive, default=None)
-    common(sp)
-    sp.set_defaults(func=cmd_mmrl)
-
-    sp = sub.add_parser("detection", help="what detecting a change costs the RP system")
-    sp.add_argument("--nc", type=positive, default=1000)
-    sp.add_argument("--seeds", type=positive, default=20)
-    sp.add_argument("--steps", type=positive, default=20000)
-    common(sp, out=False)
-    sp.set_defaults(func=cmd_detection)
-
-    args = ap.parse_args(argv)
+    args = build_parser().parse_args(argv)
     try:
         args.func(args)
     except (ParamError, MazeError, OutputError) as e:

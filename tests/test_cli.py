@@ -343,3 +343,81 @@ def test_synth_refuses_parameters_the_core_cannot_take(setting, message, tmp_pat
     assert synth.main(["--set", setting, "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and message in err and len(err.splitlines()) == 1
+
+
+# --- python -m model --help ---------------------------------------------------------------
+
+def model_help(capsys, *argv):
+    """The help text of ``python -m model ARGV --help``, its whitespace made single spaces
+    (argparse wraps it to the terminal's width)."""
+    with pytest.raises(SystemExit) as e:
+        model_main([*argv, "--help"])
+    assert e.value.code == 0
+    return " ".join(capsys.readouterr().out.split())
+
+
+def test_model_help_describes_the_tool_and_lists_every_command(capsys):
+    text = model_help(capsys)
+    assert "Command line" not in text and "``" not in text     # not the module's docstring
+    assert "golden model of the module-based learning system of Ono, Sasaki and Iwata" in text
+    for command in ("run", "fig3", "fig4", "figures", "memory", "sensitivity", "mmrl",
+                    "detection"):
+        assert f" {command} " in text and f"python -m model {command}" in text, command
+    assert "K is rate_window" in text and "c_th corr_threshold" in text
+
+
+def test_each_command_shows_only_its_own_options_with_true_texts(capsys):
+    fig4 = model_help(capsys, "fig4")
+    assert "Fig. 3" not in fig4 and "--nc" not in fig4 and "--seed " not in fig4
+    assert "--seeds SEEDS seeds per learner and Nc (default: 20)" in fig4
+    fig3 = model_help(capsys, "fig3")
+    assert "Fig. 4" not in fig3 and "--seeds" not in fig3 and "--workers" not in fig3
+    assert "--nc NC Nc: steps between maze changes (default: 1000)" in fig3
+    figures = model_help(capsys, "figures")
+    assert "--nc NC Nc of Fig. 3 (default: 1000)" in figures
+    assert "--seed SEED seed of Fig. 3 (default: 0)" in figures
+    assert "--seeds SEEDS seeds of Fig. 4 (default: 20)" in figures
+    # MMRL and the memory table run in one arithmetic whatever --mode says: none offered
+    for command in ("memory", "mmrl"):
+        assert "--mode" not in model_help(capsys, command), command
+    assert "--mazes" not in model_help(capsys, "memory")
+
+
+@pytest.mark.parametrize("command", ["run", "fig3", "figures", "detection"])
+def test_counts_show_their_defaults(command, capsys):
+    text = model_help(capsys, command)
+    assert "--nc NC Nc" in text and "(default: 1000)" in text
+    assert "--steps STEPS" in text and "(default: 20000)" in text
+    if command != "detection":
+        assert "(default: 0)" in text           # the seed
+    assert "(default: fixed)" in text
+    assert "(default: None)" not in text
+
+
+@pytest.mark.parametrize("command", ["run", "fig3", "fig4", "figures", "memory",
+                                     "sensitivity", "mmrl", "detection"])
+def test_set_help_names_each_parameter_with_its_symbol_and_default(command, capsys):
+    from model.params import Params
+    text = model_help(capsys, command)
+    for entry in ("rate_window = 3 [K]", "rate_threshold = 0.5 [Rg]",
+                  "visit_threshold = 3 [V]", "success_run = 10 [S]",
+                  "corr_threshold = 0.6 [c_th]", "rp_slots = 8 [N_max]",
+                  "rows, cols = 5, 5", "alpha = 0.125", "rounding = nearest"):
+        assert entry in text, (command, entry)
+    names = [f for f in Params().to_dict()]
+    runs_mmrl = command not in ("sensitivity", "detection")
+    for name in names:
+        assert (name in text) == (runs_mmrl or not name.startswith("mmrl_")), name
+    assert "mmrl_modules = 6 [M]" in text or not runs_mmrl
+
+
+def test_every_parameter_has_a_description():
+    from model.experiments import param_docs
+    from model.params import Params
+    docs = param_docs()
+    assert list(docs) == list(Params().to_dict())
+    assert all(desc for _, desc in docs.values())
+    assert {k: s for k, (s, _) in docs.items() if s} == {
+        "rate_window": "K", "rate_threshold": "Rg", "success_run": "S",
+        "visit_threshold": "V", "rp_slots": "N_max", "corr_threshold": "c_th",
+        "mmrl_modules": "M", "mmrl_rho": "rho"}

@@ -1,11 +1,14 @@
+import io
 import json
+import re
 import statistics
 
 import pytest
 
 from model import Params, default_mazes
 from model.__main__ import main
-from model.experiments import ci95, memory_table, memory_totals, oracle_reward, sweep
+from model.experiments import (Progress, ci95, memory_table, memory_totals, oracle_reward,
+                               sweep)
 
 MAZES = {m.name: m for m in default_mazes()}
 
@@ -63,8 +66,47 @@ def test_figures_command_writes_the_plots_and_fig4_json(tmp_path, capsys):
     assert data["nc"] == [100, 250, 500, 1000, 2000, 5000, 10000]
     assert set(data["learners"]) == {"q", "ppc", "rp", "mmrl"}
     for v in data["learners"].values():
-        assert all(len(v[k]) == 7 for k in ("mean", "ci95", "rps"))
+        assert all(len(v[k]) == 7 for k in ("mean", "ci95", "rps", "rps_ci95"))
     assert len(data["oracle"]) == 7
+    fig3 = json.loads((out / "fig3.json").read_text())
+    assert all(start < 2000 for start, _ in fig3["switches"])     # none after the run
+    assert set(fig3["learners"]["rp"]["event_steps"]) <= set(fig3["learners"]["rp"]["events"])
+
+    captured = capsys.readouterr()
+    # each phase says what it does and how long it took
+    err = captured.err.splitlines()
+    assert re.fullmatch(r"fig3: 4 runs \(q, ppc, rp, mmrl; Nc = 1000, seed 0, 2000 steps, "
+                        r"fixed\) \.\.\. \d+\.\d s", err[0]), err[0]
+    assert err[2].startswith("fig4: 70 runs (q, ppc, rp, mmrl and the oracle; 7 Nc x 2 "
+                             "seeds, 2000 steps, fixed) on 1 process; MMRL's 14 in 1 "), err
+    assert re.fullmatch(r"fig4: 70/70 runs, \d+\.\d s", err[-2]), err
+    # the summary: one row per Nc, mean and interval per learner, the RPs built
+    lines = captured.out.splitlines()
+    assert lines[0] == ("Fig. 4: total reward in 2000 steps, mean ± 95% interval over 2 "
+                        "seeds (fixed mode)")
+    assert lines[1].split() == ["Nc", "Q-learning", "PPC", "RP", "system", "MMRL", "(float)",
+                                "oracle", "RPs", "built", "(RP", "system)"]
+    for i, nc in enumerate(data["nc"]):
+        cells = lines[2 + i].split()
+        assert cells[0] == str(nc)
+        rp = data["learners"]["rp"]
+        assert cells[7:10] == [f"{rp['mean'][i]:.0f}", "±", f"{rp['ci95'][i]:.0f}"]
+        assert cells[-3:] == [f"{rp['rps'][i]:.2f}", "±", f"{rp['rps_ci95'][i]:.2f}"]
+    assert "data words" in captured.out and "bits held" in captured.out
+    assert lines[-1].startswith(f"wrote fig3.png, fig3.json, fig4.png, fig4.json, memory.md "
+                                f"in {out} (")
+
+
+def test_progress_into_a_file_is_lines_not_carriage_returns():
+    stream = io.StringIO()
+    bar = Progress("fig4", 3, stream=stream, intro="3 runs", every=0.0)
+    for _ in range(3):
+        bar.tick()
+    lines = stream.getvalue().split("\n")
+    assert "\r" not in stream.getvalue()
+    assert lines[0] == "fig4: 3 runs"
+    assert [line.split(",")[0] for line in lines[1:-1]] == ["fig4: 1/3 runs", "fig4: 2/3 runs",
+                                                           "fig4: 3/3 runs"]
 
 
 def test_command_line_errors_name_the_problem(tmp_path, capsys):
@@ -74,6 +116,11 @@ def test_command_line_errors_name_the_problem(tmp_path, capsys):
     bad.write_text("maze x\nS . G\n. . . .\n")
     assert main(["run", "--mazes", str(bad), "--steps", "10"]) == 2
     assert "m.txt:3: row has 4 cells, expected 3" in capsys.readouterr().err
+    # refused before any phase line is begun, so that the error stays one line
+    for command in ("fig3", "fig4", "figures"):
+        assert main([command, "--set", "alpha=0.1", "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error: alpha=0.1: not a multiple") and err.count("\n") == 1, err
 
 
 def test_run_command_writes_a_trace(tmp_path, capsys):
