@@ -11,7 +11,8 @@ STAMP  := $(VENV)/.installed
 
 help:
 	@echo "make sim       cosimulate the paper's Fig. 3 run on the generated Verilog"
-	@echo "               (LEARNER= NC= SEED= STEPS= SIM= STALLS=1 WAVES=1 MAZES=file CONFIG=file)"
+	@echo "               (LEARNER= NC= SEED= STEPS= SIM= STALLS=1 WAVES=1 WAVE_STEPS=a:b MAZES=file"
+	@echo "               CONFIG=file)"
 	@echo "make test      every test, warnings as errors (quick tiers of the long ones)"
 	@echo "make figures   Fig. 3, Fig. 4 and the memory table (build/figures)"
 	@echo "make verilog   the core's Verilog, port map and instance template (build/verilog)"
@@ -48,7 +49,9 @@ verilog: $(STAMP)
 	$(PY) -m hdl.generate --out build/verilog --lint
 
 # make sim [LEARNER=q|ppc|rp] [NC=1000] [SEED=0] [STEPS=20000] [SIM=verilator|icarus]
-#          [STALLS=1] [ACTION_RX=mode] [TRACE_RX=mode] [WAVES=1] [MAZES=file]
+#          [STALLS=1] [ACTION_RX=mode] [TRACE_RX=mode] [WAVES=1] [WAVE_STEPS=a:b]
+#          [MAZES=file]
+#   WAVE_STEPS: dump only steps a to b (build/sim/waves.fst and waves.gtkw; implies WAVES=1)
 #   receiver modes: ready, random, after-valid, stretches, toggle
 #   STALLS, WAVES: 1, yes or true is on; 0, no, false or nothing is off; else an error
 #   MAZES: a maze file (model/mazes.txt's format); the grid size comes from it
@@ -61,6 +64,7 @@ SIM_OPTS = $(if $(LEARNER),--learner $(LEARNER)) $(if $(NC),--nc $(NC)) \
             $(if $(SEED),--seed $(SEED)) $(if $(STEPS),--steps $(STEPS)) \
             $(if $(SIM),--sim $(SIM)) $(if $(call SIM_FLAG,STALLS),--stalls) \
             $(if $(call SIM_FLAG,WAVES),--waves) \
+            $(if $(WAVE_STEPS),--wave-steps $(WAVE_STEPS)) \
             $(if $(ACTION_RX),--action-receiver $(ACTION_RX)) \
             $(if $(TRACE_RX),--trace-receiver $(TRACE_RX)) \
             $(if $(MAZES),--mazes $(MAZES)) $(if $(CONFIG),--config $(CONFIG)) \

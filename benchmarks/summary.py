@@ -3,8 +3,11 @@
 the core, measured in cosimulation; for the closed loop, counted from its golden run's
 events with :func:`hdl.closed_loop.loop_cycles`, which the tests hold to the simulated
 clock count), the core's state in bits, cosimulation steps per second per simulator, and
-the model's steps per second. Writes ``build/bench/summary.json`` and
-``build/bench/summary.md``; asserts nothing.
+the model's steps per second, and the wall time of the default Fig. 4 sweep (``make
+figures``' 20 seeds on every core). Every figure comes with the machine (cores, CPU) and its
+load averages before and after, since a shared machine's timings vary with what else runs.
+Writes ``build/bench/summary.json`` (with a manifest) and ``build/bench/summary.md``;
+asserts nothing.
 
     python benchmarks/summary.py [--synth build/synth/summary.json]
 """
@@ -12,8 +15,10 @@ the model's steps per second. Writes ``build/bench/summary.json`` and
 import argparse
 import json
 import os
+import platform
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 sys.path.insert(0, os.path.dirname(__file__))
@@ -27,6 +32,8 @@ from model.learner import Learner  # noqa: E402
 from model.trace import FIELD_NAMES  # noqa: E402
 from hdl.report import state_bits  # noqa: E402
 from model import LEARNERS, Params  # noqa: E402
+from model.experiments import fig4  # noqa: E402
+from model.output import manifest, write_atomic  # noqa: E402
 from sim.config import CosimConfig  # noqa: E402
 from sim.runner import cosimulate  # noqa: E402
 
@@ -43,12 +50,24 @@ def loop_steps_per_clock(cfg):
     return cfg.steps / loop_cycles(params, [r[events] for r in agent.records])
 
 
+def machine():
+    """The machine the figures come from: cores, CPU model, load averages now."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            cpu = next(line.split(":", 1)[1].strip() for line in f
+                       if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return {"cores": os.cpu_count(), "cpu": cpu, "load": [round(x, 2) for x in os.getloadavg()]}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--synth", default="build/synth/summary.json")
     ap.add_argument("--out", default="build/bench")
     args = ap.parse_args()
-    out = {}
+    out = {"machine_before": machine()}
     with tempfile.TemporaryDirectory() as root:
         cosim = {}
         for simulator, steps in (("verilator", 20000), ("icarus", 5000)):
@@ -67,6 +86,11 @@ def main():
                          "registers": sum(bits["registers"].values())}
     out["model_steps_per_s"] = {f"{l}/{mode}": round(steps_per_second(l, mode, repeat=3))
                                 for mode in ("fixed", "float") for l in LEARNERS}
+    print("the default Fig. 4 sweep (20 seeds, every core) ...", file=sys.stderr, flush=True)
+    start = time.perf_counter()
+    fig4(progress=False)
+    out["fig4_sweep_s"] = round(time.perf_counter() - start, 1)
+    out["machine_after"] = machine()
     targets = []
     if os.path.exists(args.synth):
         synth = json.load(open(args.synth, encoding="utf-8"))
@@ -95,13 +119,17 @@ def main():
         lines.append(f"| cosimulation steps/s, {k} | {v:,} |")
     for k, v in out["model_steps_per_s"].items():
         lines.append(f"| model steps/s, {k} | {v:,} |")
+    lines.append(f"| Fig. 4 sweep, default (20 seeds, {os.cpu_count()} processes), wall "
+                 f"| {out['fig4_sweep_s']} s |")
+    before, after = out["machine_before"], out["machine_after"]
+    lines.append(f"| machine | {before['cores']} cores, {before['cpu']} |")
+    lines.append(f"| load average (1, 5, 15 min), before and after "
+                 f"| {', '.join(map(str, before['load']))}; {', '.join(map(str, after['load']))} |")
     text = "\n".join(lines) + "\n"
+    out["manifest"] = manifest(Params())
     os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "summary.json"), "w", encoding="utf-8") as f:
-        json.dump(out, f, indent=1)
-        f.write("\n")
-    with open(os.path.join(args.out, "summary.md"), "w", encoding="utf-8") as f:
-        f.write(text)
+    write_atomic(os.path.join(args.out, "summary.json"), json.dumps(out, indent=1) + "\n")
+    write_atomic(os.path.join(args.out, "summary.md"), text)
     print(text)
 
 

@@ -129,6 +129,11 @@ def tasks():
                              receivers="ready", script=SCRIPT_Q),
                     params="small", what="a TD write above q_load is reached (scripted)"))
 
+    out.append(_prove("rules", "the stream, transfer, control and counter properties in "
+                      "one proof (the quick tier's: one elaboration and one solver run "
+                      "instead of four)", "small",
+                      ["stream", "transfers", "control", "counters"]))
+
     what = ("error rises exactly on the clock after a bad state was offered or the clear "
             "ended with a bad learner or seed, with that code; it stays; obs.ready is low "
             "under it and for a bad state")
@@ -167,15 +172,16 @@ def tasks():
     return out
 
 
-QUICK = ("stream.small", "valid_not_from_ready.small", "action_payload_from_registers.small",
-         "transfers.small", "response.small", "control.small", "counters.small",
-         "q_nonnegative.small", "error.odd", "error_reached.odd",
-         "broken.valid_withdrawn.small", "broken.valid_waits_ready.small")
+QUICK = ("rules.small", "valid_not_from_ready.small", "action_payload_from_registers.small",
+         "response.small", "error.odd", "broken.valid_withdrawn.small",
+         "broken.valid_waits_ready.small")
 
 
 def quick_tasks():
-    """The quick subset (``--quick``, run by ``make test``): one parameter set, every
-    property group once, and both broken variants."""
+    """The quick subset (``--quick``, run by ``make test``): the small parameter set, the
+    stream, transfer, control and counter groups in one proof, the structural checks, the
+    response bound, the error's timing (on the odd set, whose grid has states outside it)
+    and both broken variants. The Q range and the covers are left to ``make formal``."""
     chosen = {t.name: t for t in tasks() if t.name in QUICK}
     missing = set(QUICK) - set(chosen)
     assert not missing, missing

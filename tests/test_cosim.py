@@ -58,29 +58,33 @@ def test_checker_passes_the_models_own_records_and_reports_the_first_difference(
 
 
 @pytest.mark.parametrize("learner", ["q", "ppc", "rp"])
-def test_each_learner_on_icarus_with_stalls(learner, tmp_path):
-    cfg = CosimConfig(learner=learner, nc=250, seed=4, steps=3000, stalls=True,
+def test_each_learner_on_icarus_with_stalls(learner, tmp_path, tier):
+    steps = tier.pick(quick=1000, long=3000)
+    cfg = CosimConfig(learner=learner, nc=250, seed=4, steps=steps, stalls=True,
                       out_dir=str(tmp_path))
     s = cosimulate(cfg, "icarus", root="build/sim")
-    assert (s["mismatches"], s["steps"], s["simulator"]) == (0, 3000, "icarus")
-    assert s["cycles"] > 1.5 * 3000                        # the stalls did stall
-    assert s["total_reward"] == run(learner, 250, 4, 3000).total_reward
+    assert (s["mismatches"], s["steps"], s["simulator"]) == (0, steps, "icarus")
+    assert s["cycles"] > 1.5 * steps                       # the stalls did stall
+    assert s["total_reward"] == run(learner, 250, 4, steps).total_reward
 
 
 @pytest.mark.parametrize("learner,nc,action_rx,trace_rx", [
     ("rp", 1000, "after-valid", "after-valid"),    # receivers that wait for valid
     ("ppc", 250, "stretches", "toggle"),          # ready low for long stretches; every other
 ])                                                # clock (both ways round: tests/test_hdl_core)
-def test_receivers_that_wait_or_lag_get_the_same_whole_run(learner, nc, action_rx, trace_rx,
-                                                           tmp_path):
-    # the testbench's stream monitors fail on a valid that falls or a payload that changes
-    cfg = CosimConfig(learner=learner, nc=nc, seed=5, steps=20000, action_receiver=action_rx,
+def test_receivers_that_wait_or_lag_get_the_same_run(learner, nc, action_rx, trace_rx,
+                                                     tmp_path, tier):
+    # the testbench's stream monitors fail on a valid that falls or a payload that changes;
+    # the long tier runs the whole 20,000 steps
+    steps = tier.pick(quick=4000, long=20000)
+    cfg = CosimConfig(learner=learner, nc=nc, seed=5, steps=steps, action_receiver=action_rx,
                       trace_receiver=trace_rx, out_dir=str(tmp_path))
     s = cosimulate(cfg, "verilator", root="build/sim")
-    assert (s["mismatches"], s["steps"]) == (0, 20000), s["first_mismatch"]
+    assert (s["mismatches"], s["steps"]) == (0, steps), s["first_mismatch"]
     assert s["receivers"] == {"action": action_rx, "trace": trace_rx}
-    assert s["cycles"] > 1.8 * 20000                       # the receivers did hold back
-    assert s["total_reward"] == run(learner, nc, 5, 20000).total_reward
+    assert s["cycles"] > 1.8 * steps                       # the receivers did hold back
+    model = run(learner, nc, 5, steps)
+    assert (s["total_reward"], s["rps"]) == (model.total_reward, model.rps_built)
 
 
 def test_a_state_outside_the_grid_is_refused_by_core_and_model(tmp_path):

@@ -1,8 +1,8 @@
 """The formal proofs' quick tier (``python -m formal --quick``) and the pieces of the flow.
 
-The quick tier runs every property group once on the small parameter set, with both
-deliberately broken cores, which must fail: the stream proof finds a counterexample trace,
-the structural check the path from a ready to a valid.
+The quick tier proves the stream, transfer, control, counter, response and error groups on
+the small parameter sets, with both deliberately broken cores, which must fail: the stream
+proof finds a counterexample trace, the structural check the path from a ready to a valid.
 """
 
 import json
@@ -130,7 +130,6 @@ def test_quick_tier_passes_and_the_broken_cores_fail(tmp_path, capsys):
     assert withdrawn["traces"] and (out / withdrawn["traces"][0]).exists()
     waits = entries["broken.valid_waits_ready.small"]
     assert waits["failed"] == ["action__valid depends on action__ready within a clock"]
-    # the proofs are proofs, the covers reached
-    assert entries["stream.small"]["kind"] == "prove"
-    reached = dict(map(tuple, entries["error_reached.odd"]["reached"]))
-    assert set(reached) == {"state error", "seed error"}
+    # the proofs are proofs
+    assert {entries[n]["kind"] for n in ("rules.small", "response.small", "error.odd")} == \
+        {"prove"}
