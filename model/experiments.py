@@ -479,7 +479,7 @@ def detection_cost(nc=1000, seeds=20, steps=20000, mode="fixed", params=None, ma
         recs = r.records
         detect_steps = [x.step for x in recs if x.events & Event.DETECT]
         for (t0, m), (_, prev) in zip(r.switches[1:], r.switches):
-            if m == prev:
+            if m == prev or t0 >= steps:      # (a draw on the last step is for no step)
                 continue
             switches += 1
             hit = next((t for t in detect_steps if t0 <= t < t0 + nc), None)

@@ -5,7 +5,7 @@ import statistics
 
 import pytest
 
-from model import Params, default_mazes
+from model import Params, default_mazes, run
 from model.__main__ import main
 from model.experiments import (Progress, ci95, memory_table, memory_totals, oracle_reward,
                                sweep)
@@ -31,6 +31,18 @@ def test_ci95_by_hand():
     assert ci95([5.0]) == 0.0
 
 
+@pytest.mark.parametrize("learner", ["q", "ppc", "rp"])
+def test_fixed_mode_takes_the_float_modes_actions_at_first(learner):
+    """The 24-bit fixed point follows floating point action for action until rounding
+    first tips a choice (after 1,646 to 11,125 steps on these seeds at Nc = 1000); the
+    long tier's Fig. 4 test compares the totals of the whole sweep."""
+    for seed in range(8):
+        fixed = run(learner, 1000, seed, 1500, mode="fixed", trace=True).records
+        float_ = run(learner, 1000, seed, 1500, mode="float", trace=True).records
+        assert [r.action for r in fixed] == [r.action for r in float_], seed
+
+
+@pytest.mark.long
 def test_fixed_mode_matches_float_mode_on_fig4():
     """The fixed-point mode's Fig. 4 totals (summed over every Nc, 20 seeds) are within 5 %
     of the float mode's for each learner."""
@@ -129,3 +141,10 @@ def test_run_command_writes_a_trace(tmp_path, capsys):
     assert len(path.read_text().splitlines()) == 301
     summary = json.loads(capsys.readouterr().out)
     assert summary["steps"] == 300 and summary["learner"] == "ppc"
+
+
+def test_detection_cost_counts_only_switches_the_run_lives_through():
+    # steps == nc: the world's only draw after the first is for the step after the last
+    from model.experiments import detection_cost
+    out = detection_cost(nc=300, seeds=5, steps=300)
+    assert out["switches_to_another_maze"] == 0 == out["detected_within_period"]
