@@ -20,6 +20,7 @@ from .config import SIMULATORS, CosimConfig
 from .plot import plot_cosim
 from .runner import cosimulate, default_simulator
 from .streams import RECEIVER_MODES
+from .waves import parse_window
 
 
 def main(argv=None):
@@ -40,7 +41,13 @@ def main(argv=None):
     ap.add_argument("--bad-state-at", type=int, default=None, metavar="STEP",
                     help="offer a state outside the grid at this step: the core must "
                          "refuse it and raise error")
-    ap.add_argument("--waves", action="store_true", help="record a waveform")
+    ap.add_argument("--waves", action="store_true",
+                    help="record a waveform (OUT/waves.fst, OUT/waves.gtkw): the streams, the "
+                         "trace record's fields and the core's other ports")
+    ap.add_argument("--wave-steps", metavar="FIRST:LAST", default=None,
+                    help="record only those steps (implies --waves)")
+    ap.add_argument("--waves-all", action="store_true",
+                    help="record every net of the core too (implies --waves)")
     ap.add_argument("--out", default="build/sim")
     ap.add_argument("--set", action="append", metavar="NAME=VALUE", default=[],
                     help="override a parameter (repeatable)")
@@ -50,11 +57,13 @@ def main(argv=None):
                     help="maze file (default: the six 5x5 mazes); the grid size comes from it")
     ap.add_argument("--config", metavar="FILE", default=None,
                     help="replay a configuration file (one written by make regress, say); "
-                         "the options above then do not apply, but --out, --sim, --waves")
+                         "the options above then do not apply, but --out, --sim and the "
+                         "--waves options")
     args = ap.parse_args(argv)
     try:
         cfg = _config(ap, args)
         simulator = _simulator(args.sim)
+        window = parse_window(args.wave_steps, cfg.steps) if args.wave_steps else None
         check_writable(args.out, folder=True)
     except ValueError as e:      # ParamError, MazeError, OutputError
         print(f"error: {e}", file=sys.stderr)
@@ -62,11 +71,14 @@ def main(argv=None):
     print(f"cosimulating {cfg.learner}, Nc={cfg.nc}, seed {cfg.seed}, {cfg.steps} steps on "
           f"{simulator}{' with stalls' if cfg.stalls else ''}", file=sys.stderr)
     try:
-        summary = cosimulate(cfg, simulator, waves=args.waves, root=args.out, quiet=False)
+        summary = cosimulate(cfg, simulator, waves=args.waves, root=args.out, quiet=False,
+                             wave_steps=window, waves_all=args.waves_all)
     except ParamError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     wrote = "the traces"
+    if summary.get("waves"):
+        wrote += f", {summary['waves']} (with waves.gtkw beside it)"
     if cfg.random_observations is None:
         plot = os.path.join(args.out, "fig3_cosim.png")
         plot_cosim(os.path.join(args.out, "trace_core.tsv"),
@@ -99,7 +111,7 @@ def _config(ap, args):
         if given:
             names = ", ".join("--" + n.replace("_", "-") for n in given)
             raise ParamError(f"{names}: not with --config {args.config} (the file gives the "
-                             f"run; only --out, --sim and --waves apply)")
+                             f"run; only --out, --sim and the --waves options apply)")
         try:
             cfg = CosimConfig.read(args.config)
         except (TypeError, ValueError) as e:    # TypeError: params not a dict, say

@@ -28,6 +28,7 @@ from sim.codec import Codec
 from sim.config import DEBUG_ENV, CosimConfig
 from sim.coverage import Coverage, run_bins
 from sim.streams import Receiver, StreamMonitor
+from sim.waves import Window
 
 __all__ = ["start_core", "reset_core", "six_maze_run"]
 
@@ -116,9 +117,10 @@ class _XCheck:
         dut.rp_rb_addr.value = self.rng.randrange(self.n)
 
 
-async def run(dut, cfg, debug):
+async def run(dut, cfg, debug, window=None):
     """One configuration's run, from a reset; writes its traces and summary and returns the
-    exception that ended it (a mismatch, a broken stream rule, a stopped core) or None."""
+    exception that ended it (a mismatch, a broken stream rule, a stopped core) or None.
+    ``window`` (a :class:`sim.waves.Window`) opens and ends the waveform dump."""
     params = cfg.make_params()
     codec = Codec(params)
     coverage = Coverage(params)
@@ -141,6 +143,8 @@ async def run(dut, cfg, debug):
     xcheck = (_XCheck(dut, params, debug["outputs"], random.Random(cfg.stall_seed + 1))
               if cfg.x_check else None)
 
+    if window is not None:
+        window.clock(0, 0)      # a window from step 0 holds the reset and the clear too
     await reset_core(dut, cfg.learner, cfg.seed)
 
     obs_valid, obs_ready, obs_payload = dut.obs__valid, dut.obs__ready, dut.obs__payload
@@ -168,6 +172,8 @@ async def run(dut, cfg, debug):
         while done + checker.steps < cfg.steps:
             await falling
             cycles += 1
+            if window is not None:
+                window.clock(done + checker.actions, done + checker.steps)
             if in_reset:        # the reset is over: a new run from the same seeds
                 dut.rst.value = 0
                 in_reset = False
@@ -302,8 +308,9 @@ async def six_maze_run(dut):
     debug = json.loads(os.environ.get(DEBUG_ENV, "{}"))
     Clock(dut.clk, 10, unit="ns").start()
     failures = []
-    for cfg in configs:
-        failure = await run(dut, cfg, debug)
+    window = Window.from_env(dut)       # the first configuration's run, when waves are on
+    for i, cfg in enumerate(configs):
+        failure = await run(dut, cfg, debug, window if i == 0 else None)
         if failure is not None:
             dut._log.error(f"{cfg.out_dir}: {failure}")
             failures.append(failure)

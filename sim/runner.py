@@ -1,6 +1,7 @@
 """Building the generated Verilog for a simulator and running the cosimulation on it, through
 cocotb's Python runner (``cocotb_tools.runner``)."""
 
+import contextlib
 import dataclasses
 import hashlib
 import json
@@ -11,13 +12,14 @@ import sys
 import time
 from pathlib import Path
 
-from cocotb_tools.runner import get_runner
+from cocotb_tools.runner import VerilatorControlFile, get_runner
 
 from eda.verilator import verilator_env
 from hdl import generate
 from model.output import manifest, write_atomic
 from model.params import ParamError
 
+from . import waves as wavefiles
 from .config import DEBUG_ENV, SIMULATORS, CosimConfig
 
 __all__ = ["default_simulator", "icarus_compatible", "strip_initial_values", "build",
@@ -26,7 +28,7 @@ __all__ = ["default_simulator", "icarus_compatible", "strip_initial_values", "bu
 TOPLEVEL = "learner_core"
 #: The files a run writes in its folder, removed before the next run there.
 STALE_OUTPUTS = ("summary.json", "trace_core.tsv", "trace_model.tsv", "fig3_cosim.png",
-                 "waves.fst", "waves.vcd", "results.xml")
+                 "waves.fst", "waves.gtkw", "waves.vcd", "results.xml")
 _TRIGGER = re.compile(r"^(\s*)reg (\\\$auto\$verilog_backend\S*) += 0;$", re.MULTILINE)
 _INITIAL_BLOCK = re.compile(r"^\s*initial begin\n.*?^\s*end\n", re.MULTILINE | re.DOTALL)
 _REG_INIT = re.compile(r"^(\s*reg\b[^=;]*?)\s*=\s*[^;]+;$", re.MULTILINE)
@@ -76,12 +78,26 @@ def _use_verilator():
     os.environ.update(verilator_env())
 
 
-def build(simulator, params, root="build/sim", waves=False, strip=False):
+@contextlib.contextmanager
+def _no_cocotb_waves():
+    """cocotb's runner without its ``WAVES`` variable, which overrides its ``waves``
+    argument (``make sim WAVES=1`` exports it): here the project decides what is dumped."""
+    saved = os.environ.pop("WAVES", None)
+    try:
+        yield
+    finally:
+        if saved is not None:
+            os.environ["WAVES"] = saved
+
+
+def build(simulator, params, root="build/sim", waves=False, strip=False, waves_all=False):
     """Generate the core's Verilog for ``params`` and build it for ``simulator``; with
-    ``strip``, without its initial values (:func:`strip_initial_values`). The build is kept
-    (by its Verilog, simulator and waves) and reused. Returns the runner, the build folder,
-    the build time in seconds (0 when reused) and what the testbench needs to know of the
-    build (:data:`sim.cosim.DEBUG_ENV`)."""
+    ``strip``, without its initial values (:func:`strip_initial_values`); with ``waves``,
+    under the wrapper :data:`sim.waves.TOP`, which dumps its own level (the ports and the
+    trace record's fields), or with ``waves_all`` every net of the core too. The build is
+    kept (by its Verilog, simulator and waves) and reused. Returns the runner, the build
+    folder, the build time in seconds (0 when reused) and what the testbench needs to know
+    of the build (:data:`sim.cosim.DEBUG_ENV`)."""
     if simulator not in SIMULATORS:
         raise ParamError(f"simulator {simulator!r}: must be one of {', '.join(SIMULATORS)}")
     out = generate.build(params, TOPLEVEL)
@@ -90,9 +106,18 @@ def build(simulator, params, root="build/sim", waves=False, strip=False):
         text = strip_initial_values(text)
     if simulator == "icarus":
         text = icarus_compatible(text)
-    key = hashlib.sha256(text.encode()).hexdigest()[:12]
-    build_dir = Path(root, f"build-{simulator}-{key}{'-waves' if waves else ''}").resolve()
-    source = build_dir / f"{TOPLEVEL}.v"
+    waves = waves or waves_all
+    files = {f"{TOPLEVEL}.v": text}
+    if waves:
+        files[f"{wavefiles.TOP}.v"] = wavefiles.wrapper_verilog(text, out.port_map, simulator,
+                                                                 everything=waves_all)
+        if simulator == "verilator":
+            files["waves_dpi.cpp"] = wavefiles.VERILATOR_DPI
+            if not waves_all:
+                files["waves.vlt"] = wavefiles.verilator_control(f"{TOPLEVEL}.v")
+    key = hashlib.sha256("".join(files.values()).encode()).hexdigest()[:12]
+    tag = "-waves-all" if waves_all else "-waves" if waves else ""
+    build_dir = Path(root, f"build-{simulator}-{key}{tag}").resolve()
     if simulator == "verilator":
         _use_verilator()
     runner = get_runner(simulator)
@@ -106,38 +131,61 @@ def build(simulator, params, root="build/sim", waves=False, strip=False):
             print(f"building the core for Verilator in {build_dir} (a minute or two) ...",
                   file=sys.stderr, flush=True)
         build_dir.mkdir(parents=True, exist_ok=True)
-        source.write_text(text)
+        for name, content in files.items():
+            (build_dir / name).write_text(content)
+        sources = [build_dir / name for name in files if name.endswith(".v")]
+        sources += [VerilatorControlFile(build_dir / name) for name in files
+                    if name.endswith(".vlt")]
         build_args = ["-Wno-fatal", "-O3"] if simulator == "verilator" else []
-        runner.build(sources=[source], hdl_toplevel=TOPLEVEL, build_dir=build_dir,
-                     build_args=build_args, timescale=("1ns", "1ps"), waves=waves,
-                     always=True, log_file=build_dir / "build.log")
+        if waves and simulator == "verilator":
+            build_args += ["--trace-fst", str(build_dir / "waves_dpi.cpp"),
+                           *wavefiles.verilator_lz4(build_dir)]
+        with _no_cocotb_waves():
+            # Icarus: the wrapper dumps, not cocotb's dump module (which dumps every net)
+            runner.build(sources=sources, hdl_toplevel=wavefiles.TOP if waves else TOPLEVEL,
+                         build_dir=build_dir, build_args=build_args, timescale=("1ns", "1ps"),
+                         waves=waves and simulator == "verilator", always=True,
+                         log_file=build_dir / "build.log")
         stamp.write_text("")
         if slow:
             print(f"built in {time.perf_counter() - t:.0f} s", file=sys.stderr, flush=True)
+    if waves:
+        # beside the build, for the runs to copy; not part of it (it names the signals)
+        write_atomic(str(build_dir / "waves.gtkw"), wavefiles.save_file(out.port_map))
     outputs = [p["name"] for p in out.port_map["ports"] if p["direction"] == "output"]
     debug = {"fsm": out.fsm_encoding, "outputs": outputs}
     return runner, build_dir, (time.perf_counter() - t) if fresh else 0.0, debug
 
 
-def cosimulate(cfg, simulator=None, waves=False, root="build/sim", quiet=True, strip=False):
+def cosimulate(cfg, simulator=None, waves=False, root="build/sim", quiet=True, strip=False,
+               wave_steps=None, waves_all=False):
     """Run ``cfg`` (a :class:`~sim.config.CosimConfig`) on ``simulator``; return the summary
     the testbench wrote, with the simulator and the build time added (a mismatch is in
     the summary). With ``quiet``, the simulator's output goes to ``sim.log`` only; with
-    ``strip``, the core is built without initial values."""
-    return cosimulate_many([cfg], simulator, waves, root, quiet, strip)[0]
+    ``strip``, the core is built without initial values. ``waves``, ``wave_steps`` and
+    ``waves_all`` are :func:`cosimulate_many`'s."""
+    return cosimulate_many([cfg], simulator, waves, root, quiet, strip,
+                           wave_steps=wave_steps, waves_all=waves_all)[0]
 
 
 def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quiet=True,
-                    strip=False, log_dir=None):
+                    strip=False, log_dir=None, wave_steps=None, waves_all=False):
     """Run ``configs``, which share their parameters, one after another in one simulation
     of one build (each from a reset; each writes to its own ``out_dir``); return their
     summaries, as :func:`cosimulate`. The simulator's log goes to ``log_dir`` (by default
-    the first configuration's ``out_dir``)."""
+    the first configuration's ``out_dir``).
+
+    With ``waves`` (or ``wave_steps`` or ``waves_all``) the first configuration's folder
+    gets ``waves.fst`` (the wrapper's level: the ports and the trace record's fields, or
+    with ``waves_all`` every net) and ``waves.gtkw`` (:func:`sim.waves.save_file`);
+    ``wave_steps``, ``(first, last)``, dumps only those steps of the first configuration's
+    run (:class:`sim.waves.Window`)."""
     simulator = simulator or default_simulator()
     params = configs[0].make_params()
     if any(c.make_params() != params for c in configs):
         raise ParamError("configs run on one build must share their parameters")
-    runner, build_dir, build_s, debug = build(simulator, params, root, waves, strip)
+    waves = bool(waves or wave_steps or waves_all)
+    runner, build_dir, build_s, debug = build(simulator, params, root, waves, strip, waves_all)
     configs = [dataclasses.replace(c, out_dir=str(Path(c.out_dir).resolve()))
                for c in configs]
     paths = []
@@ -152,12 +200,19 @@ def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quie
     out.mkdir(parents=True, exist_ok=True)
     env = {**CosimConfig.to_env(configs), DEBUG_ENV: json.dumps(debug),
            "RP_COSIM_SIMULATOR": simulator}
+    if waves:
+        env[wavefiles.WINDOW_ENV] = json.dumps(wave_steps and list(wave_steps))
+    Path(out, wavefiles.DUMP_FILE).unlink(missing_ok=True)
     try:
-        runner.test(test_module="sim.cosim", hdl_toplevel=TOPLEVEL,
-                    hdl_toplevel_lang="verilog", build_dir=build_dir, test_dir=out,
-                    extra_env=env, waves=waves, timescale=("1ns", "1ps"),
-                    results_xml=str(out / "results.xml"),
-                    log_file=out / "sim.log" if quiet else None)
+        with _no_cocotb_waves():
+            # Icarus: cocotb's waves give vvp -fst; Verilator: the model dumps, not the
+            # dump of cocotb's main (every signal traced, from the first clock)
+            runner.test(test_module="sim.cosim",
+                        hdl_toplevel=wavefiles.TOP if waves else TOPLEVEL,
+                        hdl_toplevel_lang="verilog", build_dir=build_dir, test_dir=out,
+                        extra_env=env, waves=waves and simulator == "icarus",
+                        timescale=("1ns", "1ps"), results_xml=str(out / "results.xml"),
+                        log_file=out / "sim.log" if quiet else None)
     except SystemExit:
         pass        # cocotb's runner ends a failed test so under pytest; the summaries say
     summaries = []
@@ -165,13 +220,12 @@ def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quie
         if not path.exists():
             raise RuntimeError(f"the simulation wrote no {path}; see {out / 'sim.log'}")
         summaries.append(json.loads(path.read_text()))
-    if waves:
-        # Icarus dumps beside its build, Verilator where the test runs.
-        for found in (build_dir / f"{TOPLEVEL}.fst", out / "dump.vcd"):
-            if found.exists():
-                target = out / f"waves{found.suffix}"
-                shutil.move(found, target)
-                summaries[0]["waves"] = str(target)
+    dump = out / wavefiles.DUMP_FILE
+    if waves and dump.exists():
+        target = out / "waves.fst"
+        os.replace(dump, target)
+        write_atomic(str(out / "waves.gtkw"), (build_dir / "waves.gtkw").read_text())
+        summaries[0]["waves"] = str(target)
     made_by = manifest(params, simulator=simulator)
     for path, summary in zip(paths, summaries):
         summary["simulator"] = simulator
