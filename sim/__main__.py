@@ -6,7 +6,6 @@ both traces, the simulator's log and a plot of the run.
 """
 
 import dataclasses
-import json
 import os
 import sys
 
@@ -76,18 +75,17 @@ def main(argv=None):
     except ParamError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    wrote = "the traces"
-    if summary.get("waves"):
-        wrote += f", {summary['waves']} (with waves.gtkw beside it)"
+    wrote = ["summary.json", "trace_core.tsv", "trace_model.tsv"]
     if cfg.random_observations is None:
         plot = os.path.join(args.out, "fig3_cosim.png")
         plot_cosim(os.path.join(args.out, "trace_core.tsv"),
                    os.path.join(args.out, "trace_model.tsv"), plot,
                    f"cosimulation on {simulator}: {cfg.learner}, Nc = {cfg.nc}, "
                    f"seed {cfg.seed}")
-        wrote += f" and {plot}"
-    print(json.dumps(summary, indent=1))
-    print(f"wrote {os.path.join(args.out, 'summary.json')}, {wrote}", file=sys.stderr)
+        wrote.append("fig3_cosim.png")
+    if summary.get("waves"):
+        wrote += [os.path.basename(summary["waves"]), "waves.gtkw"]
+    print(summary_lines(summary, args.out, wrote))
     if summary["testbench_error"]:
         print(f"TESTBENCH ERROR (not a verdict on the core): {summary['testbench_error']} "
               f"(the traceback is in the simulator's output above)", file=sys.stderr)
@@ -97,6 +95,22 @@ def main(argv=None):
               f"simulator's output above)", file=sys.stderr)
         return 1
     return 0
+
+
+def summary_lines(s, out, wrote):
+    """The few lines a run ends with: the verdict, the run's figures, where the files are
+    (``summary.json`` has everything)."""
+    verdict = (f"{s['mismatches']} mismatches" if not s["testbench_error"]
+               else "testbench error")
+    lines = [f"{s['learner']}, Nc = {s['nc']}, seed {s['seed']}: {s['steps']:,} steps on "
+             f"{s['simulator']}, {verdict}",
+             f"  total reward {s['total_reward']:,}, {s['rps']} RPs, {s['cycles']:,} clocks "
+             f"({s['steps'] / max(s['cycles'], 1):.3f} steps per clock); {s['wall_s']} s "
+             f"simulated ({s['steps_per_s']:,} steps/s), build {s['build_s']} s"]
+    if s.get("error"):
+        lines.append(f"  the core raised error {s['error']}")
+    lines.append(f"  in {out}: {', '.join(wrote)}")
+    return "\n".join(lines)
 
 
 #: Options that a configuration file replaces (``--config``): given with it, they are refused.
