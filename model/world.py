@@ -8,10 +8,10 @@ same sequence of mazes.
 
 import random
 
-from .maze import Maze, MazeError, default_mazes
+from .maze import Maze, MazeError, default_mazes, load_mazes
 from .params import Params, ParamError
 
-__all__ = ["World", "check_mazes", "grid_overrides"]
+__all__ = ["World", "check_mazes", "grid_overrides", "world_params"]
 
 
 def grid_overrides(overrides, mazes, source):
@@ -33,13 +33,38 @@ def grid_overrides(overrides, mazes, source):
     return {**overrides, "rows": rows, "cols": cols}
 
 
+def world_params(assignments=(), maze_file=None, world=True):
+    """The parameters and mazes of a command line: its ``--set NAME=VALUE``
+    ``assignments`` and, with ``maze_file`` (``--mazes``), that file's mazes, whose grid the
+    parameters take (:func:`grid_overrides`). With ``world`` (the command builds a world),
+    the mazes are checked against the parameters' grid (:func:`check_mazes`; without a file
+    they are the six 5x5 mazes). Returns ``(params, mazes)``, ``mazes`` None for the six;
+    raises :class:`ParamError` or :class:`~model.maze.MazeError` naming the problem."""
+    sets = dict(Params.parse_assignment(a) for a in assignments)
+    mazes = None
+    if maze_file:
+        mazes = load_mazes(maze_file)
+        sets = grid_overrides(sets, mazes, maze_file)
+    params = Params().replace(**sets)
+    if world:
+        check_mazes(mazes, params)
+    return params, mazes
+
+
 def check_mazes(mazes, params=None):
     """The mazes as a tuple (by default the project's six), checked: at least one, each a
     :class:`~model.maze.Maze`, all of one size and, with ``params``, of its grid (a learner
     of ``params.n_states`` states in mazes of another size would run without error and
     mean nothing). Raises :class:`ParamError` naming what is wrong."""
     default = mazes is None
-    mazes = tuple(default_mazes() if default else mazes)
+    if isinstance(mazes, Maze):
+        raise ParamError(f"mazes: one Maze ({mazes.name!r}), not a sequence of them; give "
+                         f"[maze]")
+    try:
+        mazes = tuple(default_mazes() if default else mazes)
+    except TypeError:           # a number, say
+        raise ParamError(f"mazes: {mazes!r} is not a sequence of Maze (model.maze.load_mazes "
+                         f"reads a maze file)") from None
     if not mazes:
         raise ParamError("mazes: at least one maze is needed")
     for m in mazes:
