@@ -20,7 +20,8 @@ help:
 	@echo "make regress   the constrained-random regression (N=1000 SEED=1 JOBS=n)"
 	@echo "make rtl-fig4  the whole Fig. 4 sweep on the closed loop's Verilog (JOBS=n)"
 	@echo "make formal    SymbiYosys proofs of the core (build/formal)"
-	@echo "make synth     synthesis and place and route for iCE40 and ECP5 (build/synth)"
+	@echo "make synth     synthesis and place and route for iCE40 and ECP5 (build/synth;"
+	@echo "               MAZES=file: the closed loop's mazes)"
 	@echo "make clean     remove build/"
 	@echo "Each target sets up .venv on first use."
 
@@ -82,10 +83,11 @@ regress: $(STAMP)
 
 # Synthesis and place and route with YoWASP's Yosys and nextpnr (from PyPI): the core alone
 # and closed with the hardware maze world, for iCE40 UP5K, HX8K, ECP5-25F speed 6 and 8,
-# and a generic gate-level synthesis as the LSI estimate.
+# and a generic gate-level synthesis as the LSI estimate. make synth [MAZES=file]: the closed
+# loop's mazes (default the six 5x5; the grid size of both designs comes from the file)
 synth: $(STAMP)
 	$(PY) -m pip install -q -e '.[synth]'
-	$(PY) -m hdl.synth --out build/synth
+	$(PY) -m hdl.synth --out build/synth $(if $(MAZES),--mazes $(MAZES))
 
 # The whole Fig. 4 sweep on the closed loop's generated Verilog (Verilator and a C++ main),
 # every run compared bit-exact with the golden model's: make rtl-fig4 [JOBS=n]

@@ -5,7 +5,8 @@ package's pins.
 :class:`hdl.closed_loop.ClosedLoop`, the core and the hardware maze world), each with its
 harness, :class:`CoreHarness` or :class:`LoopHarness`: inputs come straight from pins, wide
 outputs are XOR-folded (:func:`fold`) into a few pins, and nothing is registered.
-:func:`design_verilog` is the Verilog the flow hands to Yosys. No tools are run here.
+:func:`design_verilog` is the Verilog the flow hands to Yosys; :func:`check_design` refuses
+what a design cannot be built for before any of it. No tools are run here.
 """
 
 from amaranth.back import verilog
@@ -15,9 +16,9 @@ from amaranth.lib.wiring import In, Out
 
 from model.lfsr import seed_state
 
-from .core import LearnerCore
+from .core import LearnerCore, check_params
 
-__all__ = ["fold", "CoreHarness", "LoopHarness", "DESIGNS", "design_verilog"]
+__all__ = ["fold", "CoreHarness", "LoopHarness", "DESIGNS", "check_design", "design_verilog"]
 
 
 def fold(value, width):
@@ -90,17 +91,21 @@ class LoopHarness(wiring.Component):
     params : model.params.Params
     nc : int
         Steps between maze draws.
+    mazes : sequence of Maze, optional
+        The world's mazes (default: the project's six).
     """
 
-    def __init__(self, params, nc=1000):
+    def __init__(self, params, nc=1000, mazes=None):
         self.params = params
         self.nc = nc
+        self.mazes = mazes
         super().__init__({"learner": In(2), "trace_valid": Out(1), "trace_fold": Out(6)})
 
     def elaborate(self, platform):
         from .closed_loop import ClosedLoop
+        loop = ClosedLoop(self.params, self.nc, self.mazes)    # refused before any Module
         m = Module()
-        m.submodules.loop = loop = ClosedLoop(self.params, self.nc)
+        m.submodules.loop = loop
         m.d.comb += [
             loop.learner.eq(self.learner), loop.seed.eq(_pin_seed(self.learner, 0)),
             loop.world_seed.eq(_pin_seed(self.learner, 1)),
@@ -110,22 +115,38 @@ class LoopHarness(wiring.Component):
         return m
 
 
-def _closed_loop(params, nc):
+def _closed_loop(params, nc, mazes):
     from .closed_loop import ClosedLoop
-    return ClosedLoop(params, nc)
+    return ClosedLoop(params, nc, mazes)
 
 
-#: design: (the design itself, its top name; its harness)
+#: design: (the design itself, its top name; its harness), each made of
+#: ``(params, nc, mazes)`` (the core takes neither Nc nor mazes)
 DESIGNS = {
-    "core": (lambda p, nc: LearnerCore(p), "learner_core", lambda p, nc: CoreHarness(p)),
-    "closed_loop": (_closed_loop, "closed_loop", lambda p, nc: LoopHarness(p, nc)),
+    "core": (lambda p, nc, mazes: LearnerCore(p), "learner_core",
+             lambda p, nc, mazes: CoreHarness(p)),
+    "closed_loop": (_closed_loop, "closed_loop",
+                    lambda p, nc, mazes: LoopHarness(p, nc, mazes)),
 }
 
 
-def design_verilog(design, params, nc=1000, harness=True):
-    """Verilog of a design (top ``top`` with the harness, else its own name)."""
+def check_design(design, params, nc=1000, mazes=None):
+    """Refuse, with the :class:`~model.params.ParamError` of the design's own checks, what
+    ``design`` cannot be built for: the core's parameters (:func:`hdl.core.check_params`),
+    and the design's constructor's (for the closed loop, its mazes: the grid of ``params``,
+    at most as many as the trace's maze field names). Nothing is elaborated, so this takes
+    no time; call it before any build."""
+    check_params(params)
+    make, _, _ = DESIGNS[design]
+    # only a check: the design is not used (no UnusedElaboratable warning for it)
+    make(params, nc, mazes)._MustUse__silence = True
+
+
+def design_verilog(design, params, nc=1000, harness=True, mazes=None):
+    """Verilog of a design (top ``top`` with the harness, else its own name); ``mazes``
+    are the closed loop's world (default: the project's six)."""
     make, name, make_harness = DESIGNS[design]
-    top = make_harness(params, nc) if harness else make(params, nc)
+    top = make_harness(params, nc, mazes) if harness else make(params, nc, mazes)
     # the ports are the signature's signals (an always-ready stream's ready is a constant)
     ports = [Value.cast(v) for _, _, v in top.signature.flatten(top)]
     ports = [v for v in ports if isinstance(v, Signal)]
