@@ -14,8 +14,11 @@ renamed into place, so two processes that build the same key at once do not see 
 build. Verilator's runtime objects are compiled once and kept beside the builds.
 
     python -m sim.fastpath [--learner rp] [--nc 1000] [--seed 0] [--steps 20000]
+                           [--set NAME=VALUE] [--mazes FILE] [--trace FILE]
 
-builds (or reuses) the default closed loop, runs one run and prints its check.
+builds (or reuses) the closed loop of the parameters and mazes (default: the six 5x5 mazes;
+the grid of a maze file), runs one run and prints its check. Bad input is refused with one
+line ``error: ...`` and exit code 2 before anything is built.
 """
 
 import argparse
@@ -37,17 +40,21 @@ from amaranth.hdl import Signal, Value
 from eda.verilator import verilator_bin, verilator_env
 from hdl.closed_loop import START_CYCLES, ClosedLoop, loop_trace_layout
 from hdl.core import LEARNER_CODES, step_burst_cycles
-from model.output import write_atomic
-from hdl.world import world_seed_state
+from hdl.synth_harness import check_design
+from hdl.world import NC_BITS, world_seed_state
+from model.__main__ import Parser, positive
 from model.lfsr import seed_state
-from model.params import LEARNERS, Params, ParamError
+from model.maze import MazeError
+from model.output import OutputError, check_writable, write_atomic
+from model.params import LEARNERS, ParamError
 from model.trace import FIELD_NAMES
+from model.world import world_params
 
 from .tracefile import Mismatch, first_mismatch, golden_records, layout_header, read_trace
 
 __all__ = ["MAIN", "WRAPPER", "TOP", "VERILATOR_FLAGS", "MAKE_VARS", "QUICK_MAKE_VARS",
            "NativeBuild", "loop_verilog", "cached_loop_verilog", "build", "Run", "simulate",
-           "expected_clocks", "check", "run_and_check", "main"]
+           "expected_clocks", "check", "run_and_check", "nc_value", "main"]
 
 NATIVE = Path(__file__).with_name("native")
 MAIN = NATIVE / "loop_main.cpp"
@@ -248,8 +255,9 @@ class Run:
     def line(self):
         if self.learner not in LEARNERS:
             raise ParamError(f"learner {self.learner!r}: must be one of {', '.join(LEARNERS)}")
-        if not isinstance(self.nc, int) or not 1 <= self.nc < 1 << 32:
-            raise ParamError(f"nc={self.nc!r}: must be an integer from 1 to 2**32 - 1")
+        if not isinstance(self.nc, int) or not 1 <= self.nc < 1 << NC_BITS:
+            raise ParamError(f"nc={self.nc!r}: must be an integer from 1 to "
+                             f"2**{NC_BITS} - 1")
         if not isinstance(self.steps, int) or self.steps < 1:
             raise ParamError(f"steps={self.steps!r}: must be a positive integer")
         path = os.path.abspath(self.path)
@@ -324,25 +332,60 @@ def run_and_check(native, runs, keep=True):
     return out
 
 
+def nc_value(text):
+    """An ``--nc`` on the command line: an integer from 1 to ``2**NC_BITS - 1``, the
+    closed loop's ``nc`` input."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if not 1 <= value < 1 << NC_BITS:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer from 1 to "
+                                         f"2**{NC_BITS} - 1")
+    return value
+
+
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m sim.fastpath",
-                                 description="One run of the closed loop on the native fast "
-                                             "path, checked against the golden model.")
-    ap.add_argument("--learner", default="rp", choices=LEARNERS)
-    ap.add_argument("--nc", type=int, default=1000)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--steps", type=int, default=20000)
-    ap.add_argument("--trace", help="keep the trace file here")
+    ap = Parser(prog="python -m sim.fastpath",
+                description="One run of the closed loop (the core and the hardware maze "
+                            "world) on the native fast path, Verilator and a C++ main, its "
+                            "trace checked record by record against the golden model's. "
+                            "Builds are kept under build/fastpath and reused. Exit status 1 "
+                            "on a mismatch, 2 on bad input.")
+    ap.add_argument("--learner", default="rp", choices=LEARNERS,
+                    help="learner (default: rp)")
+    ap.add_argument("--nc", type=nc_value, default=1000,
+                    help="steps between maze draws, 1 to 2**32 - 1 (default: 1000)")
+    ap.add_argument("--seed", type=int, default=0,
+                    help="the run's seed; both LFSR seeds come from it (default: 0)")
+    ap.add_argument("--steps", type=positive, default=20000, help="steps (default: 20000)")
+    ap.add_argument("--set", action="append", metavar="NAME=VALUE", default=[],
+                    help="override a parameter (repeatable), e.g. --set rp_slots=4")
+    ap.add_argument("--mazes", metavar="FILE",
+                    help="maze file (default: the six 5x5 mazes); the grid size comes from "
+                         "it")
+    ap.add_argument("--trace", metavar="FILE",
+                    help="keep the run's trace file here (default: a temporary file, removed)")
     args = ap.parse_args(argv)
-    native = build(Params(), log=lambda m: print(m, file=sys.stderr))
     with tempfile.TemporaryDirectory() as tmp:
         path = args.trace or os.path.join(tmp, "run.trace")
         try:
+            params, mazes = world_params(args.set, args.mazes)
+            check_design("closed_loop", params, None, mazes)
+            if args.trace:
+                check_writable(args.trace)
             run = Run(args.learner, args.nc, args.seed, args.steps, path)
-            result, = run_and_check(native, [run])
-        except ParamError as e:
+            run.line()          # the run's own checks (the trace path's characters)
+        except (ParamError, MazeError, OutputError) as e:
             print(f"error: {e}", file=sys.stderr)
             return 2
+        try:
+            native = build(params, mazes, make_vars=MAKE_VARS,
+                           log=lambda m: print(m, file=sys.stderr))
+            result, = run_and_check(native, [run])
+        except RuntimeError as e:    # the build or the native main failed: not bad input
+            print(f"error: {e}", file=sys.stderr)
+            return 1
     print(json.dumps(result, indent=1))
     return 1 if result["mismatch"] else 0
 
