@@ -18,7 +18,7 @@ help:
 	@echo "make verilog   the core's Verilog, port map and instance template (build/verilog)"
 	@echo "make bench     one table of the figures that matter"
 	@echo "make regress   the constrained-random regression (N=1000 SEED=1 JOBS=n)"
-	@echo "make rtl-fig4  the whole Fig. 4 sweep on the closed loop's Verilog (JOBS=n)"
+	@echo "make rtl-fig4  the whole Fig. 4 sweep on the closed loop's Verilog (JOBS=n MAZES=file)"
 	@echo "make formal    SymbiYosys proofs of the core (build/formal)"
 	@echo "make synth     synthesis and place and route for iCE40 and ECP5 (build/synth;"
 	@echo "               MAZES=file: the closed loop's mazes)"
@@ -90,9 +90,11 @@ synth: $(STAMP)
 	$(PY) -m hdl.synth --out build/synth $(if $(MAZES),--mazes $(MAZES))
 
 # The whole Fig. 4 sweep on the closed loop's generated Verilog (Verilator and a C++ main),
-# every run compared bit-exact with the golden model's: make rtl-fig4 [JOBS=n]
+# every run compared bit-exact with the golden model's: make rtl-fig4 [JOBS=n] [MAZES=file]
+# (a maze file of model/mazes.txt's format; the grid size comes from it)
 rtl-fig4: $(STAMP)
-	$(PY) -m sim.rtl_fig4 --out build/rtl-fig4 $(if $(JOBS),--jobs $(JOBS))
+	$(PY) -m sim.rtl_fig4 --out build/rtl-fig4 $(if $(JOBS),--jobs $(JOBS)) \
+	    $(if $(MAZES),--mazes $(MAZES))
 
 # Formal proofs of the core with SymbiYosys from PyPI (YoWASP Yosys and Boolector):
 # build/formal/summary.json; make test runs the quick subset (python -m formal --quick)

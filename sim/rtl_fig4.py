@@ -11,15 +11,20 @@ same loop.
 A batch is one learner at one Nc over every seed, a task on a pool of local processes
 (``--jobs``, default one per core): the golden model's runs (which start while the main
 process builds the closed loop), then one process of the native main for the batch's
-runs, then the comparisons. A line per finished batch. Writes ``OUT/fig4_rtl.png``,
-``OUT/runs.json`` (every run) and ``OUT/summary.json`` (atomically): the parameters, the
-command, the project version, ``runs``, ``steps``, ``mismatches`` (and the first ones),
+runs, then the comparisons. A line per finished batch. The world is the six 5x5 mazes, or
+those of ``--mazes FILE`` (the grid comes from the file). Writes ``OUT/fig4_rtl.png``,
+``OUT/runs.json`` (every run) and ``OUT/summary.json`` (atomically): a manifest (the
+parameters, the ``--set`` overrides, the maze file, the command, the project's version and
+commit, the tools), ``runs``, ``steps``, ``mismatches`` (and the first ones),
 ``rtl_steps_per_s`` (steps over the native main's wall seconds, per process) and
 ``rtl_cpu_steps_per_s`` (over its CPU seconds), ``wall_s``, ``build_s``, ``model_s``, the
 load averages before and after, and per Nc the mean rewards (and 95% intervals) of
 hardware and model. A reward here is
 the rewards the learner observed in its steps' records (the last action's outcome comes
-after the last record). Exit status 1 if any run mismatched.
+after the last record). Exit status 1 if any run mismatched; bad input (parameters the
+core cannot take, a maze file that cannot be read, an output folder that cannot be
+written, counts that are not positive) is refused with one line ``error: ...`` and exit
+code 2 before anything is built.
 """
 
 import argparse
@@ -27,14 +32,19 @@ import concurrent.futures
 import json
 import multiprocessing
 import os
+import shlex
 import statistics
 import sys
 import time
 from pathlib import Path
 
+from hdl.synth_harness import check_design
+from model.__main__ import Parser, positive
 from model.experiments import FIG4_NC, ci95
-from model.output import git_commit, project_version, write_atomic
-from model.params import LEARNERS, Params, ParamError
+from model.maze import MazeError
+from model.output import OutputError, atomic_file, check_writable, manifest, write_atomic
+from model.params import LEARNERS, ParamError
+from model.world import world_params
 
 from . import fastpath
 from .tracefile import golden_records
@@ -107,6 +117,8 @@ def sweep(params, learners=LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, jobs=No
             try:
                 native = fastpath.build(params, mazes, make_vars=make_vars, log=report)
             except BaseException as e:
+                for fut in futures:     # the batches not yet started need not start
+                    fut.cancel()
                 write_atomic(announce, json.dumps({"error": str(e)}))
                 raise
             write_atomic(announce, json.dumps({"folder": str(native.folder),
@@ -163,49 +175,66 @@ def plot(summary, path):
     fig.suptitle(f"Fig. 4 on the RTL: mean and 95% interval over {summary['seeds']} seeds; "
                  f"{summary['runs']} runs, {summary['mismatches']} mismatching the model")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_file(path) as tmp:      # replaced at once
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m sim.rtl_fig4", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", default="build/rtl-fig4")
-    ap.add_argument("--jobs", type=int, default=None, help="processes (default: one per core)")
-    ap.add_argument("--seeds", type=int, default=20)
-    ap.add_argument("--steps", type=int, default=20000)
-    ap.add_argument("--nc", type=int, nargs="+", default=list(FIG4_NC))
-    ap.add_argument("--learners", nargs="+", default=list(LEARNERS), choices=LEARNERS)
+    ap = Parser(prog="python -m sim.rtl_fig4", description=__doc__,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default="build/rtl-fig4", metavar="DIR",
+                    help="output folder (default: build/rtl-fig4)")
+    ap.add_argument("--jobs", type=positive, default=None,
+                    help="processes (default: one per core)")
+    ap.add_argument("--seeds", type=positive, default=20,
+                    help="seeds 0 to SEEDS-1 per learner and Nc (default: 20)")
+    ap.add_argument("--steps", type=positive, default=20000,
+                    help="steps per run (default: 20000)")
+    ap.add_argument("--nc", type=fastpath.nc_value, nargs="+", default=list(FIG4_NC),
+                    help=f"the Nc of the sweep (default: {' '.join(map(str, FIG4_NC))})")
+    ap.add_argument("--learners", nargs="+", default=list(LEARNERS), choices=LEARNERS,
+                    help=f"learners (default: {' '.join(LEARNERS)})")
     ap.add_argument("--set", action="append", metavar="NAME=VALUE", default=[],
-                    help="override a parameter (repeatable)")
+                    help="override a parameter (repeatable), e.g. --set corr_threshold=0.75")
+    ap.add_argument("--mazes", metavar="FILE",
+                    help="maze file (default: the six 5x5 mazes); the grid size comes from "
+                         "it")
     ap.add_argument("--keep-traces", action="store_true",
-                    help="keep every run's trace file (OUT/traces)")
+                    help="keep every run's trace file (OUT/traces; default: each is removed "
+                         "after its check)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     load_before = os.getloadavg()
     try:
-        params = Params().replace(**dict(Params.parse_assignment(a) for a in args.set))
-        params.check_fixed()
-        if args.seeds < 1 or args.steps < 1 or (args.jobs is not None and args.jobs < 1) \
-                or min(args.nc) < 1:
-            raise ParamError("--seeds, --steps, --jobs and --nc must be positive")
-    except ParamError as e:
+        for name in ("nc", "learners"):
+            values = getattr(args, name)
+            if len(set(values)) != len(values):
+                raise ParamError(f"--{name} {' '.join(map(str, values))}: each at most once")
+        params, mazes = world_params(args.set, args.mazes)
+        check_design("closed_loop", params, None, mazes)
+        check_writable(args.out, folder=True)
+    except (ParamError, MazeError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    native, batches = sweep(params, args.learners, args.nc, args.seeds, args.steps, args.jobs,
-                            args.out, args.keep_traces,
-                            report=lambda line: print(line, flush=True))
+    try:
+        native, batches = sweep(params, args.learners, args.nc, args.seeds, args.steps,
+                                args.jobs, args.out, args.keep_traces, mazes=mazes,
+                                report=lambda line: print(line, flush=True),
+                                make_vars=fastpath.MAKE_VARS)
+    except RuntimeError as e:       # the build or the native main failed: not bad input
+        print(f"error: {e}", file=sys.stderr)
+        return 1
     checks = [c for b in batches for c in b["checks"]]
     checks.sort(key=lambda c: (LEARNERS.index(c["learner"]), c["nc"], c["seed"]))
     steps = sum(c["steps"] for c in checks)
     sim_s = sum(c["sim_s"] for c in checks)
     cpu_s = sum(c["cpu_s"] for c in checks)
     bad = [c for c in checks if c["mismatch"] is not None]
+    command = None if argv is None else shlex.join(["python", "-m", "sim.rtl_fig4", *argv])
     summary = {
-        "command": " ".join(["python", "-m", "sim.rtl_fig4", *(argv if argv is not None
-                                                               else sys.argv[1:])]),
-        "version": project_version(), "commit": git_commit(),
-        "params": params.to_dict(), "nc": args.nc, "seeds": args.seeds,
+        "manifest": manifest(params, command, overrides=list(args.set), mazes=args.mazes),
+        "nc": args.nc, "seeds": args.seeds,
         "steps_per_run": args.steps, "learners": args.learners,
         "jobs": args.jobs or os.cpu_count() or 1, "build": native.folder.name,
         "runs": len(checks), "steps": steps, "mismatches": len(bad),
@@ -220,7 +249,6 @@ def main(argv=None):
         "reward": {"rtl": _stats(checks, args.learners, args.nc, "reward"),
                    "model": _stats(checks, args.learners, args.nc, "model_reward")},
     }
-    os.makedirs(args.out, exist_ok=True)
     write_atomic(os.path.join(args.out, "runs.json"), json.dumps(checks, indent=0) + "\n")
     plot(summary, os.path.join(args.out, "fig4_rtl.png"))
     wall = time.perf_counter() - t0
