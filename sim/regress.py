@@ -4,9 +4,13 @@ N random configurations (:mod:`sim.regress_draw`), deterministic from SEED, each
 core's generated Verilog under Icarus Verilog against the golden model, the groups that
 share a build spread over local processes. A divergence is shrunk (:mod:`sim.shrink`) to a
 small configuration that still fails, written as ``repro-INDEX.json``, which ``make sim
-CONFIG=that-file`` replays. Writes ``summary.json``: the configurations, steps,
-divergences, generator errors, wall time and the coverage bins with their hit counts
-(:mod:`sim.coverage`); the run fails on a divergence or a required bin not hit.
+CONFIG=that-file`` replays. Writes ``summary.json`` (atomically): a manifest (the command,
+the project's version and commit, the tools), the configurations, steps, divergences,
+generator errors, wall time and the coverage bins with their hit counts
+(:mod:`sim.coverage`); the run fails (exit status 1) on a divergence or a required bin not
+hit. Bad input (counts that are not positive, an ``--inject`` that names no step of the run,
+an output folder that cannot be written) is refused with one line ``error: ...`` and exit
+code 2 before any simulation.
 
     python -m sim.regress [--n 1000] [--seed 1] [--jobs N] [--out build/regress]
 """
@@ -23,8 +27,9 @@ from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from model.output import write_atomic
-from model.output import project_version
+from model.__main__ import Parser, positive
+from model.output import OutputError, check_writable, command_line, manifest, write_atomic
+from model.params import ParamError
 
 from .coverage import REQUIRED, UNREACHABLE
 from .regress_draw import draw_group
@@ -92,17 +97,23 @@ def _shrink_one(cfg, summary, out, root, budget, log):
 
 
 def regress(n=1000, seed=1, out="build/regress", jobs=None, shrink_budget=40, inject=None,
-            log=None):
+            log=None, command=None):
     """Run the regression; return its summary (also written to ``out/summary.json``).
     ``inject`` (``{config: step}``) corrupts the model's record at that step of that
-    configuration, to show a divergence caught and shrunk."""
+    configuration, to show a divergence caught and shrunk; a configuration or step that the
+    regression does not have is refused (:class:`ParamError`) before any simulation.
+    ``command`` goes into the outputs' manifests (default: the command line that draws the
+    same configurations)."""
     log = log or (lambda m: print(m, file=sys.stderr, flush=True))
+    inject = inject or {}
+    command = command or _command(n, seed, inject)
+    _check_inject(inject, n)            # the configurations first: the draw takes a while
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     root = str((out / "builds").resolve())
     start = time.perf_counter()
     groups, generator_errors = draw(n, seed, str(out / "runs"))
-    inject = inject or {}
+    _check_inject(inject, n, groups)    # then the steps of each
     groups = [(focus, [dataclasses.replace(c, corrupt_step=inject[_index(c)])
                        if _index(c) in inject else c for c in configs])
               for focus, configs in groups]
@@ -141,7 +152,8 @@ def regress(n=1000, seed=1, out="build/regress", jobs=None, shrink_budget=40, in
             log(f"shrinking config {index}")
             small, runs, kept = _shrink_one(cfg, summary, out, root, shrink_budget, log)
             path = out / f"repro-{index:05d}.json"
-            small.write(str(path), {"made_by": _command(n, seed), "version": project_version(),
+            small.write(str(path), {"manifest": manifest(small.make_params(), command,
+                                                         simulator=SIMULATOR),
                                     "regression_seed": seed, "config": index,
                                     "failure": why, "shrink_runs": runs,
                                     "simplifications": kept})
@@ -150,7 +162,7 @@ def regress(n=1000, seed=1, out="build/regress", jobs=None, shrink_budget=40, in
         failures.append(entry)
     missed = [b for b in REQUIRED if not coverage.get(b)]
     summary = {
-        "made_by": _command(n, seed), "version": project_version(), "seed": seed,
+        "manifest": manifest(None, command), "seed": seed,
         "injected": {str(k): v for k, v in inject.items()},
         "simulator": SIMULATOR, "jobs": jobs,
         "configs": len(results), "builds": len(groups), "steps": steps, "clocks": clocks,
@@ -182,33 +194,81 @@ def coverage_table(summary, columns=4):
     return "\n".join(lines)
 
 
-def _command(n, seed):
-    return shlex.join(["python", "-m", "sim.regress", "--n", str(n), "--seed", str(seed)])
+def _command(n, seed, inject=None):
+    """The command line that draws the same configurations (and injects the same faults)."""
+    words = ["python", "-m", "sim.regress", "--n", str(n), "--seed", str(seed)]
+    for config, step in (inject or {}).items():
+        words += ["--inject", f"{config}:{step}"]
+    return shlex.join(words)
+
+
+def _check_inject(inject, n, groups=None):
+    """Refuse an ``inject`` entry that names no configuration of the ``n``, or (with the
+    drawn ``groups``) no step of its configuration: it would corrupt nothing, silently."""
+    steps = {_index(c): c.steps for _, configs in groups or () for c in configs}
+    for config, step in inject.items():
+        if not 0 <= config < n:
+            raise ParamError(f"--inject {config}:{step}: there is no configuration {config} "
+                             f"(the {n} configurations are 0 to {n - 1})")
+        if groups is not None and not 0 <= step < steps[config]:
+            raise ParamError(f"--inject {config}:{step}: configuration {config} runs "
+                             f"{steps[config]} steps, so STEP must be 0 to "
+                             f"{steps[config] - 1}")
+
+
+def _inject(text):
+    """An ``--inject`` on the command line: ``CONFIG:STEP``, two integers 0 or more."""
+    try:
+        config, step = (int(x) for x in text.split(":"))
+    except ValueError:
+        config = step = -1
+    if config < 0 or step < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not CONFIG:STEP (two integers, 0 or "
+                                         f"more)")
+    return config, step
+
+
+def _count(text):
+    """A count that may be 0 (``--shrink-budget``)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer 0 or more")
+    return value
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m sim.regress", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--n", type=int, default=1000, help="configurations (default 1000)")
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--jobs", type=int, default=None, help="processes (default: one per core)")
-    ap.add_argument("--out", default="build/regress")
-    ap.add_argument("--shrink-budget", type=int, default=40,
-                    help="runs spent shrinking each divergence (0: do not shrink)")
-    ap.add_argument("--inject", action="append", default=[], metavar="CONFIG:STEP",
+    ap = Parser(prog="python -m sim.regress", description=__doc__,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--n", type=positive, default=1000, help="configurations (default: 1000)")
+    ap.add_argument("--seed", type=int, default=1,
+                    help="seed of the configurations' draw (default: 1)")
+    ap.add_argument("--jobs", type=positive, default=None,
+                    help="processes (default: one per core)")
+    ap.add_argument("--out", default="build/regress", metavar="DIR",
+                    help="output folder (default: build/regress)")
+    ap.add_argument("--shrink-budget", type=_count, default=40, metavar="RUNS",
+                    help="runs spent shrinking each divergence (default: 40; 0: do not "
+                         "shrink)")
+    ap.add_argument("--inject", action="append", type=_inject, default=[],
+                    metavar="CONFIG:STEP",
                     help="corrupt the model's record at STEP of configuration CONFIG (to "
                          "see a divergence caught and shrunk); repeatable")
     args = ap.parse_args(argv)
-    if args.n < 1 or (args.jobs is not None and args.jobs < 1):
-        print("error: --n and --jobs must be positive", file=sys.stderr)
-        return 2
+    inject = dict(args.inject)
+    if len(inject) != len(args.inject):
+        ap.error("argument --inject: each configuration at most once")
+    command = command_line() if argv is None else shlex.join(["python", "-m", "sim.regress",
+                                                              *argv])
     try:
-        inject = dict(tuple(int(x) for x in text.split(":")) for text in args.inject)
-    except ValueError:
-        print(f"error: --inject {args.inject}: each must be CONFIG:STEP, two integers",
-              file=sys.stderr)
+        check_writable(args.out, folder=True)
+        s = regress(args.n, args.seed, args.out, args.jobs, args.shrink_budget, inject,
+                    command=command)
+    except (ParamError, OutputError) as e:
+        print(f"error: {e}", file=sys.stderr)
         return 2
-    s = regress(args.n, args.seed, args.out, args.jobs, args.shrink_budget, inject)
     print(json.dumps({k: s[k] for k in ("configs", "builds", "steps", "divergences",
                                         "generator_errors", "wall_s", "bins_missed")},
                      indent=1))
