@@ -46,16 +46,21 @@ class SixMazeEnv(gymnasium.Env):
     Parameters
     ----------
     nc : int
-        Steps between maze draws [Nc]; a draw may pick the same maze.
+        Steps between maze draws [Nc], 1 or more (a NumPy integer will do); a draw may pick
+        the same maze.
     trial_limit : int
-        Steps after which a trial that has not reached the goal is truncated.
+        Steps after which a trial that has not reached the goal is truncated, 1 or more.
     mazes : sequence of Maze, or str or path-like
         Defaults to the project's six mazes; any number from one, all of one size. A path
-        is read as a maze file (:func:`model.maze.load_mazes`).
+        is read as a maze file (:func:`model.maze.load_mazes`); maze text itself goes
+        through :func:`model.maze.parse_mazes` first.
     first_maze : str
         Name of the maze to start each run in; by default it is drawn from the seed.
     render_mode : None or "ansi"
         ``"ansi"``: :meth:`render` returns the maze grid as text with the robot as ``R``.
+
+    A bad argument raises a :class:`ValueError` that names it (a
+    :class:`~model.params.ParamError`, or a :class:`~model.maze.MazeError` for a maze file).
 
     ``info`` from :meth:`reset` and :meth:`step` has ``maze`` (the name of the maze now
     active) and ``step`` (steps since the reset). :meth:`step` adds ``switched`` (the active
@@ -70,14 +75,19 @@ class SixMazeEnv(gymnasium.Env):
 
     def __init__(self, nc=1000, trial_limit=100, mazes=None, first_maze=None,
                  render_mode=None):
-        if not isinstance(trial_limit, int) or isinstance(trial_limit, bool) \
-                or trial_limit < 1:
-            raise ParamError(f"trial_limit={trial_limit!r}: must be a positive integer")
+        nc = _count("nc", nc)
+        trial_limit = _count("trial_limit", trial_limit)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r}: must be None or one of "
                              f"{', '.join(self.metadata['render_modes'])}")
-        if isinstance(mazes, (str, os.PathLike)):
-            mazes = load_mazes(mazes)
+        if first_maze is not None and not isinstance(first_maze, str):
+            raise ParamError(f"first_maze={first_maze!r}: must be a maze's name (a str) or "
+                             f"None")
+        if isinstance(mazes, str) and "\n" in mazes:
+            raise ParamError("mazes: a str is a maze file's path, and this one holds line "
+                             "breaks; parse maze text with model.maze.parse_mazes")
+        if isinstance(mazes, (str, bytes, os.PathLike)):
+            mazes = load_mazes(os.fsdecode(mazes))
         # Build one world now so that bad arguments fail here, not at the first reset.
         mazes = World(nc, trial_limit=trial_limit, mazes=mazes, first_maze=first_maze).mazes
         self.nc = nc
@@ -137,6 +147,20 @@ class SixMazeEnv(gymnasium.Env):
 
     def _info(self):
         return {"maze": self.world.mazes[self.world.maze].name, "step": self.world.steps}
+
+
+def _count(name, value):
+    """A count argument (``nc``, ``trial_limit``) as an int of 1 or more: any integer type
+    (a NumPy integer, say), not a bool, float or str; else a ParamError naming it."""
+    try:
+        if isinstance(value, (bool, np.bool_)):
+            raise TypeError
+        count = operator.index(value)
+    except TypeError:
+        count = 0
+    if count < 1:
+        raise ParamError(f"{name}={value!r}: must be a positive integer")
+    return count
 
 
 def _check_action(action):

@@ -219,6 +219,29 @@ def test_bad_mazes_are_refused_by_name(tmp_path):
         SixMazeEnv(mazes=bad)
 
 
+@pytest.mark.parametrize("kwargs, message", [
+    ({"mazes": 5}, "mazes: 5 is not a sequence of Maze"),
+    ({"mazes": default_mazes()[0]}, "mazes: one Maze ('a'), not a sequence of them"),
+    ({"mazes": "maze x\nS . G\n"}, "mazes: a str is a maze file's path, and this one holds "
+                                    "line breaks; parse maze text with model.maze.parse_mazes"),
+    ({"first_maze": 0}, "first_maze=0: must be a maze's name (a str) or None"),
+    ({"nc": np.bool_(True)}, f"nc={np.bool_(True)!r}: must be a positive integer"),
+    ({"nc": 2.0}, "nc=2.0: must be a positive integer"),
+    ({"trial_limit": np.int64(0)}, f"trial_limit={np.int64(0)!r}: must be a positive integer"),
+])
+def test_bad_arguments_are_value_errors_that_name_them(kwargs, message):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        SixMazeEnv(**kwargs)
+
+
+def test_numpy_integers_and_byte_paths_are_accepted(tmp_path):
+    env = SixMazeEnv(nc=np.int64(7), trial_limit=np.int32(20))
+    assert (env.nc, env.trial_limit) == (7, 20) and type(env.nc) is int
+    path = tmp_path / "2x2.txt"
+    path.write_text("maze x\nS .\n. G\n")
+    assert SixMazeEnv(mazes=bytes(path)).observation_space.n == 4
+
+
 def test_a_maze_file_of_another_size(tmp_path):
     path = tmp_path / "4x4.txt"
     path.write_text("maze x\nS . . .\n. # . .\n. . . .\n. . . G\n")
