@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: help test figures bench sim verilog synth clean rtl-fig4 formal regress
+.PHONY: help test test-long figures bench sim verilog synth clean rtl-fig4 formal regress
 .DEFAULT_GOAL := help
 
 help:
@@ -14,6 +14,7 @@ help:
 	@echo "               (LEARNER= NC= SEED= STEPS= SIM= STALLS=1 WAVES=1 WAVE_STEPS=a:b MAZES=file"
 	@echo "               CONFIG=file)"
 	@echo "make test      every test, warnings as errors (quick tiers of the long ones)"
+	@echo "make test-long every test at its full size (half an hour or more)"
 	@echo "make figures   Fig. 3, Fig. 4 and the memory table (build/figures)"
 	@echo "make verilog   the core's Verilog, port map and instance template (build/verilog)"
 	@echo "make bench     one table of the figures that matter"
@@ -38,6 +39,10 @@ $(STAMP): pyproject.toml
 
 test: $(STAMP)
 	$(PY) -m pytest
+
+# every test at its full size, and the tests that only make sense at full size
+test-long: $(STAMP)
+	$(PY) -m pytest --tier long
 
 figures: $(STAMP)
 	$(PY) -m model figures --out build/figures
