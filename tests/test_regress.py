@@ -16,23 +16,34 @@ from sim.regress import coverage_table, draw, regress
 from sim.regress_draw import maze_text, random_maze
 from sim.shrink import shrink
 
-#: The quick tier's seed: its 30 configurations reach every required bin.
+#: The seed of the regression's tiers: its first 30 configurations reach every required
+#: bin, its first 7 (two builds: the plain and the resets focus) the bins below.
 QUICK_SEED = 6
+QUICK_BINS = ("event_detect", "event_load", "event_accept", "event_reject", "event_add",
+              "event_eliminate", "event_ppc", "rp_memory_full", "rp_memory_wraps", "tie_2",
+              "tie_3", "tie_4", "explore", "random_observations", "reset_in_CLEAR",
+              "reset_in_LOAD", "reset_in_PPC", "reset_in_CORRELATE", "reset_in_ADD")
 
 
-def test_quick_regression_on_the_generated_verilog(tmp_path):
-    s = regress(n=30, seed=QUICK_SEED, out=tmp_path, jobs=2, log=lambda m: None)
-    assert (s["configs"], s["divergences"], s["generator_errors"]) == (30, 0, 0), \
+def test_quick_regression_on_the_generated_verilog(tmp_path, tier):
+    n = tier.pick(quick=7, long=30)
+    s = regress(n=n, seed=QUICK_SEED, out=tmp_path, jobs=2, log=lambda m: None)
+    assert (s["configs"], s["divergences"], s["generator_errors"]) == (n, 0, 0), \
         s["failures"]
-    assert s["bins_missed"] == [], s["coverage"]
-    assert all(s["coverage"][b] > 0 for b in REQUIRED)
+    assert s["bins_missed"] == [b for b in REQUIRED if not s["coverage"].get(b)]
+    if tier.long:
+        assert s["bins_missed"] == [], s["coverage"]
+        assert all(s["coverage"][b] > 0 for b in REQUIRED)
+    else:
+        assert all(s["coverage"].get(b) for b in QUICK_BINS), s["coverage"]
     assert set(UNREACHABLE) <= set(s["coverage"])
     saved = json.loads((tmp_path / "summary.json").read_text())
     assert saved == json.loads(json.dumps(s))
-    assert saved["made_by"].startswith("python -m sim.regress") and saved["version"]
-    assert saved["steps"] > 10000 and saved["wall_s"] > 0
+    assert saved["manifest"]["command"].startswith("python -m sim.regress")
+    assert saved["manifest"]["version"]
+    assert saved["steps"] > 1000 * n and saved["wall_s"] > 0
     table = coverage_table(s)
-    assert all(f"`{b}` {s['coverage'][b]:,}" in table for b in REQUIRED)
+    assert all(f"`{b}` {s['coverage'].get(b, 0):,}" in table for b in REQUIRED)
     assert "`saturate_bottom` 0 (unreachable)" in table
 
 
@@ -134,7 +145,8 @@ def test_configs_that_cannot_run_are_refused_with_the_reason():
 def test_a_divergence_is_caught_shrunk_and_replayed(tmp_path):
     # the model's record corrupted at step 40 of configuration 1: the regression must
     # report it, shrink it and write a file that make sim CONFIG=... replays, failing
-    s = regress(n=2, seed=QUICK_SEED, out=tmp_path, jobs=1, shrink_budget=3,
+    # (one shrinking run, the steps cut to the failure: it keeps the build)
+    s = regress(n=2, seed=QUICK_SEED, out=tmp_path, jobs=1, shrink_budget=1,
                 inject={1: 40}, log=lambda m: None)
     assert s["divergences"] == 1
     (entry,) = s["failures"]
