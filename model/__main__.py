@@ -15,7 +15,7 @@ from .params import Params, ParamError
 from .run import ALL_LEARNERS, run
 from .output import OutputError, check_writable, manifest, write_atomic
 from .trace import write_trace
-from .world import check_mazes, grid_overrides
+from .world import world_params
 
 
 class Parser(argparse.ArgumentParser):
@@ -41,13 +41,9 @@ def _params(args):
     size of the maze file (a ``--set rows=``/``cols=`` that disagrees is refused). Without
     ``--mazes`` the world's six mazes are 5x5, so a command with a world refuses another
     grid (:func:`model.world.check_mazes`)."""
-    sets = dict(Params.parse_assignment(a) for a in args.set or [])
-    mazes = _mazes(args)
-    if mazes:
-        sets = grid_overrides(sets, mazes, args.mazes)
-    p = Params().replace(**sets)
-    if hasattr(args, "mazes"):
-        check_mazes(mazes, p)
+    p, mazes = world_params(args.set or [], getattr(args, "mazes", None),
+                            world=hasattr(args, "mazes"))
+    args._mazes = mazes
     return p
 
 
