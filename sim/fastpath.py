@@ -37,6 +37,7 @@ import numpy as np
 from amaranth.back import verilog
 from amaranth.hdl import Signal, Value
 
+from eda.lock import build_lock
 from eda.verilator import verilator_bin, verilator_env
 from hdl.closed_loop import START_CYCLES, ClosedLoop, loop_trace_layout
 from hdl.core import LEARNER_CODES, step_burst_cycles
@@ -182,50 +183,53 @@ def build(params, mazes=None, root="build/fastpath", flags=VERILATOR_FLAGS,
     binary = folder / BINARY
     if binary.exists():
         return NativeBuild(folder, binary, key, 0.0, params, mazes)
-    if log:
-        log(f"building the closed loop under Verilator ({folder})")
-    t = time.perf_counter()
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = folder.with_name(f"{folder.name}.{os.getpid()}.tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir()
-    (tmp / f"{TOP}.v").write_text(text)
-    (tmp / "loop_layout.h").write_text(header)
-    (tmp / MAIN.name).write_text(main)
-    (tmp / WRAPPER.name).write_text(wrapper)
-    jobs = jobs or os.cpu_count() or 1
-    obj = tmp / "obj"
-    runtime = Path(root, f"runtime-{_runtime_key(env, flags, make_vars)}").resolve()
-    steps = [
-        [tool, "--cc", "--exe", *flags, f"+define+TRACE_BITS={width}",
-         "--top-module", WRAPPER.stem, "--Mdir", "obj", "-o", f"../{BINARY}",
-         WRAPPER.name, f"{TOP}.v", MAIN.name],
-        ["make", "-C", "obj", "-f", f"V{WRAPPER.stem}.mk", "-j", str(jobs), *make_vars],
-    ]
-    with open(tmp / "build.log", "w", encoding="utf-8") as f:
-        for i, cmd in enumerate(steps):
-            if i == 1 and runtime.is_dir():
-                # the runtime's objects from an earlier build, newer than the makefile
-                for o in runtime.glob("*.o"):
-                    shutil.copy(o, obj / o.name)
-                    os.utime(obj / o.name)
-            f.write(" ".join(cmd) + "\n")
-            f.flush()
-            rc = subprocess.run(cmd, cwd=tmp, env=env, stdout=f,
-                                stderr=subprocess.STDOUT).returncode
-            if rc:
-                break
-    if rc or not (tmp / BINARY).exists():
-        raise RuntimeError(f"the Verilator build failed ({rc}); see {tmp / 'build.log'}")
-    if not runtime.is_dir():
-        _keep_runtime(obj, runtime)
-    try:
-        os.rename(tmp, folder)
-    except OSError:                     # built meanwhile by another process: keep that one
+    with build_lock(folder):
+        if binary.exists():             # built meanwhile by another process
+            return NativeBuild(folder, binary, key, 0.0, params, mazes)
+        if log:
+            log(f"building the closed loop under Verilator ({folder})")
+        t = time.perf_counter()
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        tmp = folder.with_name(f"{folder.name}.{os.getpid()}.tmp")
         shutil.rmtree(tmp, ignore_errors=True)
-        if not binary.exists():
-            raise
-    return NativeBuild(folder, binary, key, time.perf_counter() - t, params, mazes)
+        tmp.mkdir()
+        (tmp / f"{TOP}.v").write_text(text)
+        (tmp / "loop_layout.h").write_text(header)
+        (tmp / MAIN.name).write_text(main)
+        (tmp / WRAPPER.name).write_text(wrapper)
+        jobs = jobs or os.cpu_count() or 1
+        obj = tmp / "obj"
+        runtime = Path(root, f"runtime-{_runtime_key(env, flags, make_vars)}").resolve()
+        steps = [
+            [tool, "--cc", "--exe", *flags, f"+define+TRACE_BITS={width}",
+             "--top-module", WRAPPER.stem, "--Mdir", "obj", "-o", f"../{BINARY}",
+             WRAPPER.name, f"{TOP}.v", MAIN.name],
+            ["make", "-C", "obj", "-f", f"V{WRAPPER.stem}.mk", "-j", str(jobs), *make_vars],
+        ]
+        with open(tmp / "build.log", "w", encoding="utf-8") as f:
+            for i, cmd in enumerate(steps):
+                if i == 1 and runtime.is_dir():
+                    # the runtime's objects from an earlier build, newer than the makefile
+                    for o in runtime.glob("*.o"):
+                        shutil.copy(o, obj / o.name)
+                        os.utime(obj / o.name)
+                f.write(" ".join(cmd) + "\n")
+                f.flush()
+                rc = subprocess.run(cmd, cwd=tmp, env=env, stdout=f,
+                                    stderr=subprocess.STDOUT).returncode
+                if rc:
+                    break
+        if rc or not (tmp / BINARY).exists():
+            raise RuntimeError(f"the Verilator build failed ({rc}); see {tmp / 'build.log'}")
+        if not runtime.is_dir():
+            _keep_runtime(obj, runtime)
+        try:
+            os.rename(tmp, folder)
+        except OSError:                     # built meanwhile by another process: keep that one
+            shutil.rmtree(tmp, ignore_errors=True)
+            if not binary.exists():
+                raise
+        return NativeBuild(folder, binary, key, time.perf_counter() - t, params, mazes)
 
 
 def _keep_runtime(obj, runtime):

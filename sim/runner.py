@@ -14,6 +14,7 @@ from pathlib import Path
 
 from cocotb_tools.runner import VerilatorControlFile, get_runner
 
+from eda.lock import build_lock
 from eda.verilator import verilator_env
 from hdl import generate
 from model.output import manifest, write_atomic
@@ -26,6 +27,10 @@ __all__ = ["default_simulator", "icarus_compatible", "strip_initial_values", "bu
            "cosimulate", "cosimulate_many"]
 
 TOPLEVEL = "learner_core"
+#: Set to 1 (the test suite does), Verilator builds skip the C++ optimisation: the build
+#: costs about a third less CPU, and the runs, whose time goes to cocotb, hardly slow down.
+QUICK_BUILD_ENV = "RP_VERILATOR_QUICK_BUILD"
+QUICK_MAKE_FLAGS = ("OPT_FAST=-O0", "OPT_SLOW=-O0", "OPT_GLOBAL=-O0")
 #: The files a run writes in its folder, removed before the next run there.
 STALE_OUTPUTS = ("summary.json", "trace_core.tsv", "trace_model.tsv", "fig3_cosim.png",
                  "waves.fst", "waves.gtkw", "waves.vcd", "results.xml")
@@ -116,45 +121,70 @@ def build(simulator, params, root="build/sim", waves=False, strip=False, waves_a
             if not waves_all:
                 files["waves.vlt"] = wavefiles.verilator_control(f"{TOPLEVEL}.v")
     key = hashlib.sha256("".join(files.values()).encode()).hexdigest()[:12]
-    tag = "-waves-all" if waves_all else "-waves" if waves else ""
+    quick = simulator == "verilator" and os.environ.get(QUICK_BUILD_ENV) == "1"
+    tag = ("-waves-all" if waves_all else "-waves" if waves else "") + ("-quick" if quick else "")
     build_dir = Path(root, f"build-{simulator}-{key}{tag}").resolve()
     if simulator == "verilator":
         _use_verilator()
     runner = get_runner(simulator)
     stamp = build_dir / "built"
     t = time.perf_counter()
-    fresh = not stamp.exists()
-    if fresh:
-        # a Verilator build takes a minute or two (Icarus's a second): say so
-        slow = simulator == "verilator"
-        if slow:
-            print(f"building the core for Verilator in {build_dir} (a minute or two) ...",
-                  file=sys.stderr, flush=True)
-        build_dir.mkdir(parents=True, exist_ok=True)
-        for name, content in files.items():
-            (build_dir / name).write_text(content)
-        sources = [build_dir / name for name in files if name.endswith(".v")]
-        sources += [VerilatorControlFile(build_dir / name) for name in files
-                    if name.endswith(".vlt")]
-        build_args = ["-Wno-fatal", "-O3"] if simulator == "verilator" else []
-        if waves and simulator == "verilator":
-            build_args += ["--trace-fst", str(build_dir / "waves_dpi.cpp"),
-                           *wavefiles.verilator_lz4(build_dir)]
-        with _no_cocotb_waves():
-            # Icarus: the wrapper dumps, not cocotb's dump module (which dumps every net)
-            runner.build(sources=sources, hdl_toplevel=wavefiles.TOP if waves else TOPLEVEL,
-                         build_dir=build_dir, build_args=build_args, timescale=("1ns", "1ps"),
-                         waves=waves and simulator == "verilator", always=True,
-                         log_file=build_dir / "build.log")
-        stamp.write_text("")
-        if slow:
-            print(f"built in {time.perf_counter() - t:.0f} s", file=sys.stderr, flush=True)
+    with build_lock(build_dir):     # another process building the same waits, then reuses
+        fresh = not stamp.exists()
+        if fresh:
+            _build(runner, simulator, build_dir, files, waves, quick)
     if waves:
         # beside the build, for the runs to copy; not part of it (it names the signals)
         write_atomic(str(build_dir / "waves.gtkw"), wavefiles.save_file(out.port_map))
     outputs = [p["name"] for p in out.port_map["ports"] if p["direction"] == "output"]
     debug = {"fsm": out.fsm_encoding, "outputs": outputs}
     return runner, build_dir, (time.perf_counter() - t) if fresh else 0.0, debug
+
+
+def _build(runner, simulator, build_dir, files, waves, quick):
+    """Write ``files`` into ``build_dir`` and build them there."""
+    t = time.perf_counter()
+    # a Verilator build takes a minute or two (Icarus's a second): say so
+    slow = simulator == "verilator"
+    if slow:
+        print(f"building the core for Verilator in {build_dir} (a minute or two) ...",
+              file=sys.stderr, flush=True)
+    build_dir.mkdir(parents=True, exist_ok=True)
+    for name, content in files.items():
+        (build_dir / name).write_text(content)
+    sources = [build_dir / name for name in files if name.endswith(".v")]
+    sources += [VerilatorControlFile(build_dir / name) for name in files
+                if name.endswith(".vlt")]
+    build_args = []
+    if simulator == "verilator":
+        build_args = ["-Wno-fatal"] + ([] if quick else ["-O3"])
+    if waves and simulator == "verilator":
+        build_args += ["--trace-fst", str(build_dir / "waves_dpi.cpp"),
+                       *wavefiles.verilator_lz4(build_dir)]
+    with _no_cocotb_waves(), _make_flags(QUICK_MAKE_FLAGS if quick else ()):
+        # Icarus: the wrapper dumps, not cocotb's dump module (which dumps every net)
+        runner.build(sources=sources, hdl_toplevel=wavefiles.TOP if waves else TOPLEVEL,
+                     build_dir=build_dir, build_args=build_args, timescale=("1ns", "1ps"),
+                     waves=waves and simulator == "verilator", always=True,
+                     log_file=build_dir / "build.log")
+    (build_dir / "built").write_text("")
+    if slow:
+        print(f"built in {time.perf_counter() - t:.0f} s", file=sys.stderr, flush=True)
+
+
+@contextlib.contextmanager
+def _make_flags(flags):
+    """``flags`` added to ``MAKEFLAGS`` for the ``with`` block (the C++ build's)."""
+    saved = os.environ.get("MAKEFLAGS")
+    if flags:
+        os.environ["MAKEFLAGS"] = " ".join([saved or "", *flags]).strip()
+    try:
+        yield
+    finally:
+        if saved is None:
+            os.environ.pop("MAKEFLAGS", None)
+        else:
+            os.environ["MAKEFLAGS"] = saved
 
 
 def cosimulate(cfg, simulator=None, waves=False, root="build/sim", quiet=True, strip=False,

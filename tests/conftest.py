@@ -7,11 +7,16 @@ size. A test picks its size with the ``tier`` fixture::
 
     def test_something(tier):
         steps = tier.pick(quick=1500, long=20000)
+
+Verilator builds for the cocotb testbenches skip the C++ optimisation here
+(``sim.runner.QUICK_BUILD_ENV``): the build costs about a third less CPU.
 """
 
 import os
 
 import pytest
+
+from sim.runner import QUICK_BUILD_ENV
 
 TIERS = ("quick", "long")
 
@@ -24,6 +29,8 @@ def pytest_addoption(parser):
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "long: runs only in the long tier (make test-long)")
+    # the cocotb testbenches' Verilator builds without C++ optimisation (sim.runner)
+    os.environ[QUICK_BUILD_ENV] = "1"
     if config.getoption("--tier") not in TIERS:
         raise pytest.UsageError(f"--tier / RP_TEST_TIER: must be one of {', '.join(TIERS)}")
 
