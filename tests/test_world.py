@@ -163,12 +163,13 @@ def closed_loop_records(params, kind, nc, seed, steps, mazes):
 
 
 @pytest.mark.parametrize("mazes", [SMALL, SMALL[1:]], ids=["two 3x3", "one 3x3"])
-def test_the_hardware_world_takes_any_maze_file(mazes):
+def test_the_hardware_world_takes_any_maze_file(mazes, tier):
     from model.params import Params
     from sim.tracefile import golden_records
     p = Params(rows=3, cols=3, trial_limit=20, rp_slots=2, success_run=2)
-    got = closed_loop_records(p, "rp", 30, 2, 400, mazes)
-    want, world = golden_records(p, "rp", 30, 2, 400, mazes)
+    steps = tier.pick(quick=150, long=400)
+    got = closed_loop_records(p, "rp", 30, 2, steps, mazes)
+    want, world = golden_records(p, "rp", 30, 2, steps, mazes)
     assert got == want.tolist()
     assert {m for _, m in world.switches} == set(range(len(mazes)))
 
