@@ -1,12 +1,16 @@
 """The whole learner core under Amaranth's simulator against the golden model: every step's
-trace record, the Q-table and the RP memory, for each learner."""
+trace record, the Q-table and the RP memory, for each learner.
+
+In the quick tier the runs are shorter, each chosen to reach what its test asserts, and
+those whose point is the streams, the stalls, a reset or a refusal run in a small world
+(:func:`busy`); the long tier runs them at full size."""
 
 import copy
 import random
 
 import pytest
 from amaranth.back import verilog
-from amaranth.hdl import ClockDomain, Module
+from amaranth.hdl import ClockDomain, Module, Value
 from amaranth.sim import Simulator
 
 from hdl.core import LEARNER_CODES, ErrorCode, LearnerCore, step_burst_cycles
@@ -14,14 +18,24 @@ from model.learner import ObservationError
 from model.lfsr import seed_state
 from model.params import Params, ParamError
 from model.trace import CORE_FIELDS, FIELD_NAMES, Event
+from model.world import World
 from sim.checker import Checker
 from sim.streams import Receiver, StreamMonitor
+from step_reference import SMALL, SMALL_MAZES, Inputs
 
 # Short trials and short success runs make every RP event happen in a short run.
 BUSY = Params(trial_limit=30, success_run=2, rp_slots=2)
 # A one-slot memory that every learned policy replaces, in 16-bit Q with truncation.
 WRAP = Params(trial_limit=30, success_run=2, rp_slots=1, corr_threshold=1.0, q_width=16,
               q_frac=14, rounding="floor")
+
+
+def busy(tier):
+    """``(params, nc, seed, mazes)`` of the runs whose point is the streams, the stalls, a
+    reset or a refusal with bursts of every kind about: BUSY's seed 2 in the six mazes (the
+    long tier), or SMALL's seed 52 in SMALL_MAZES (the quick tier), which has had every RP
+    event by step 70."""
+    return tier.pick(quick=(SMALL, 8, 52, SMALL_MAZES), long=(BUSY, 200, 2, None))
 
 
 def with_reset(dut):
@@ -39,12 +53,32 @@ def simulate(top, bench):
     sim.run()
 
 
+def outcomes(world):
+    """``(state, reward, end)`` for each of the four actions, from copies of ``world``. The
+    copies share its mazes and transition tables, which a step only reads, start with
+    empty histories (``trials``, ``switches``), which a step only appends to, and take the
+    maze draws' state through ``getstate``: deep copies of those would cost more than the
+    core's whole step."""
+    state = world.rng.getstate()
+    copies = []
+    for b in range(4):
+        rng = random.Random()
+        rng.setstate(state)
+        copies.append(copy.deepcopy(world, {id(world.mazes): world.mazes,
+                                            id(world._next): world._next,
+                                            id(world.trials): [], id(world.switches): [],
+                                            id(world.rng): rng}))
+    return [w.step(b) for b, w in enumerate(copies)]
+
+
 def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
-               receivers=("ready", "ready"), trace=True, bad_state_at=None, reset_in=None):
-    """Run the core and the model side by side in the model's world; check every step's
-    action and record (:class:`sim.checker.Checker`) and the stream rules
-    (:class:`sim.streams.StreamMonitor`), then the Q-table and the RP memory. Return the
-    clocks taken (to the last record) and the model.
+               receivers=("ready", "ready"), trace=True, bad_state_at=None, reset_in=None,
+               mazes=None):
+    """Run the core and the model side by side in the model's world (of ``mazes``, by
+    default the six); check every step's action and record
+    (:class:`sim.checker.Checker`) and the stream rules (:class:`sim.streams.StreamMonitor`),
+    then the Q-table and the RP memory. Return the clocks taken (to the last record) and
+    the model.
 
     With ``stalls`` (a :class:`random.Random`), the environment holds each observation back
     for 0 to 3 clocks. ``receivers`` are the modes (:data:`sim.streams.RECEIVER_MODES`) of
@@ -55,24 +89,21 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
     first time the controller is two clocks into that state (``RUN``: with an action
     offered), and a new run starts: ``steps`` records from then on must be its own."""
     dut = LearnerCore(params, lookahead=lookahead, trace=trace)
-    checker = Checker(params, kind, nc, seed)
+
+    def new_checker():
+        return Checker(params, kind, nc, seed,
+                       world=World(nc, seed, params.trial_limit, mazes))
+
+    checker = new_checker()
     action_rx = Receiver(receivers[0], random.Random(seed * 2 + 1))
     trace_rx = Receiver(receivers[1], random.Random(seed * 2 + 2))
     action_mon, trace_mon = StreamMonitor("action"), StreamMonitor("trace")
     out = {}
     top, domain = with_reset(dut)
-
-    def preview(ctx):
-        # the state each action leads to, from copies of the world
-        if lookahead:
-            outcomes = [copy.deepcopy(checker.world).step(b) for b in range(4)]
-            ctx.set(dut.preview, [s for s, _, _ in outcomes])
-            ctx.set(dut.preview_end, sum(end << b for b, (_, _, end) in enumerate(outcomes)))
-
-    def offer(ctx, obs, on):
-        ctx.set(dut.obs.valid, on)
-        if on:
-            ctx.set(dut.obs.payload, {"state": obs[0], "reward": obs[1], "end": obs[2]})
+    if trace:
+        # the record's raw bits are what the monitor compares; decoded when transferred
+        record_layout = dut.trace.payload.shape()
+        record_bits = Value.cast(dut.trace.payload)
 
     def done():
         return checker.steps if trace else checker.actions
@@ -91,6 +122,23 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
         nonlocal checker
         ctx.set(dut.learner, LEARNER_CODES[kind])
         ctx.set(dut.seed, seed_state(seed))
+        # what the environment drives on a clock, set in one go
+        obs_fields = dut.obs.payload
+        drive = {"valid": dut.obs.valid, "state": obs_fields.state,
+                 "reward": obs_fields.reward, "end": obs_fields.end,
+                 "action_ready": dut.action.ready}
+        if trace:
+            drive["trace_ready"] = dut.trace.ready
+        if lookahead:
+            drive.update({f"preview{b}": dut.preview[b] for b in range(4)},
+                         preview_end=dut.preview_end)
+        inputs = Inputs(ctx, **drive)
+
+        def offer(obs, on, **more):
+            if on:
+                more.update(state=obs[0], reward=obs[1], end=obs[2])
+            inputs.set(valid=on, **more)
+
         clocks = hold = progress = 0
         obs = checker.obs
         moved = True
@@ -106,32 +154,38 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
                 await ctx.tick()
                 clocks += 1
                 ctx.set(domain.rst, 0)
-                checker = Checker(params, kind, nc, seed)
+                checker = new_checker()
                 action_mon.reset()
                 trace_mon.reset()
                 obs, moved, pending, hold, reset_done = checker.obs, True, True, 0, True
                 continue
-            if moved:   # the preview of the step after a transfer, from the next clock on
-                preview(ctx)
-                moved = False
+            more = {}
+            if moved and lookahead:
+                # the state each action leads to, for the step after a transfer, from the
+                # next clock on
+                ahead = outcomes(checker.world)
+                more = {f"preview{b}": s for b, (s, _, _) in enumerate(ahead)}
+                more["preview_end"] = sum(end << b for b, (_, _, end) in enumerate(ahead))
+            moved = False
             if checker.actions == bad_state_at and pending:
                 obs = (bad_state, obs[1], obs[2])
             a_ready, t_ready = action_rx.ready(), trace_rx.ready()
-            ctx.set(dut.action.ready, a_ready)
+            more["action_ready"] = a_ready
             if trace:
-                ctx.set(dut.trace.ready, t_ready)
-            offer(ctx, obs, pending and hold == 0)
+                more["trace_ready"] = t_ready
+            offer(obs, pending and hold == 0, **more)
             a_valid = ctx.get(dut.action.valid)
-            a_moved = action_mon.clock(a_valid, a_ready, ctx.get(dut.action.payload))
+            a_payload = ctx.get(dut.action.payload) if a_valid else None
+            a_moved = action_mon.clock(a_valid, a_ready, a_payload)
             action_rx.clock(a_valid, a_moved)
             if a_moved:         # the step commits; the environment answers in the same cycle
-                obs = checker.act(ctx.get(dut.action.payload))
+                obs = checker.act(a_payload)
                 if checker.actions == bad_state_at:
                     obs = (bad_state, obs[1], obs[2])
                 moved = True
                 pending = checker.actions < steps or not reset_done
                 hold = stalls.randrange(4) if stalls else 0
-                offer(ctx, obs, pending and hold == 0)
+                offer(obs, pending and hold == 0)
             if pending and hold == 0:
                 if ctx.get(dut.obs.ready):
                     assert refused is None, "the core took an observation outside the grid"
@@ -142,12 +196,12 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
                         checker.model.step(*obs)
             if trace:
                 t_valid = ctx.get(dut.trace.valid)
-                rec = ctx.get(dut.trace.payload)
-                rec = tuple(getattr(rec, f) for f in CORE_FIELDS) if t_valid else None
-                t_moved = trace_mon.clock(t_valid, t_ready, rec)
+                bits = ctx.get(record_bits) if t_valid else None
+                t_moved = trace_mon.clock(t_valid, t_ready, bits)
                 trace_rx.clock(t_valid, t_moved)
                 if t_moved:
-                    checker.record(rec)
+                    rec = record_layout.from_bits(bits)
+                    checker.record(tuple(getattr(rec, f) for f in CORE_FIELDS))
             await ctx.tick()
             clocks += 1
             hold = max(0, hold - 1)
@@ -163,7 +217,7 @@ def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
                 raise AssertionError(f"the core stopped answering at step {checker.steps}")
         out["clocks"] = clocks
         assert reset_done
-        offer(ctx, obs, False)
+        offer(obs, False)
         model = checker.model
         for s in range(params.n_states):
             ctx.set(dut.q_rb_addr, s)
@@ -194,76 +248,118 @@ def first_clocks(lookahead):
     return (3 if lookahead else 1) + 1
 
 
-@pytest.mark.parametrize("lookahead", [False, True], ids=["plain", "lookahead"])
-@pytest.mark.parametrize("kind", ["q", "ppc", "rp"])
-def test_core_matches_model_step_by_step(kind, lookahead):
-    steps = 1500
+@pytest.mark.parametrize("kind,lookahead", [
+    ("q", False), ("ppc", False), ("rp", False), ("ppc", True),
+    # the quick tier holds the look-ahead core with the q learner and the default
+    # parameters to the model in tests/test_hdl_closed_loop.py (the closed loop is that
+    # core in the hardware world), and the rp learner in it through every RP event there
+    # and in test_core_matches_model_through_every_rp_event; in the first steps the rp
+    # learner meets what the ppc learner does (a detection and its PPC burst)
+    pytest.param("q", True, marks=pytest.mark.long),
+    pytest.param("rp", True, marks=pytest.mark.long),
+], ids=["q-plain", "ppc-plain", "rp-plain", "ppc-lookahead", "q-lookahead", "rp-lookahead"])
+def test_core_matches_model_step_by_step(kind, lookahead, tier):
+    # the default parameters; the first detection (ppc, rp: a PPC burst) comes at step 300
+    steps = tier.pick(quick=320, long=1500)
     clocks, model = cosimulate(Params(), kind, nc=250, seed=3, steps=steps,
                                lookahead=lookahead)
     # one step per clock, but for the bursts; plus clearing the table and the first read
     p = Params()
+    if kind != "q":
+        assert model.event_counts[Event.NAMES.index("ppc")]
     assert clocks == (p.n_states + first_clocks(lookahead) + steps
                       + extra_clocks(p, model, lookahead))
 
 
 @pytest.mark.parametrize("lookahead", [False, True], ids=["plain", "lookahead"])
-def test_core_matches_model_through_every_rp_event(lookahead):
-    steps = 3000
-    clocks, model = cosimulate(BUSY, "rp", nc=200, seed=2, steps=steps, lookahead=lookahead)
+def test_core_matches_model_through_every_rp_event(lookahead, tier):
+    # quick: plain in the six 5x5 mazes, where BUSY's seed 17 with nc 100 has had every
+    # event by step 629 (seed 2's long run: by 2433); look-ahead in the small world (by 70)
+    if tier.long:
+        params, nc, seed, steps, mazes = BUSY, 200, 2, 3000, None
+    elif lookahead:
+        params, nc, seed, mazes = busy(tier)
+        steps = 75
+    else:
+        params, nc, seed, steps, mazes = BUSY, 100, 17, 650, None
+    clocks, model = cosimulate(params, "rp", nc=nc, seed=seed, steps=steps,
+                               lookahead=lookahead, mazes=mazes)
     seen = {name for name, n in zip(Event.NAMES, model.event_counts) if n}
     assert seen == set(Event.NAMES), seen
-    assert clocks == (BUSY.n_states + first_clocks(lookahead) + steps
-                      + extra_clocks(BUSY, model, lookahead))
+    assert clocks == (params.n_states + first_clocks(lookahead) + steps
+                      + extra_clocks(params, model, lookahead))
 
 
-def test_core_matches_model_when_a_full_memory_replaces_its_oldest():
-    clocks, model = cosimulate(WRAP, "rp", nc=200, seed=0, steps=3000)
+def test_core_matches_model_when_a_full_memory_replaces_its_oldest(tier):
+    # quick: WRAP in the small world, whose third policy is built at step 113
+    params, nc, seed, steps, mazes = tier.pick(
+        quick=(WRAP.replace(rows=3, cols=3, trial_limit=6), 20, 30, 130, SMALL_MAZES),
+        long=(WRAP, 200, 0, 3000, None))
+    clocks, model = cosimulate(params, "rp", nc=nc, seed=seed, steps=steps, mazes=mazes)
     assert model.rps_built >= 3 and model.n_rps == 1
 
 
 @pytest.mark.parametrize("lookahead", [False, True], ids=["plain", "lookahead"])
-def test_core_with_stalls_gives_the_same_records(lookahead):
-    clocks, model = cosimulate(BUSY, "rp", nc=200, seed=2, steps=1500,
-                               stalls=random.Random(7), lookahead=lookahead)
+def test_core_with_stalls_gives_the_same_records(lookahead, tier):
+    params, nc, seed, mazes = busy(tier)
+    steps = tier.pick(quick=75, long=1500)
+    clocks, model = cosimulate(params, "rp", nc=nc, seed=seed, steps=steps,
+                               stalls=random.Random(7), lookahead=lookahead, mazes=mazes)
+    if not tier.long:
+        assert all(model.event_counts)      # stalls around every kind of burst
     # the stalls did stall
-    assert clocks > 1.5 * (1500 + extra_clocks(BUSY, model, lookahead))
+    assert clocks > 1.5 * (steps + extra_clocks(params, model, lookahead))
 
 
 @pytest.mark.parametrize("receivers", [("after-valid", "after-valid"), ("stretches", "ready"),
                                        ("ready", "stretches"), ("toggle", "toggle"),
                                        ("random", "after-valid")], ids="-".join)
-def test_core_gives_the_same_records_to_any_receiver(receivers):
+def test_core_gives_the_same_records_to_any_receiver(receivers, tier):
     # the stream monitor fails on any valid that falls, or payload that changes, untaken
-    clocks, model = cosimulate(BUSY, "rp", nc=200, seed=2, steps=1200, receivers=receivers,
-                               stalls=random.Random(3))
-    assert clocks > 1.8 * 1200
+    params, nc, seed, mazes = busy(tier)
+    steps = tier.pick(quick=75, long=1200)
+    clocks, model = cosimulate(params, "rp", nc=nc, seed=seed, steps=steps,
+                               receivers=receivers, stalls=random.Random(3), mazes=mazes)
+    assert clocks > 1.8 * steps
 
 
-def test_core_without_the_trace_stream_takes_the_same_steps():
-    clocks, model = cosimulate(BUSY, "rp", nc=200, seed=2, steps=1500, trace=False)
-    text = verilog.convert(LearnerCore(BUSY, trace=False), name="learner_core")
+def test_core_without_the_trace_stream_takes_the_same_steps(tier):
+    params, nc, seed, mazes = busy(tier)
+    steps = tier.pick(quick=75, long=1500)
+    clocks, model = cosimulate(params, "rp", nc=nc, seed=seed, steps=steps, trace=False,
+                               mazes=mazes)
+    text = verilog.convert(LearnerCore(params, trace=False), name="learner_core")
     assert "trace__" not in text and "action__valid" in text
     # the last step's action is the end: no record to wait for
-    assert clocks == (BUSY.n_states + first_clocks(False) - 1 + 1500
-                      + extra_clocks(BUSY, model))
+    assert clocks == (params.n_states + first_clocks(False) - 1 + steps
+                      + extra_clocks(params, model))
 
 
 @pytest.mark.parametrize("lookahead", [False, True], ids=["plain", "lookahead"])
-@pytest.mark.parametrize("kind,at", [("q", 0), ("rp", 1), ("rp", 777)])
-def test_core_refuses_a_state_outside_the_grid(kind, at, lookahead):
+@pytest.mark.parametrize("kind,at", [("q", 0), ("rp", 1), ("rp", "late")])
+def test_core_refuses_a_state_outside_the_grid(kind, at, lookahead, tier):
     # the run stops at the bad observation: the records and the tables are the model's
-    # before it, and the error stays up (cosimulate checks both)
-    clocks, model = cosimulate(BUSY, kind, nc=200, seed=2, steps=at + 10, bad_state_at=at,
-                               lookahead=lookahead, receivers=("random", "random"))
+    # before it, and the error stays up (cosimulate checks both). Late: step 777 of the
+    # long tier's run; step 75 of the quick tier's, after every kind of event
+    params, nc, seed, mazes = busy(tier)
+    if at == "late":
+        at = tier.pick(quick=75, long=777)
+    clocks, model = cosimulate(params, kind, nc=nc, seed=seed, steps=at + 10, bad_state_at=at,
+                               lookahead=lookahead, receivers=("random", "random"),
+                               mazes=mazes)
     assert model.steps == at
 
 
 @pytest.mark.parametrize("where", ["CLEAR", "RUN", "LOAD", "PPC", "CORRELATE", "ADD"])
-def test_a_reset_anywhere_starts_a_new_run(where):
+def test_a_reset_anywhere_starts_a_new_run(where, tier):
     # inside the clear, with an action offered, and inside each kind of burst; the
     # records after it are a fresh run's, and the tables at the end are the model's
-    cosimulate(BUSY, "rp", nc=200, seed=2, steps=300, reset_in=where,
-               receivers=("random", "random"))
+    # (the quick tier's run has a burst of each kind by step 35, and the new run its first
+    # PPC at step 14 and its first addition at 23)
+    params, nc, seed, mazes = busy(tier)
+    steps = tier.pick(quick=30, long=300)
+    cosimulate(params, "rp", nc=nc, seed=seed, steps=steps, reset_in=where,
+               receivers=("random", "random"), mazes=mazes)
 
 
 @pytest.mark.parametrize("learner,seed,code", [
