@@ -9,6 +9,7 @@ from amaranth.sim import Simulator
 from hdl.argmax import Argmax
 from model.learner import greedy_lowest, select_action
 from model.params import Params
+from step_reference import Inputs
 
 PARAMS = {
     "default": Params(),
@@ -29,17 +30,20 @@ def random_row(rng, params):
 
 
 @pytest.mark.parametrize("name", PARAMS)
-def test_matches_model(name):
+def test_matches_model(name, tier):
     params = PARAMS[name]
     dut = Argmax(params)
     rng = random.Random(name)
     k = params.random_bits
-    cases = [(random_row(rng, params), rng.getrandbits(k)) for _ in range(2000)]
+    # the quick tier's cases are the first 400 of the long tier's 2000 (each row style,
+    # explore and greedy draws; the tie patterns are all in the test below)
+    cases = [(random_row(rng, params), rng.getrandbits(k))
+             for _ in range(tier.pick(quick=400, long=2000))]
 
     async def bench(ctx):
+        inputs = Inputs(ctx, row=dut.row, draw=dut.draw)
         for row, draw in cases:
-            ctx.set(dut.row, row)
-            ctx.set(dut.draw, draw)
+            inputs.set(row=row, draw=draw)
             assert ctx.get(dut.max) == max(row), (row, draw)
             assert ctx.get(dut.greedy) == greedy_lowest(row), (row, draw)
             assert ctx.get(dut.explore) == ((draw >> 4) < params.epsilon_count), (row, draw)
@@ -56,11 +60,11 @@ def test_every_tie_pattern_and_offset():
     dut = Argmax(params)
 
     async def bench(ctx):
+        inputs = Inputs(ctx, row=dut.row, draw=dut.draw)
         for pattern in range(16):
             row = [1 if pattern >> i & 1 else 0 for i in range(4)]
             for draw in range(1 << params.random_bits):
-                ctx.set(dut.row, row)
-                ctx.set(dut.draw, draw)
+                inputs.set(row=row, draw=draw)
                 assert ctx.get(dut.action) == select_action(row, draw, params.epsilon_count)
                 assert ctx.get(dut.greedy) == greedy_lowest(row)
 

@@ -10,11 +10,15 @@ from amaranth.sim import Simulator
 from hdl.decision import Decision
 from hdl.row_stats import RowStats
 from model.arith import FixedArith
-from step_reference import PARAMS, step_reference
+from step_reference import PARAMS, Inputs, covering, step_reference
+
+# what the random cases must reach, each more than 20 times
+CORNERS = ("explore", "greedy", "hit", "miss", "hit_tie", "hit_above", "clamped",
+           "trial_end")
 
 
 @pytest.mark.parametrize("name", PARAMS)
-def test_matches_model(name):
+def test_matches_model(name, tier):
     p = PARAMS[name]
     arith = FixedArith(p)
     m = Module()
@@ -40,37 +44,55 @@ def test_matches_model(name):
         return rng.choice((0, 0, one // 8, one // 4, one // 2, one, -1, rng.randrange(one),
                            lo, hi))
 
+    def case():
+        row = [value() for _ in range(4)]
+        draw = rng.randrange(1 << p.random_bits)
+        hit = rng.random() < 0.5
+        prev_action = rng.randrange(4)
+        end = rng.random() < 0.2
+        reward = int(rng.random() < 0.3)     # with or without a trial end
+        prev_q = row[prev_action] if hit else value()
+        q_new, back, action = step_reference(arith, p, row, draw, hit, prev_action,
+                                             prev_q, reward, end)
+        rows = [row if x == prev_action else [value() for _ in row] for x in range(4)]
+        target = [value() for _ in range(4)]
+        corners = {
+            "explore": (draw >> 4) < p.epsilon_count,
+            "greedy": (draw >> 4) >= p.epsilon_count,
+            "hit": hit,
+            "miss": not hit,
+            "hit_tie": hit and back.count(max(back)) > 1,
+            "hit_above": hit and q_new > max(back[i] for i in range(4) if i != prev_action),
+            "clamped": q_new in (lo, hi),
+            "trial_end": end}
+        return (rows, target, draw, hit, prev_action, prev_q, reward, end, q_new, back,
+                action, [c for c in CORNERS if corners[c]])
+
+    # the long tier simulates 3000 random cases; the quick tier those of them that reach
+    # each corner 21 times (about 120)
+    cases = (case() for _ in range(3000))
+    cases = list(cases) if tier.long else covering(cases, lambda c: c[-1], 21, CORNERS)
+
     async def bench(ctx):
-        cases = {"explore": 0, "hit": 0, "hit_tie": 0, "hit_above": 0, "clamped": 0}
-        for _ in range(3000):
-            row = [value() for _ in range(4)]
-            draw = rng.randrange(1 << p.random_bits)
-            hit = rng.random() < 0.5
-            prev_action = rng.randrange(4)
-            end = rng.random() < 0.2
-            reward = int(rng.random() < 0.3)     # with or without a trial end
-            prev_q = row[prev_action] if hit else value()
-            q_new, back, action = step_reference(arith, p, row, draw, hit, prev_action,
-                                                 prev_q, reward, end)
-            for x in range(4):
-                ctx.set(stats[x].row, row if x == prev_action else [value() for _ in row])
-            target = [value() for _ in range(4)]
-            for sig, v in ((dec.target_row, target), (dec.draw, draw), (dec.hit, hit),
-                           (dec.prev_action, prev_action), (dec.prev_q, prev_q),
-                           (dec.reward, reward), (trial_end, end)):
-                ctx.set(sig, v)
+        inputs = Inputs(ctx, row0=stats[0].row, row1=stats[1].row, row2=stats[2].row,
+                        row3=stats[3].row, target=dec.target_row, draw=dec.draw,
+                        hit=dec.hit, prev_action=dec.prev_action, prev_q=dec.prev_q,
+                        reward=dec.reward, end=trial_end)
+        cases_seen = dict.fromkeys(CORNERS, 0)
+        for (rows, target, draw, hit, prev_action, prev_q, reward, end, q_new, back, action,
+             corners) in cases:
+            inputs.set(row0=rows[0], row1=rows[1], row2=rows[2], row3=rows[3], target=target,
+                       draw=draw, hit=hit, prev_action=prev_action, prev_q=prev_q,
+                       reward=reward, end=end)
+            row = rows[prev_action]
             assert ctx.get(dec.q_new) == q_new
             assert ctx.get(dec.action) == action, (row, draw, hit, prev_action, q_new)
             assert ctx.get(dec.chosen_q) == back[action]
             assert ctx.get(dec.v_ge) == sum((q_new >= x) << k for k, x in enumerate(target))
             assert ctx.get(dec.ge_v) == sum((x >= q_new) << k for k, x in enumerate(target))
-            cases["explore"] += (draw >> 4) < p.epsilon_count
-            cases["hit"] += hit
-            cases["hit_tie"] += hit and back.count(max(back)) > 1
-            cases["hit_above"] += hit and q_new > max(back[i] for i in range(4)
-                                                      if i != prev_action)
-            cases["clamped"] += q_new in (lo, hi)
-        assert all(n > 20 for n in cases.values()), sorted(cases.items())
+            for c in corners:
+                cases_seen[c] += 1
+        assert all(n > 20 for n in cases_seen.values()), sorted(cases_seen.items())
 
     sim = Simulator(m)
     sim.add_testbench(bench)

@@ -10,6 +10,7 @@ from amaranth.sim import Simulator
 from hdl.update import UpdateDatapath
 from model.arith import FixedArith
 from model.params import Params
+from step_reference import Inputs
 
 PARAMS = {
     "default": Params(),
@@ -38,11 +39,9 @@ def run(params, cases):
     results = []
 
     async def bench(ctx):
+        inputs = Inputs(ctx, q=dut.q, reward=dut.reward, max_next=dut.max_next, end=dut.end)
         for q, reward, max_next, end in cases:
-            ctx.set(dut.q, q)
-            ctx.set(dut.reward, reward)
-            ctx.set(dut.max_next, max_next)
-            ctx.set(dut.end, end)
+            inputs.set(q=q, reward=reward, max_next=max_next, end=end)
             expected = model.update(q, reward, max_next, end)
             assert ctx.get(dut.q_new) == expected, (q, reward, max_next, end)
             results.append(expected)
@@ -55,11 +54,17 @@ def run(params, cases):
 
 @pytest.mark.parametrize("rounding", ["nearest", "floor"])
 @pytest.mark.parametrize("name", PARAMS)
-def test_matches_model(name, rounding):
+def test_matches_model(name, rounding, tier):
     params = PARAMS[name].replace(rounding=rounding)
     rng = random.Random(f"{name}-{rounding}")
     cases = [(operand(rng, params), rng.randrange(2), operand(rng, params), rng.randrange(2))
              for _ in range(2000)]
+    if not tier.long:
+        # the first 300 of the long tier's cases, and those of the rest that clamp at the
+        # top (10 to 22 of the 2000)
+        top = (1 << (params.q_width - 1)) - 1
+        model = FixedArith(params)
+        cases = cases[:300] + [c for c in cases[300:] if model.update(*c) == top]
     results = run(params, cases)
     if params.gamma > 0:
         assert (1 << (params.q_width - 1)) - 1 in results  # the upper clamp was exercised
