@@ -11,6 +11,7 @@ from hdl.controller import LEARNER_CODES, Controller
 from model.learner import Learner
 from model.params import Params
 from model.trace import Event
+from step_reference import Inputs
 
 DECIDED = Event.ADD | Event.ELIMINATE
 
@@ -36,28 +37,31 @@ class ScriptedLearner(Learner):
 @pytest.mark.parametrize("kind", ["q", "ppc", "rp"])
 @pytest.mark.parametrize("params", [Params(), Params(rate_window=2, success_run=2,
                                                      rp_slots=3)], ids=["default", "small"])
-def test_matches_model(kind, params):
+def test_matches_model(kind, params, tier):
     rng = random.Random(f"{kind}{params.rp_slots}")
     model = ScriptedLearner(params, kind, "fixed", 0, rng=rng)
     dut = Controller(params)
     seen = set()
+    # the quick tier's trial ends are the first of the long tier's 3000; the rp learner's
+    # with the default parameters has had every event after 1035 (the others after 45)
+    trials = tier.pick(quick=1100 if kind == "rp" and params == Params() else 300,
+                       long=3000)
 
     async def bench(ctx):
         ctx.set(dut.learner, LEARNER_CODES[kind])
+        inputs = Inputs(ctx, success=dut.success, below=dut.below, trial_end=dut.trial_end,
+                        added=dut.added)
         p_success = 0.5
-        for _ in range(3000):
+        for _ in range(trials):
             if rng.random() < 0.02:
                 p_success = rng.choice((0.1, 0.5, 0.95))
             success = rng.random() < p_success
             ahead = copy.deepcopy(model.rate)
             below = ahead.record(success)
-            ctx.set(dut.success, success)
-            ctx.set(dut.below, below)
-            ctx.set(dut.trial_end, 1)
+            inputs.set(success=success, below=below, trial_end=1)
             hw = {name: ctx.get(getattr(dut, name))
                   for name in ("load", "ppc", "correlate", "events", "mode_next")}
             await ctx.tick()
-            ctx.set(dut.trial_end, 0)
             ev = model._trial_end(success)
             seen.add(ev)
             assert hw["events"] == ev & ~DECIDED
@@ -66,9 +70,11 @@ def test_matches_model(kind, params):
             assert hw["correlate"] == bool(ev & DECIDED)
             assert hw["mode_next"] == model.mode
             if ev & Event.ADD:
-                ctx.set(dut.added, 1)
+                inputs.set(trial_end=0, added=1)
                 await ctx.tick()
-                ctx.set(dut.added, 0)
+                inputs.set(added=0)
+            else:
+                inputs.set(trial_end=0)
             assert ctx.get(dut.mode) == model.mode
             assert ctx.get(dut.cursor) == model.cursor
             assert ctx.get(dut.n_rps) == model.n_rps

@@ -9,6 +9,7 @@ from amaranth.sim import Simulator
 from hdl.correlator import Correlator
 from model.learner import correlation_matches
 from model.params import Params
+from step_reference import Inputs
 
 PARAMS = {
     "default": Params(),
@@ -38,11 +39,14 @@ def random_pass(rng, params):
 
 
 @pytest.mark.parametrize("name", PARAMS)
-def test_matches_model(name):
+def test_matches_model(name, tier):
     params = PARAMS[name]
     dut = Correlator(params)
     rng = random.Random(name)
     passes = [random_pass(rng, params) for _ in range(40)]
+    # the quick tier's passes are the first 10 of the long tier's 40: each set's both
+    # outcomes (slots64's first all-below is its ninth)
+    passes = passes[:tier.pick(quick=10, long=40)]
     slots, n = params.rp_slots, params.n_states
     seen_all_below = set()
 
@@ -50,32 +54,28 @@ def test_matches_model(name):
         return rng.randrange(4), [rng.randrange(4) for _ in range(slots)]
 
     async def bench(ctx):
+        inputs = Inputs(ctx, n_rps=dut.n_rps, start=dut.start, valid=dut.valid, pi=dut.pi,
+                        rps=dut.rps)
         for pi, rps, n_rps in passes:
-            ctx.set(dut.n_rps, n_rps)
             states = [(pi[s], [rp[s] for rp in rps]) for s in range(n)]
-            ctx.set(dut.start, 1)
             if rng.random() < 0.5:
-                ctx.set(dut.valid, 1)
-                ctx.set(dut.pi, states[0][0])
-                ctx.set(dut.rps, states[0][1])
+                inputs.set(n_rps=n_rps, start=1, valid=1, pi=states[0][0], rps=states[0][1])
                 states = states[1:]
+            else:
+                inputs.set(n_rps=n_rps, start=1)
             await ctx.tick()
-            ctx.set(dut.start, 0)
+            inputs.set(start=0)
             while states:
                 assert not ctx.get(dut.done)
                 valid = rng.random() < 0.8
                 pi_s, rps_s = states.pop(0) if valid else junk()
-                ctx.set(dut.valid, valid)
-                ctx.set(dut.pi, pi_s)
-                ctx.set(dut.rps, rps_s)
+                inputs.set(valid=valid, pi=pi_s, rps=rps_s)
                 await ctx.tick()
             # States after the pass's last are ignored.
             for _ in range(rng.randint(0, 2)):
-                ctx.set(dut.valid, 1)
-                ctx.set(dut.pi, junk()[0])
-                ctx.set(dut.rps, junk()[1])
+                inputs.set(valid=1, pi=junk()[0], rps=junk()[1])
                 await ctx.tick()
-            ctx.set(dut.valid, 0)
+            inputs.set(valid=0)
             assert ctx.get(dut.done)
             counts = ctx.get(dut.counts)
             matches = [correlation_matches(pi, rp) for rp in rps]

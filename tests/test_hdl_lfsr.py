@@ -29,7 +29,7 @@ async def load(ctx, dut, seed):
 
 
 @pytest.mark.parametrize("eps_bits", [4, 1, 2, 16])
-def test_draw_sequence(eps_bits):
+def test_draw_sequence(eps_bits, tier):
     params = Params(eps_bits=eps_bits, epsilon=0.5)
     k = params.random_bits
     dut = Lfsr(params)
@@ -40,7 +40,8 @@ def test_draw_sequence(eps_bits):
         for seed in SEEDS:
             await load(ctx, dut, seed)
             model = ref.Lfsr(seed)
-            for _ in range(1000):
+            # the quick tier's 200 draws from each seed (of the long tier's 1000)
+            for _ in range(tier.pick(quick=200, long=1000)):
                 draw = rng.random() < 0.8
                 ctx.set(dut.draw, draw)
                 expected_value = ref.Lfsr(model.state).draw(k)

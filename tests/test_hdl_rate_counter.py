@@ -10,6 +10,7 @@ from amaranth.sim import Simulator
 from hdl.rate_counter import RateCounter
 from model import rate
 from model.params import Params
+from step_reference import Inputs
 
 PARAMS = {
     "default": Params(),
@@ -34,7 +35,7 @@ def check(ctx, dut, model):
 
 
 @pytest.mark.parametrize("name", PARAMS)
-def test_matches_model(name):
+def test_matches_model(name, tier):
     params = PARAMS[name]
     dut = RateCounter(params)
     model = rate.RateCounter(params.rate_window, params.rate_count_threshold)
@@ -42,15 +43,16 @@ def test_matches_model(name):
     seen_below = set()
 
     async def bench(ctx):
+        inputs = Inputs(ctx, clear=dut.clear, record=dut.record, success=dut.success)
         check(ctx, dut, model)
-        for _ in range(2000):
+        # the quick tier's first 500 of the long tier's 2000 clocks: a few clears, and the
+        # 32-trial window full and below from clock 121
+        for _ in range(tier.pick(quick=500, long=2000)):
             # Long clear-free stretches so that a 32-trial window fills.
             clear = rng.random() < 0.01
             record = rng.random() < 0.7
             success = rng.random() < rng.choice((0.2, 0.5, 0.9))
-            ctx.set(dut.clear, clear)
-            ctx.set(dut.record, record)
-            ctx.set(dut.success, success)
+            inputs.set(clear=clear, record=record, success=success)
             ahead = copy.deepcopy(model)
             ahead.record(success)
             assert ctx.get(dut.count_next) == ahead.count
