@@ -19,27 +19,28 @@ from hdl.world import WorldReference, world_seed_state
 from model.learner import Learner
 from model.lfsr import seed_state
 from model.params import Params
-from model.trace import FIELD_NAMES, TraceRecord
+from model.trace import FIELD_NAMES, Event, TraceRecord
+from step_reference import SMALL, SMALL_MAZES
 
 BUSY = Params(trial_limit=30, success_run=2, rp_slots=2)
 
 
-def golden(params, kind, nc, seed, steps):
+def golden(params, kind, nc, seed, steps, mazes=None):
     """The model's records of a run in :class:`WorldReference`, as :func:`model.run.run`
     makes them (the maze is the one active at the step)."""
     agent = Learner(params, kind, "fixed", seed, trace=True)
-    world = WorldReference(nc, seed, params.trial_limit)
+    world = WorldReference(nc, seed, params.trial_limit, mazes)
     obs = world.observe()
-    mazes = []
+    active = []
     for _ in range(steps):
-        mazes.append(world.maze)
+        active.append(world.maze)
         obs = world.step(agent.step(*obs))
-    return [TraceRecord(r[0], mz, *r[2:]) for r, mz in zip(agent.records, mazes)], agent
+    return [TraceRecord(r[0], mz, *r[2:]) for r, mz in zip(agent.records, active)], agent
 
 
-def run_loop(params, kind, nc, seed, steps):
+def run_loop(params, kind, nc, seed, steps, mazes=None):
     """The closed loop's trace records and the clocks it took for ``steps`` steps."""
-    dut = ClosedLoop(params, nc)
+    dut = ClosedLoop(params, nc, mazes)
     out = {"records": []}
 
     async def bench(ctx):
@@ -63,20 +64,26 @@ def run_loop(params, kind, nc, seed, steps):
     return out["records"], out["clocks"]
 
 
-@pytest.mark.parametrize("kind,params,nc,seed,steps", [
-    ("rp", BUSY, 200, 8, 3000),       # every RP event happens
-    ("ppc", BUSY, 300, 3, 2000),
-    ("q", Params(), 250, 3, 2000),
-])
-def test_closed_loop_trace_is_the_golden_run(kind, params, nc, seed, steps):
-    got, clocks = run_loop(params, kind, nc, seed, steps)
-    want, agent = golden(params, kind, nc, seed, steps)
+@pytest.mark.parametrize("kind,long_run,quick_run", [
+    # (params, nc, seed, steps, mazes) of each tier. rp: every RP event happens, by step
+    # 2315 of the long run and by step 76 of the quick one, in the small world; ppc: a PPC
+    # and a maze switch, by step 91 of the quick run (nc 30); q: a maze switch (step 21)
+    ("rp", (BUSY, 200, 8, 3000, None), (SMALL, 10, 87, 80, SMALL_MAZES)),
+    ("ppc", (BUSY, 300, 3, 2000, None), (BUSY, 30, 3, 100, None)),
+    ("q", (Params(), 250, 3, 2000, None), (Params(), 20, 3, 60, None)),
+], ids=["rp", "ppc", "q"])
+def test_closed_loop_trace_is_the_golden_run(kind, long_run, quick_run, tier):
+    params, nc, seed, steps, mazes = tier.pick(quick=quick_run, long=long_run)
+    got, clocks = run_loop(params, kind, nc, seed, steps, mazes)
+    want, agent = golden(params, kind, nc, seed, steps, mazes)
     assert len(got) == steps
     for t, (g, w) in enumerate(zip(got, want)):
         assert g == w, (t, g, w)
     assert len({r.maze for r in want}) > 1
     if kind == "rp":
         assert all(agent.event_counts), agent.event_counts
+    if kind == "ppc":
+        assert agent.event_counts[Event.NAMES.index("ppc")]
     # one step per clock after the clear (the world starts meanwhile), but for the first
     # observation's read and figures, the bursts, and the trace buffer's clock
     bursts = sum(step_burst_cycles(params, r.events, lookahead=True) for r in want)
