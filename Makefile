@@ -26,14 +26,15 @@ help:
 	@echo "make clean     remove build/"
 	@echo "Each target sets up .venv on first use."
 
-# (pip's own progress is quiet; one line says what is going on and one how long it took)
+# (pip's own progress is quiet, and setuptools' notice on editable installs silenced; one
+# line says what is going on and one how long it took)
 $(STAMP): pyproject.toml
 	@echo "setting up $(VENV): the project and its test, hardware and simulation packages" \
 	    "from PyPI (1 to 2 minutes on first use)"
 	@start=$$(date +%s); \
 	$(PYTHON) -m venv $(VENV) && \
 	$(PY) -m pip install -q --upgrade pip && \
-	$(PY) -m pip install -q -e '.[dev]' && \
+	PYTHONWARNINGS=ignore $(PY) -m pip install -q -e '.[dev]' && \
 	echo "$(VENV) ready in $$(( $$(date +%s) - start )) s"
 	@touch $@
 
@@ -91,7 +92,7 @@ regress: $(STAMP)
 # and a generic gate-level synthesis as the LSI estimate. make synth [MAZES=file]: the closed
 # loop's mazes (default the six 5x5; the grid size of both designs comes from the file)
 synth: $(STAMP)
-	$(PY) -m pip install -q -e '.[synth]'
+	PYTHONWARNINGS=ignore $(PY) -m pip install -q -e '.[synth]'
 	$(PY) -m hdl.synth --out build/synth $(if $(MAZES),--mazes $(MAZES))
 
 # The whole Fig. 4 sweep on the closed loop's generated Verilog (Verilator and a C++ main),
