@@ -294,32 +294,30 @@ def _lz4_block(src, size):
     i = 0
     while i < len(src):
         token = src[i]
-        i += 1
-        n = token >> 4
-        if n == 15:
-            while True:
-                n += src[i]
-                i += 1
-                if src[i - 1] != 255:
-                    break
+        n, i = _lz4_length(src, i + 1, token >> 4)
         out += src[i:i + n]
         i += n
         if i >= len(src):
             break
         offset = src[i] | src[i + 1] << 8
-        i += 2
-        n = token & 15
-        if n == 15:
-            while True:
-                n += src[i]
-                i += 1
-                if src[i - 1] != 255:
-                    break
+        n, i = _lz4_length(src, i + 2, token & 15)
         for _ in range(n + 4):        # a match may overlap what it copies
             out.append(out[-offset])
     if len(out) != size:
         raise ValueError(f"LZ4 block: {len(out)} bytes, expected {size}")
     return bytes(out)
+
+
+def _lz4_length(src, i, n):
+    """A length from its token's 4 bits ``n`` and, when they are 15, the bytes from ``i``
+    that add to it (each 255 but the last); returns the length and the next index."""
+    if n == 15:
+        while True:
+            n += src[i]
+            i += 1
+            if src[i - 1] != 255:
+                break
+    return n, i
 
 
 def _varint(data, i):

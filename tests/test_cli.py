@@ -439,18 +439,6 @@ def test_hardware_commands_help_shows_options_and_defaults(module, option, text,
 
 
 #: test_fastpath.py's small closed loop: its build is shared (the same key).
-SMALL_MAZES = """maze a
-. . G
-S . .
-
-maze b
-S # .
-. . G
-
-maze c
-G . .
-. # S
-"""
 SMALL_SETS = ["--set", "trial_limit=12", "--set", "success_run=2", "--set", "rp_slots=2"]
 
 
@@ -459,8 +447,10 @@ def small_loop(tmp_path, monkeypatch):
     """A 2x3 maze file; the native builds of this test without C++ optimisation."""
     from sim import fastpath
     monkeypatch.setattr(fastpath, "MAKE_VARS", fastpath.QUICK_MAKE_VARS)
+    from sim.regress_draw import maze_text
+    from test_fastpath import MAZES
     path = tmp_path / "small.txt"
-    path.write_text(SMALL_MAZES)
+    path.write_text(maze_text(MAZES))
     return path
 
 
