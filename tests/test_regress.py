@@ -1,7 +1,6 @@
 """The constrained-random regression: its quick tier on the generated Verilog, the shrinker,
 the replayable configuration files, and a divergence caught, shrunk and replayed."""
 
-import dataclasses
 import json
 import subprocess
 import sys
