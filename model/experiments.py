@@ -200,6 +200,26 @@ def fig4(ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None, workers=
             "rps_ci95": [ci95([b for _, b in res[(l, nc)]]) for nc in ncs],
             "oracle_fraction": [statistics.mean(v) / o for v, o in zip(rewards, oracle)],
         }
+    out["paired"] = paired_differences(res, learners, ncs)
+    return out
+
+
+#: The differences Fig. 4's paired block holds, where both learners ran: (a, b) is a - b.
+PAIRS = (("rp", "q"), ("rp", "ppc"), ("ppc", "q"), ("rp", "mmrl"))
+
+
+def paired_differences(res, learners, ncs):
+    """Seed by seed differences of total reward, ``{"a-b": {"mean": [...], "ci95": [...]}}``
+    with one value per Nc: the mean of the per-seed differences and its Student's t
+    interval. A seed gives every learner the same maze schedule (common random numbers),
+    so the difference of two learners is far less noisy than either alone."""
+    out = {}
+    for a, b in PAIRS:
+        if a in learners and b in learners:
+            diffs = [[ra - rb for (ra, _), (rb, _) in zip(res[(a, nc)], res[(b, nc)])]
+                     for nc in ncs]
+            out[f"{a}-{b}"] = {"mean": [statistics.mean(d) for d in diffs],
+                               "ci95": [ci95(d) for d in diffs]}
     return out
 
 

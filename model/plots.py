@@ -19,6 +19,7 @@ __all__ = ["LABELS", "COLORS", "EVENT_STYLE", "fig3_figure", "fig4_figure",
 
 LABELS = {"q": "Q-learning", "ppc": "partial policy correction", "rp": "RP system (proposed)",
           "mmrl": "MMRL (Doya)", "oracle": "oracle (shortest path)"}
+SHORT = {"q": "Q", "ppc": "PPC", "rp": "RP", "mmrl": "MMRL"}
 COLORS = {"q": "tab:blue", "ppc": "tab:orange", "rp": "tab:green", "mmrl": "tab:purple",
           "oracle": "black"}
 
@@ -158,11 +159,27 @@ def _offsets(n):
 def fig4_figure(data):
     """Fig. 4: total reward against Nc (mean and 95% interval; each learner's points moved
     a little sideways so that the intervals do not hide each other), the oracle, and the
-    RPs built (mean and 95% interval)."""
+    RPs built (mean and 95% interval) and, where the data has them, the paired differences
+    (seed by seed, with their 95% intervals and the zero line)."""
     nc = data["nc"]
     learners = list(data["learners"])
-    fig = Figure(figsize=(10, 7))
-    ax, ax2 = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    paired = data.get("paired") or {}
+    if paired:
+        fig = Figure(figsize=(10, 9.5))
+        ax, axp, ax2 = fig.subplots(3, 1, sharex=True,
+                                    gridspec_kw={"height_ratios": [3, 1.6, 1]})
+        axp.axhline(0, color="black", lw=0.8)
+        for (name, d), k in zip(paired.items(), _offsets(len(paired))):
+            a, b = name.split("-")
+            axp.errorbar([n * k for n in nc], d["mean"], yerr=d["ci95"], marker="o", ms=4,
+                         capsize=3, color=COLORS.get(a), mfc=COLORS.get(b), mec=COLORS.get(a),
+                         label=f"{SHORT.get(a, a)} - {SHORT.get(b, b)}")
+        axp.set_ylabel("paired difference\n(same seeds)")
+        axp.grid(alpha=0.3)
+        axp.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    else:
+        fig = Figure(figsize=(10, 7))
+        ax, ax2 = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     ax.plot(nc, data["oracle"], "--", color="black", label=LABELS["oracle"])
     for l, k in zip(learners, _offsets(len(learners))):
         v = data["learners"][l]

@@ -148,3 +148,24 @@ def test_detection_cost_counts_only_switches_the_run_lives_through():
     from model.experiments import detection_cost
     out = detection_cost(nc=300, seeds=5, steps=300)
     assert out["switches_to_another_maze"] == 0 == out["detected_within_period"]
+
+
+def test_a_seed_gives_every_learner_the_same_maze_schedule():
+    # common random numbers: the world's draws are the seed's, whatever the learner does
+    for nc, seed in ((100, 0), (250, 7), (1000, 3)):
+        schedules = {l: run(l, nc, seed, 3000, mode="float" if l == "mmrl" else "fixed")
+                     .switches for l in ("q", "ppc", "rp", "mmrl")}
+        assert len({tuple(s) for s in schedules.values()}) == 1, (nc, seed)
+        assert len(schedules["q"]) == 3000 // nc + 1
+
+
+def test_fig4_pairs_each_seed_s_runs():
+    from model.experiments import fig4
+    data = fig4(ncs=(100, 500), seeds=3, steps=1500, learners=("q", "ppc", "rp"),
+                workers=1, progress=False)
+    assert set(data["paired"]) == {"rp-q", "rp-ppc", "ppc-q"}     # no MMRL in this sweep
+    for i, nc in enumerate((100, 500)):
+        diffs = [run("rp", nc, s, 1500).total_reward - run("q", nc, s, 1500).total_reward
+                 for s in range(3)]
+        assert data["paired"]["rp-q"]["mean"][i] == pytest.approx(statistics.mean(diffs))
+        assert data["paired"]["rp-q"]["ci95"][i] == pytest.approx(ci95(diffs))

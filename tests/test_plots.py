@@ -226,3 +226,19 @@ def test_a_plot_is_written_at_once(tmp_path):
     plot_fig4(fig4_data(), path)
     assert os.listdir(tmp_path) == ["fig4.png"]          # no temporary file left
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_fig4_draws_the_paired_differences_around_zero():
+    data = fig4_data()
+    data["paired"] = {"rp-q": {"mean": [-100.0 + 100 * i for i in range(7)],
+                               "ci95": [80.0] * 7},
+                      "ppc-q": {"mean": [-50.0] * 7, "ci95": [40.0] * 7}}
+    fig = fig4_figure(data)
+    assert len(fig.axes) == 3
+    panel = fig.axes[1]
+    bars = errorbars(panel)
+    assert len(bars) == 2
+    assert sorted(len(b.lines[0].get_xdata()) for b in bars) == [7, 7]
+    zero = [line for line in panel.get_lines() if list(line.get_ydata()) == [0, 0]]
+    assert zero, "no zero line"
+    assert {t.get_text() for t in panel.get_legend().get_texts()} == {"RP - Q", "PPC - Q"}
