@@ -20,6 +20,9 @@ __all__ = ["LABELS", "COLORS", "EVENT_STYLE", "fig3_figure", "fig4_figure",
 LABELS = {"q": "Q-learning", "ppc": "partial policy correction", "rp": "RP system (proposed)",
           "mmrl": "MMRL (Doya)", "oracle": "oracle (shortest path)"}
 SHORT = {"q": "Q", "ppc": "PPC", "rp": "RP", "mmrl": "MMRL"}
+#: Fig. 4's paired differences: the line of a - b in a's colour, its markers in b's, and
+#: a style of its own where a is the same.
+PAIR_STYLE = {"rp-q": "-", "rp-ppc": "--", "rp-mmrl": ":", "ppc-q": "-"}
 COLORS = {"q": "tab:blue", "ppc": "tab:orange", "rp": "tab:green", "mmrl": "tab:purple",
           "oracle": "black"}
 
@@ -173,6 +176,7 @@ def fig4_figure(data):
             a, b = name.split("-")
             axp.errorbar([n * k for n in nc], d["mean"], yerr=d["ci95"], marker="o", ms=4,
                          capsize=3, color=COLORS.get(a), mfc=COLORS.get(b), mec=COLORS.get(a),
+                         ls=PAIR_STYLE.get(name, "-"),
                          label=f"{SHORT.get(a, a)} - {SHORT.get(b, b)}")
         axp.set_ylabel("paired difference\n(same seeds)")
         axp.grid(alpha=0.3)
