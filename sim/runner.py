@@ -84,15 +84,27 @@ def _use_verilator():
 
 
 @contextlib.contextmanager
-def _no_cocotb_waves():
-    """cocotb's runner without its ``WAVES`` variable, which overrides its ``waves``
-    argument (``make sim WAVES=1`` exports it): here the project decides what is dumped."""
-    saved = os.environ.pop("WAVES", None)
+def _environ(**values):
+    """The process's environment with ``values`` for the ``with`` block (``None``: the
+    variable unset), restored after it."""
+    saved = {name: os.environ.get(name) for name in values}
+
+    def put(items):
+        for name, value in items:
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+    put(values.items())
     try:
         yield
     finally:
-        if saved is not None:
-            os.environ["WAVES"] = saved
+        put(saved.items())
+
+
+#: cocotb's runner without its ``WAVES`` variable, which overrides its ``waves`` argument
+#: (``make sim WAVES=1`` exports it): here the project decides what is dumped.
+NO_COCOTB_WAVES = {"WAVES": None}
 
 
 def build(simulator, params, root="build/sim", waves=False, strip=False, waves_all=False):
@@ -161,7 +173,10 @@ def _build(runner, simulator, build_dir, files, waves, quick):
     if waves and simulator == "verilator":
         build_args += ["--trace-fst", str(build_dir / "waves_dpi.cpp"),
                        *wavefiles.verilator_lz4(build_dir)]
-    with _no_cocotb_waves(), _make_flags(QUICK_MAKE_FLAGS if quick else ()):
+    env = dict(NO_COCOTB_WAVES)
+    if quick:
+        env["MAKEFLAGS"] = " ".join([os.environ.get("MAKEFLAGS", ""), *QUICK_MAKE_FLAGS]).strip()
+    with _environ(**env):
         # Icarus: the wrapper dumps, not cocotb's dump module (which dumps every net)
         runner.build(sources=sources, hdl_toplevel=wavefiles.TOP if waves else TOPLEVEL,
                      build_dir=build_dir, build_args=build_args, timescale=("1ns", "1ps"),
@@ -170,21 +185,6 @@ def _build(runner, simulator, build_dir, files, waves, quick):
     (build_dir / "built").write_text("")
     if slow:
         print(f"built in {time.perf_counter() - t:.0f} s", file=sys.stderr, flush=True)
-
-
-@contextlib.contextmanager
-def _make_flags(flags):
-    """``flags`` added to ``MAKEFLAGS`` for the ``with`` block (the C++ build's)."""
-    saved = os.environ.get("MAKEFLAGS")
-    if flags:
-        os.environ["MAKEFLAGS"] = " ".join([saved or "", *flags]).strip()
-    try:
-        yield
-    finally:
-        if saved is None:
-            os.environ.pop("MAKEFLAGS", None)
-        else:
-            os.environ["MAKEFLAGS"] = saved
 
 
 def cosimulate(cfg, simulator=None, waves=False, root="build/sim", quiet=True, strip=False,
@@ -234,7 +234,7 @@ def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quie
         env[wavefiles.WINDOW_ENV] = json.dumps(wave_steps and list(wave_steps))
     Path(out, wavefiles.DUMP_FILE).unlink(missing_ok=True)
     try:
-        with _no_cocotb_waves():
+        with _environ(**NO_COCOTB_WAVES):
             # Icarus: cocotb's waves give vvp -fst; Verilator: the model dumps, not the
             # dump of cocotb's main (every signal traced, from the first clock)
             runner.test(test_module="sim.cosim",
