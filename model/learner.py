@@ -74,9 +74,22 @@ class Learner:
     trace : bool
         Keep a record tuple per step in :attr:`records` (fields of :data:`model.trace.FIELDS`
         but ``maze``, which the world fills in).
+    source : object, optional
+        The random source, anything with a method ``draw(k)`` that returns ``k`` random
+        bits as an int; it is drawn once per step, ``Params.random_bits`` bits at a time.
+        None (the default): the LFSR from ``seed``, the core's source. Another source is for
+        studies of the random source only (:mod:`model.random_source`); :attr:`lfsr` is
+        then None.
+
+    Attributes
+    ----------
+    lfsr : Lfsr or None
+        The LFSR drawn from, None if a ``source`` was given.
+    source : object
+        What each step draws from: :attr:`lfsr`, or the ``source`` given.
     """
 
-    def __init__(self, params, kind="rp", mode="fixed", seed=0, trace=False):
+    def __init__(self, params, kind="rp", mode="fixed", seed=0, trace=False, source=None):
         if kind not in LEARNERS:
             raise ParamError(f"learner {kind!r}: must be one of {', '.join(LEARNERS)}")
         self.params = params
@@ -84,7 +97,8 @@ class Learner:
         self.arith = make_arith(mode, params)
         self.detect = kind != "q"
         self.use_rp = kind == "rp" and params.rp_slots > 0
-        self.lfsr = Lfsr(seed_state(seed))
+        self.lfsr = Lfsr(seed_state(seed)) if source is None else None
+        self.source = self.lfsr if source is None else source
         self.tracing = trace
         self._random_bits = params.random_bits
         self._eps_count = params.epsilon_count
@@ -135,7 +149,7 @@ class Learner:
             if end:
                 events = self._trial_end(reward > 0)
         b = state * 4
-        action = select_action(q[b:b + 4], self.lfsr.draw(self._random_bits), self._eps_count)
+        action = select_action(q[b:b + 4], self.source.draw(self._random_bits), self._eps_count)
         visits = self.visits
         if visits[state] < p.visit_threshold:
             visits[state] += 1
@@ -269,5 +283,5 @@ class Learner:
             "window": self.rate.window, "filled": self.rate.filled, "consec": self.consec,
             "mode": self.mode, "in_episode": self.in_episode, "tries": self.tries,
             "ppc_done": self.ppc_done, "visits": list(self.visits),
-            "lfsr": self.lfsr.state,
+            "lfsr": None if self.lfsr is None else self.lfsr.state,
         }

@@ -84,6 +84,10 @@ class MMRLBatch:
     seeds : sequence of int
         One run per seed: its LFSR starts from :func:`model.lfsr.seed_state` of the seed, its
         predictors' initial noise comes from ``numpy.random.default_rng(seed)``.
+    sources : sequence, optional
+        One random source per run, each with a method ``draw(k)`` (see
+        :class:`model.learner.Learner`), instead of the LFSRs: for studies of the random
+        source (:mod:`model.random_source`). None (the default): the LFSRs.
 
     Attributes
     ----------
@@ -93,9 +97,13 @@ class MMRLBatch:
         Q-tables: ``qs[r, i, 4*s + a] = Q_i(s, a)``.
     lam, log_lam : ndarray, shape (runs, M)
         Responsibilities (each row sums to 1) and their logarithms.
+    lfsrs : list of Lfsr or None
+        The runs' LFSRs, None if ``sources`` were given.
+    sources : list
+        What each run draws from: :attr:`lfsrs`, or the ``sources`` given.
     """
 
-    def __init__(self, params, seeds):
+    def __init__(self, params, seeds, sources=None):
         p = params
         r, m, n = len(seeds), p.mmrl_modules, p.n_states
         self.params = p
@@ -107,7 +115,13 @@ class MMRLBatch:
         self.qs = np.zeros((r, m, n * 4))
         self.lam = np.full((r, m), 1.0 / m)
         self.log_lam = np.log(self.lam)
-        self.lfsrs = [Lfsr(seed_state(seed)) for seed in seeds]
+        if sources is None:
+            self.lfsrs = [Lfsr(seed_state(seed)) for seed in seeds]
+            self.sources = self.lfsrs
+        else:
+            self.lfsrs, self.sources = None, list(sources)
+            if len(self.sources) != r:
+                raise ValueError(f"{len(self.sources)} random sources for {r} runs")
         self.prev_sa = None      # 4*state + action of the last decisions
         self._runs = np.arange(r)
         self._alpha, self._gamma = float(p.alpha), float(p.gamma)
@@ -139,7 +153,8 @@ class MMRLBatch:
         row = qs.reshape(self.n_runs, self.n_modules, -1, 4)[runs, :, states]
         combined = _sum_modules(self.lam[:, :, None] * row).tolist()
         bits, eps = self._random_bits, self._eps_count
-        actions = [select_action(c, lf.draw(bits), eps) for c, lf in zip(combined, self.lfsrs)]
+        actions = [select_action(c, src.draw(bits), eps)
+                   for c, src in zip(combined, self.sources)]
         self.prev_sa = states * 4 + np.array(actions)
         return actions
 
@@ -174,14 +189,16 @@ class MMRL:
         but ``maze``; ``r_count``, ``mode``, ``cursor``, ``n_rps`` and ``events`` are 0 and
         ``q_value`` is the combined ``sum_i lambda_i Q_i`` of the entry written) and the
         responsibilities after each step in :attr:`responsibility_records`.
+    source : object, optional
+        The random source instead of the LFSR (see :class:`MMRLBatch`); None: the LFSR.
     """
 
     kind = "mmrl"
     mode = "float"
 
-    def __init__(self, params, seed=0, trace=False):
+    def __init__(self, params, seed=0, trace=False, source=None):
         self.params = params
-        self.batch = MMRLBatch(params, [seed])
+        self.batch = MMRLBatch(params, [seed], None if source is None else [source])
         self.n_modules = params.mmrl_modules
         self.tracing = trace
         self.records = []
@@ -230,11 +247,12 @@ class MMRL:
         return action
 
 
-def run_batch(tasks, steps=20000, params=None, mazes=None, by_maze=False):
+def run_batch(tasks, steps=20000, params=None, mazes=None, by_maze=False, sources=None):
     """MMRL runs in lockstep, one per ``(nc, seed)`` of ``tasks``, each in its own world.
 
     Returns the worlds (``total_reward``, ``trials``, ``switches``) in task order; a run's
-    result is that of :func:`model.run.run` with ``learner="mmrl"`` for the same nc and seed.
+    result is that of :func:`model.run.run` with ``learner="mmrl"`` for the same nc and seed
+    (and ``source``: ``sources``, one per task, replace the LFSRs, see :class:`MMRLBatch`).
     With ``by_maze``, also ``(lam_sum, count)``: per run and maze the sum of the
     responsibilities at the decisions taken in that maze, shape (runs, mazes, M), and how
     many there were, shape (runs, mazes).
@@ -242,7 +260,7 @@ def run_batch(tasks, steps=20000, params=None, mazes=None, by_maze=False):
     from .params import Params
     params = Params() if params is None else params
     worlds = [World(nc, seed, params.trial_limit, mazes) for nc, seed in tasks]
-    agent = MMRLBatch(params, [seed for _, seed in tasks])
+    agent = MMRLBatch(params, [seed for _, seed in tasks], sources)
     if by_maze:
         runs = np.arange(len(tasks))
         lam_sum = np.zeros((len(tasks), len(worlds[0].mazes), params.mmrl_modules))

@@ -44,9 +44,13 @@ class RunResult:
 
 
 def run(learner="rp", nc=1000, seed=0, steps=20000, mode="fixed", params=None, mazes=None,
-        trace=False, first_maze=None):
+        trace=False, first_maze=None, source=None):
     """Run ``learner`` for ``steps`` steps; with ``trace``, keep one
     :class:`~model.trace.TraceRecord` per step.
+
+    ``source`` (an object with ``draw(k)``) replaces the learner's LFSR as its random source
+    (:class:`model.learner.Learner`); None, the default, keeps the LFSR from ``seed``. The
+    world's maze draws come from ``seed`` either way.
 
     ``"mmrl"`` (:class:`model.mmrl.MMRL`) has no fixed-point mode: it needs
     ``mode="float"`` and is refused otherwise. ``mazes`` (default: the six) must be of the
@@ -59,9 +63,9 @@ def run(learner="rp", nc=1000, seed=0, steps=20000, mode="fixed", params=None, m
                          f"in floating point only, use mode='float'")
     world = World(nc, seed, params.trial_limit, check_mazes(mazes, params), first_maze)
     if learner == "mmrl":
-        agent = MMRL(params, seed, trace=trace)
+        agent = MMRL(params, seed, trace=trace, source=source)
     else:
-        agent = Learner(params, learner, mode, seed, trace=trace)
+        agent = Learner(params, learner, mode, seed, trace=trace, source=source)
     state, reward, end = world.observe()
     step = agent.step
     wstep = world.step
