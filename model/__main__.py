@@ -291,6 +291,38 @@ def cmd_mmrl(args):
             print(f"{name + '=' + v:23s}" + " ".join(f"{x:7.1f}" for x in r))
 
 
+def nc_list(text):
+    """An option's value that must be a comma-separated list of positive integers."""
+    try:
+        values = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if not values or min(values) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of "
+                                         f"positive integers")
+    return values
+
+
+def cmd_claims(args):
+    from . import claims
+    p = _params(args)
+    if args.mode == "fixed":
+        p.check_fixed()
+    md, js = (os.path.join(args.out, name) for name in ("claims.md", "claims.json"))
+    for path in (md, js):
+        check_writable(path)
+    source = os.path.join(args.source, "fig4.json") if args.source else None
+    data = claims.claims(args.seeds, args.steps, args.mode, p, args.nc, args.fig3_nc,
+                         args.workers, "claims", _mazes(args), source, args.mazes)
+    _write_json(js, data, p, args, quiet=True)
+    made = manifest(p, overrides=list(args.set or []), mazes=args.mazes)
+    write_atomic(md, claims.markdown(data, made))
+    print(f"The paper's claims ({data['seeds']} seeds, {data['steps']} steps, {args.mode}):")
+    for c in data["claims"]:
+        print(f"{c['id']:<3} {c['verdict']:<16} {c['claim']}\n{'':21}{c['measured']}")
+    _wrote(args.out, ["claims.md", "claims.json"])
+
+
 def cmd_figures(args):
     start = time.monotonic()
     files = []
@@ -379,6 +411,7 @@ examples:
   python -m model sensitivity --seeds 10
   python -m model mmrl
   python -m model detection --nc 1000
+  python -m model claims                  the paper's claims, each with a verdict
 
 Every command takes --set NAME=VALUE to change a parameter: python -m model
 COMMAND --help lists the names with the paper's symbols (K is rate_window,
@@ -482,6 +515,24 @@ def build_parser():
     sp.add_argument("--workers", type=positive, default=None,
                     help="processes (default: one per core)")
     common(sp, out="mmrl.json", mode=None)
+
+    sp = command("claims", cmd_claims, "the paper's claims, each with a verdict",
+                 "The paper's claims, one row each: the claim, the measured figure, its 95% "
+                 "interval (paired over seeds), the seeds and a verdict, holds, refuted or "
+                 "not significant (claims.md, claims.json; the definitions are in "
+                 "claims.md).")
+    sp.add_argument("--seeds", type=positive, default=20, help="seeds per learner and Nc")
+    sp.add_argument("--steps", type=positive, default=20000, help="steps of each run")
+    sp.add_argument("--nc", type=nc_list, default=experiments.FIG4_NC, metavar="LIST",
+                    help=f"Nc of claims 1 to 3, comma-separated (default: {ncs})")
+    sp.add_argument("--fig3-nc", type=positive, default=1000, help="Nc of claim 4 (Fig. 3)")
+    sp.add_argument("--workers", type=positive, default=None,
+                    help="processes (default: one per core)")
+    sp.add_argument("--from", dest="source", metavar="FOLDER",
+                    help="take claims 1 to 3 from FOLDER/fig4.json (of the same seeds, "
+                         "steps, mode, parameters and maze file) instead of a sweep")
+    common(sp, out="claims.md and claims.json", mode=" (MMRL is not run: claim 5 counts "
+                                                   "its structures)")
 
     sp = command("detection", cmd_detection, "what detecting a change costs the RP system",
                  "What detecting a change costs the RP system: the steps from a maze change "
