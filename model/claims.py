@@ -371,13 +371,13 @@ def _signed(x, digits=0):
     return f"{x:+.{digits}f}"
 
 
-def _listed(parts, key):
+def _listed(parts, key, at="at"):
     """``"holds at 100, 250; not significant at 500"``: the parts' ``key`` by verdict."""
     groups = []
     for v in VERDICTS:
         names = [str(p[key]) for p in parts if p["verdict"] == v]
         if names:
-            groups.append(f"{v} at {', '.join(names)}")
+            groups.append(f"{v} {at} {', '.join(names)}")
     return "; ".join(groups)
 
 
@@ -424,7 +424,8 @@ def evaluate(summary, effective, memory, rps_used):
         if "per_seed" in summary["rps"]:
             part["per_seed"] = summary["rps"]["per_seed"][i]
         part["measured"] = f"{mean:.2f} ± {half:.2f}"
-        part["interval"] = f"[{part['low']:.2f}, {part['high']:.2f}]"
+        # three decimals: a bound of 1.4987 is not 1.50
+        part["interval"] = f"[{part['low']:.3f}, {part['high']:.3f}]"
         parts.append(part)
     means = [p["mean"] for p in parts]
     out.append({"id": "3", "claim": "The RP system builds only two RPs at every Nc",
@@ -462,7 +463,7 @@ def evaluate(summary, effective, memory, rps_used):
                     "rule": "fraction of seeds (those that met the maze) with an effective "
                             "policy above 1/2 where claimed, below 1/2 elsewhere",
                     "measured": f"{_NAMES[learner]} at Nc = {effective['nc']}: "
-                                f"{_listed(parts, 'maze')}",
+                                f"{_listed(parts, 'maze', 'for')}",
                     "interval": "per maze (Wilson)", "seeds": effective["seeds"],
                     "verdict": combine(p["verdict"] for p in parts), "parts": parts})
 
