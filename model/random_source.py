@@ -526,7 +526,10 @@ def markdown(data):
     return "\n".join(lines)
 
 
-def _print_summary(data, out=sys.stdout):
+def _print_summary(data, out=None):
+    """The characterisation's main figures and the paired table, on ``out`` (standard
+    output)."""
+    out = sys.stdout if out is None else out
     c = data["characterisation"]
     print(f"draws of {c['random_bits']} bits: w[t] = w[t-28] ^ w[t-31] for every draw: "
           f"{'yes' if c['xor_28_31'] else 'no'}", file=out)
