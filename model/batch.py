@@ -71,7 +71,7 @@ def _fixed_bound(params):
 
 def batchable(params, mode):
     """Whether :class:`LearnerBatch` can run ``params`` in ``mode``: in fixed point, the TD
-    step must fit 64-bit integers (it does for every width up to 32 bits with up to 12
+    step must fit 64-bit integers (it does for every width up to 32 bits with up to 14
     coefficient fraction bits, and the default format by far)."""
     return mode == "float" or _fixed_bound(params) < 1 << 62
 
@@ -408,7 +408,12 @@ class LearnerBatch:
         return out
 
 
-def run_many(tasks, steps=20000, mode="fixed", params=None, mazes=None, trace=False):
+#: Steps between two calls of :func:`run_many`'s ``report``.
+REPORT_EVERY = 1000
+
+
+def run_many(tasks, steps=20000, mode="fixed", params=None, mazes=None, trace=False,
+             report=None):
     """Runs in lockstep, one per ``(learner, nc, seed)`` of ``tasks``; ``learner`` is
     ``"q"``, ``"ppc"``, ``"rp"`` or ``"oracle"`` (:func:`model.experiments.oracle_reward`:
     it walks the active maze's shortest path, and learns nothing).
@@ -418,7 +423,9 @@ def run_many(tasks, steps=20000, mode="fixed", params=None, mazes=None, trace=Fa
     ``learners.rps_built[i]`` (0 for the oracle), as :func:`model.run.run` (and
     :func:`~model.experiments.oracle_reward`) give them for the same task. With ``trace``,
     ``learners.records(i, mazes=world_mazes[i])`` where ``world_mazes`` is the third value
-    returned (the active maze per step and run; None without trace).
+    returned (the active maze per step and run; None without trace). ``report``, if
+    given, is called with the run-steps done since its last call, every
+    :data:`REPORT_EVERY` steps and at the end.
     """
     params = Params() if params is None else params
     if not isinstance(steps, int) or isinstance(steps, bool) or steps < 1:
@@ -437,7 +444,9 @@ def run_many(tasks, steps=20000, mode="fixed", params=None, mazes=None, trace=Fa
                          for m in mazes], dtype=np.int64)
     seen = [] if trace else None
     states, rewards, ends = world.observe()
-    for _ in range(steps):
+    for t in range(steps):
+        if report and t and t % REPORT_EVERY == 0:
+            report(REPORT_EVERY * len(tasks))
         if trace:
             seen.append(world.maze.copy())
         if learners is not None:
@@ -447,6 +456,8 @@ def run_many(tasks, steps=20000, mode="fixed", params=None, mazes=None, trace=Fa
         else:
             actions = best[world.maze, states]
         states, rewards, ends = world.step(actions)
+    if report:
+        report((steps - (steps - 1) // REPORT_EVERY * REPORT_EVERY) * len(tasks))
     if trace:
         seen = np.array(seen).T.tolist()
     return learners, world, seen

@@ -8,6 +8,7 @@ import statistics
 import sys
 import time
 
+from .batch import batchable, run_many
 from .learner import Learner
 from .mmrl import MMRL, run_batch
 from .params import LEARNERS, Params, ParamError
@@ -93,13 +94,40 @@ def _one(task):
     return task[:3], r.total_reward, r.rps_built
 
 
-def _job(job):
-    """A batch of MMRL runs, or one run of any other learner (see :func:`sweep`)."""
-    if job[0] == "mmrl" and isinstance(job[1], list):
+#: In a worker of :func:`sweep`'s pool: adds run-steps done to the sweep's shared counter.
+_report = None
+
+
+def _share(counter):
+    """Pool initializer: :data:`_report` adds to ``counter`` (a shared integer)."""
+    global _report
+
+    def report(n):
+        with counter.get_lock():
+            counter.value += n
+    _report = report
+
+
+def _job(job, report=None):
+    """A batch of runs in lockstep (the core's learners and the oracle with
+    :func:`model.batch.run_many`, or MMRL with :func:`model.mmrl.run_batch`), or one run;
+    ``report`` (default :data:`_report`) is told the run-steps done as they are done."""
+    report = report or _report or (lambda n: None)
+    kind = job[0]
+    if kind == "batch":
+        _, tasks, steps, mode, params, mazes = job
+        learners, world, _ = run_many(tasks, steps, mode, params, mazes, report=report)
+        built = [0] * len(tasks) if learners is None else learners.rps_built.tolist()
+        return [(task, int(reward), rps)
+                for task, reward, rps in zip(tasks, world.total_reward.tolist(), built)]
+    if kind == "mmrl" and isinstance(job[1], list):
         _, pairs, steps, params, mazes = job
         worlds = run_batch(pairs, steps, params, mazes)
+        report(len(pairs) * steps)
         return [(("mmrl", nc, s), w.total_reward, 0) for (nc, s), w in zip(pairs, worlds)]
-    return [_one(job)]
+    out = [_one(job)]
+    report(job[3])
+    return out
 
 
 def _check_counts(**counts):
@@ -107,6 +135,13 @@ def _check_counts(**counts):
     for name, v in counts.items():
         if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 1):
             raise ParamError(f"{name}={v!r}: must be a positive integer")
+
+
+def _split(items, parts):
+    """``items`` dealt round-robin into at most ``parts`` lists of near-equal length (none
+    if there are no items)."""
+    parts = min(parts, len(items))
+    return [items[i::parts] for i in range(parts)]
 
 
 def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None,
@@ -119,6 +154,12 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
     (:func:`learner_mode`). ``mazes`` (default: the six) must be of the grid of ``params``.
     ``progress`` reports on standard error (:class:`Progress`): what is run, then the runs
     done; a string is the name the lines start with (default ``"sweep (mode)"``).
+
+    The runs go in lockstep batches, one per worker: the core's learners and the oracle
+    with :func:`model.batch.run_many`, MMRL with :func:`model.mmrl.run_batch`; each run's
+    result is that of :func:`model.run.run` for the same learner, Nc and seed. (A
+    fixed-point format too wide for the batch's 64-bit integers,
+    :func:`model.batch.batchable`, runs one run at a time.)
     """
     params = Params() if params is None else params
     if mode == "fixed":
@@ -128,12 +169,15 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
         _check_counts(nc=nc)
     mazes = check_mazes(mazes, params)
     workers = (os.cpu_count() or 1) if workers is None else workers
-    # Every table learner's run is a job of its own, queued first, so the counter moves
-    # from the start; MMRL runs in lockstep batches (model.mmrl.run_batch), one per worker,
-    # queued last. The batches are of one size, so the workers finish them together either
-    # way round.
-    jobs = [(l, nc, s, steps, mode, params, mazes) for l in learners if l != "mmrl"
-            for nc in ncs for s in range(seeds)]
+    table = [(l, nc, s) for l in learners if l in LEARNERS for nc in ncs for s in range(seeds)]
+    oracle = [("oracle", nc, s) for nc in ncs for s in range(seeds)] \
+        if "oracle" in learners else []
+    if batchable(params, mode):
+        # each worker takes an equal share of the learners' runs, and of the oracle's
+        jobs = [("batch", part, steps, mode, params, mazes) for part in _split(table, workers)]
+        jobs += [("batch", part, steps, mode, params, mazes) for part in _split(oracle, workers)]
+    else:
+        jobs = [task + (steps, mode, params, mazes) for task in table + oracle]
     batches = 0
     if "mmrl" in learners:
         pairs = [(nc, s) for nc in ncs for s in range(seeds)]
@@ -147,22 +191,23 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
         names = ", ".join(l for l in learners if l != "oracle") \
             + (" and the oracle" if "oracle" in learners else "")
         intro = (f"{total} runs ({names}; {len(ncs)} Nc x {seeds} seeds, {steps} steps, "
-                 f"{mode}) on {workers} process{'es' if workers > 1 else ''}")
+                 f"{mode}) on {workers} process{'es' if workers > 1 else ''}, in lockstep "
+                 f"batches")
         if batches:
-            intro += (f"; MMRL's {len(ncs) * seeds} in {batches} lockstep "
-                      f"batch{'es' if batches > 1 else ''}, last and longest")
+            intro += f"; MMRL's {len(ncs) * seeds} in {batches}, last and longest"
         bar = Progress(progress if isinstance(progress, str) else f"sweep ({mode})", total,
                        intro=intro)
     out = {}
 
-    def collect(results):
-        for key, reward, rps in results:
-            out[key] = (reward, rps)
+    def advance(run_steps):
+        """Show the runs done: ``run_steps`` run-steps in all, in whole runs."""
         if bar:
-            bar.tick(len(results))
+            bar.tick(min(total, run_steps // steps) - bar.done)
 
     if workers > 1:
-        with multiprocessing.get_context("fork").Pool(workers) as pool:
+        ctx = multiprocessing.get_context("fork")
+        counter = ctx.Value("q", 0)
+        with ctx.Pool(workers, initializer=_share, initargs=(counter,)) as pool:
             it = pool.imap_unordered(_job, jobs, chunksize=1)
             for _ in jobs:
                 while True:
@@ -170,12 +215,19 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
                         results = it.next(timeout=1.0)
                         break
                     except multiprocessing.TimeoutError:
-                        if bar:     # a long batch under way: the time still moves
-                            bar.tick(0)
-                collect(results)
+                        advance(counter.value)      # a batch under way: the runs move
+                for key, reward, rps in results:
+                    out[key] = (reward, rps)
+                advance(counter.value)
     else:
+        done = [0]
+
+        def report(n):
+            done[0] += n
+            advance(done[0])
         for job in jobs:
-            collect(_job(job))
+            for key, reward, rps in _job(job, report):
+                out[key] = (reward, rps)
     return {(l, nc): [out[(l, nc, s)] for s in range(seeds)] for l in learners for nc in ncs}
 
 
