@@ -393,3 +393,24 @@ def test_the_library_refuses_too():
         cl.claims(seeds=1)
     with pytest.raises(ParamError, match="fig3_nc=0"):
         cl.claims(seeds=2, fig3_nc=0)
+
+
+def test_claims_run_in_a_maze_file_s_world(tmp_path, capsys):
+    # two 4x4 mazes named x and y: claim 4 reads the paper's names literally, so the RP
+    # system is claimed effective for both (neither is b) and the others for neither
+    mazes = tmp_path / "two.txt"
+    mazes.write_text("maze x\nS . . .\n. # . .\n. . . .\n. . . G\n\n"
+                     "maze y\n. . . S\n. # . .\n. . # .\nG . . .\n")
+    out = tmp_path / "c"
+    assert main(["claims", *TINY, "--mazes", str(mazes), "--out", str(out)]) == 0
+    data = json.loads((out / "claims.json").read_text())
+    assert data["manifest"]["mazes"] == str(mazes)
+    assert data["manifest"]["params"]["rows"] == 4
+    assert data["effective"]["mazes"] == ["x", "y"] and data["effective"]["shortest"] == [6, 6]
+    by = {c["id"]: c for c in data["claims"]}
+    assert [p["claimed"] for p in by["4a"]["parts"]] == ["effective", "effective"]
+    assert [p["claimed"] for p in by["4b"]["parts"]] == ["not effective", "not effective"]
+    # the 4x4 learner: 16 Q rows of 4 and RPs of 16 against 6 predictors of 16 x 4 x 16
+    words = by["5"]["parts"][0]
+    assert words["mmrl"] == 6 * 16 * 4 * 16
+    assert words["rp"] == 16 * 4 + 16 * data["rps_used"]
