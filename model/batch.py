@@ -89,6 +89,8 @@ class WorldBatch:
     trial_limit : int
     mazes : sequence of Maze, optional
         Default: the six mazes.
+    keep_trials : bool
+        Keep each run's trials in :attr:`trial_log`.
 
     Attributes
     ----------
@@ -96,9 +98,12 @@ class WorldBatch:
         Active maze and robot cell of each run.
     total_reward, trials : ndarray
         Rewards (goals reached) and trials ended so far, per run.
+    trial_log : list of list, or None
+        With ``keep_trials``: per run, its trials as :attr:`model.world.World.trials`
+        keeps them, ``(step at which it ended, length, success, maze)``.
     """
 
-    def __init__(self, ncs, seeds, steps, trial_limit=100, mazes=None):
+    def __init__(self, ncs, seeds, steps, trial_limit=100, mazes=None, keep_trials=False):
         self.mazes = check_mazes(mazes)
         n_mazes = len(self.mazes)
         self.ncs = np.array(ncs, dtype=np.int64)
@@ -128,6 +133,7 @@ class WorldBatch:
         self.trial_steps = np.zeros(len(seeds), dtype=np.int64)
         self.total_reward = np.zeros(len(seeds), dtype=np.int64)
         self.trials = np.zeros(len(seeds), dtype=np.int64)
+        self.trial_log = [[] for _ in seeds] if keep_trials else None
 
     def observe(self):
         """The observations before the first action: ``(states, rewards, ends)``."""
@@ -145,6 +151,10 @@ class WorldBatch:
         reward = goal.astype(np.int64)
         self.total_reward += reward
         self.trials += end
+        if self.trial_log is not None:
+            for r in np.flatnonzero(end).tolist():
+                self.trial_log[r].append((self.steps, int(self.trial_steps[r]),
+                                          int(reward[r]), int(maze[r])))
         self.trial_steps[end] = 0
         switch = self.steps % self.ncs == 0
         if switch.any():

@@ -58,12 +58,13 @@ how the constants move the reward: ``python -m model mmrl``
 
 import numpy as np
 
-from .learner import select_action
-from .lfsr import Lfsr, seed_state
-from .trace import Event
-from .world import World
+from collections import namedtuple
 
-__all__ = ["MMRL", "MMRLBatch", "run_batch"]
+from .batch import WorldBatch, lfsr_draw, select_actions
+from .lfsr import seed_state
+from .trace import Event
+
+__all__ = ["MMRL", "MMRLBatch", "run_batch", "RunOutcome"]
 
 
 def _sum_modules(x):
@@ -97,10 +98,11 @@ class MMRLBatch:
         Q-tables: ``qs[r, i, 4*s + a] = Q_i(s, a)``.
     lam, log_lam : ndarray, shape (runs, M)
         Responsibilities (each row sums to 1) and their logarithms.
-    lfsrs : list of Lfsr or None
-        The runs' LFSRs, None if ``sources`` were given.
-    sources : list
-        What each run draws from: :attr:`lfsrs`, or the ``sources`` given.
+    lfsr : ndarray or None
+        The runs' LFSR registers (:func:`model.batch.lfsr_draw`), None if ``sources`` were
+        given.
+    sources : list or None
+        The ``sources`` given, each run's, or None: the runs draw from :attr:`lfsr`.
     """
 
     def __init__(self, params, seeds, sources=None):
@@ -116,10 +118,10 @@ class MMRLBatch:
         self.lam = np.full((r, m), 1.0 / m)
         self.log_lam = np.log(self.lam)
         if sources is None:
-            self.lfsrs = [Lfsr(seed_state(seed)) for seed in seeds]
-            self.sources = self.lfsrs
+            self.lfsr = np.array([seed_state(seed) for seed in seeds], dtype=np.int64)
+            self.sources = None
         else:
-            self.lfsrs, self.sources = None, list(sources)
+            self.lfsr, self.sources = None, list(sources)
             if len(self.sources) != r:
                 raise ValueError(f"{len(self.sources)} random sources for {r} runs")
         self.prev_sa = None      # 4*state + action of the last decisions
@@ -132,7 +134,7 @@ class MMRLBatch:
 
     def step(self, states, rewards, ends):
         """One observation per run (arrays of ints, floats and bools); returns the actions
-        (a list of ints). The first call only decides."""
+        (an integer array). The first call only decides."""
         runs, sa = self._runs, self.prev_sa
         qs = self.qs
         if sa is not None:
@@ -151,11 +153,13 @@ class MMRLBatch:
             q0 += self._alpha * self.lam * (target - q0)
             qs[runs, :, sa] = q0
         row = qs.reshape(self.n_runs, self.n_modules, -1, 4)[runs, :, states]
-        combined = _sum_modules(self.lam[:, :, None] * row).tolist()
-        bits, eps = self._random_bits, self._eps_count
-        actions = [select_action(c, src.draw(bits), eps)
-                   for c, src in zip(combined, self.sources)]
-        self.prev_sa = states * 4 + np.array(actions)
+        combined = _sum_modules(self.lam[:, :, None] * row)
+        if self.sources is None:
+            self.lfsr, draws = lfsr_draw(self.lfsr, self._random_bits)
+        else:
+            draws = np.array([src.draw(self._random_bits) for src in self.sources])
+        actions = select_actions(combined, draws, self._eps_count)
+        self.prev_sa = states * 4 + actions
         return actions
 
     def _learn_transition(self, runs, sa, s1):
@@ -232,8 +236,8 @@ class MMRL:
     def step(self, state, reward, end):
         """Take an observation and return the action (see the module docstring)."""
         prev = self.batch.prev_sa
-        action = self.batch.step(np.array([state]), np.array([float(reward)]),
-                                 np.array([bool(end)]))[0]
+        action = int(self.batch.step(np.array([state]), np.array([float(reward)]),
+                                     np.array([bool(end)]))[0])
         if self.tracing:
             if prev is None:
                 w = (0, 0, 0, 0.0)
@@ -247,32 +251,38 @@ class MMRL:
         return action
 
 
-def run_batch(tasks, steps=20000, params=None, mazes=None, by_maze=False, sources=None):
-    """MMRL runs in lockstep, one per ``(nc, seed)`` of ``tasks``, each in its own world.
+#: A run's outcome from :func:`run_batch`: its total reward and its trials, as
+#: :class:`model.world.World` keeps them (``(step at which it ended, length, success,
+#: maze)``).
+RunOutcome = namedtuple("RunOutcome", "total_reward trials")
 
-    Returns the worlds (``total_reward``, ``trials``, ``switches``) in task order; a run's
-    result is that of :func:`model.run.run` with ``learner="mmrl"`` for the same nc and seed
-    (and ``source``: ``sources``, one per task, replace the LFSRs, see :class:`MMRLBatch`).
-    With ``by_maze``, also ``(lam_sum, count)``: per run and maze the sum of the
+
+def run_batch(tasks, steps=20000, params=None, mazes=None, by_maze=False, sources=None):
+    """MMRL runs in lockstep, one per ``(nc, seed)`` of ``tasks``, each in its own world
+    (the worlds in lockstep too, :class:`model.batch.WorldBatch`).
+
+    Returns a :data:`RunOutcome` per task, in task order; a run's outcome is that of
+    :func:`model.run.run` with ``learner="mmrl"`` for the same nc and seed (and ``source``:
+    ``sources``, one per task, replace the LFSRs, see :class:`MMRLBatch`). With
+    ``by_maze``, also ``(lam_sum, count)``: per run and maze the sum of the
     responsibilities at the decisions taken in that maze, shape (runs, mazes, M), and how
     many there were, shape (runs, mazes).
     """
     from .params import Params
     params = Params() if params is None else params
-    worlds = [World(nc, seed, params.trial_limit, mazes) for nc, seed in tasks]
+    world = WorldBatch([nc for nc, _ in tasks], [seed for _, seed in tasks], steps,
+                       params.trial_limit, mazes, keep_trials=True)
     agent = MMRLBatch(params, [seed for _, seed in tasks], sources)
     if by_maze:
         runs = np.arange(len(tasks))
-        lam_sum = np.zeros((len(tasks), len(worlds[0].mazes), params.mmrl_modules))
-        count = np.zeros((len(tasks), len(worlds[0].mazes)), dtype=int)
-    obs = [w.observe() for w in worlds]
+        lam_sum = np.zeros((len(tasks), len(world.mazes), params.mmrl_modules))
+        count = np.zeros((len(tasks), len(world.mazes)), dtype=int)
+    states, rewards, ends = world.observe()
     for _ in range(steps):
-        states, rewards, ends = zip(*obs)
-        actions = agent.step(np.array(states), np.array(rewards, dtype=float),
-                             np.array(ends))
+        actions = agent.step(states, rewards.astype(float), ends)
         if by_maze:
-            active = np.array([w.maze for w in worlds])
-            lam_sum[runs, active] += agent.lam
-            count[runs, active] += 1
-        obs = [w.step(a) for w, a in zip(worlds, actions)]
-    return (worlds, (lam_sum, count)) if by_maze else worlds
+            lam_sum[runs, world.maze] += agent.lam
+            count[runs, world.maze] += 1
+        states, rewards, ends = world.step(actions)
+    outcomes = [RunOutcome(int(r), t) for r, t in zip(world.total_reward, world.trial_log)]
+    return (outcomes, (lam_sum, count)) if by_maze else outcomes

@@ -82,8 +82,8 @@ def test_without_a_source_a_run_is_what_it_was(learner):
     r = run(learner, 1000, 0, 4000, "float" if learner == "mmrl" else "fixed", trace=True)
     assert (r.total_reward, zlib.crc32(bytes(x.action for x in r.records))) \
         == BEFORE[learner]
-    lfsr = r.final.batch.lfsrs[0] if learner == "mmrl" else r.final.lfsr
-    assert lfsr.state == BEFORE_LFSR
+    lfsr = r.final.batch.lfsr[0] if learner == "mmrl" else r.final.lfsr.state
+    assert lfsr == BEFORE_LFSR
 
 
 def test_without_a_source_the_learner_draws_its_seed_lfsr_once_a_step():
@@ -141,7 +141,7 @@ def test_mmrl_batch_takes_one_source_per_run():
     with pytest.raises(ValueError, match="1 random sources for 2 runs"):
         run_batch([(100, 0), (100, 1)], 5, sources=[a])
     m = MMRL(Params(), 0, source=Stub(0b0000_0011))
-    assert m.step(0, 0, False) == 3 and m.batch.lfsrs is None
+    assert m.step(0, 0, False) == 3 and m.batch.lfsr is None
 
 
 # -- the characterisation ----------------------------------------------------------------
