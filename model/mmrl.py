@@ -131,28 +131,40 @@ class MMRLBatch:
         self._floor = float(p.mmrl_floor)
         self._random_bits = p.random_bits
         self._eps_count = p.epsilon_count
+        # flat views: predictor row (r*M + i)*4n + 4s + a, Q row (r*M + i)*n + s
+        self._pred_rows = self.pred.reshape(-1, n)
+        self._q_rows = self.qs.reshape(-1, 4)
+        self._q_flat = self.qs.reshape(-1)
+        self._modules = self._runs[:, None] * m + np.arange(m)      # (runs, M): r*M + i
+
+    def _q_row(self, states):
+        """Each module's Q row of each run's state, shape (runs, M, 4)."""
+        return np.take(self._q_rows, self._modules * self.n_states + states[:, None], axis=0)
+
+    def _q_max(self, states):
+        """Each module's greatest Q value in each run's state, shape (runs, M)."""
+        q = self._q_row(states)
+        return np.maximum(np.maximum(q[..., 0], q[..., 1]), np.maximum(q[..., 2], q[..., 3]))
 
     def step(self, states, rewards, ends):
         """One observation per run (arrays of ints, floats and bools); returns the actions
         (an integer array). The first call only decides."""
         runs, sa = self._runs, self.prev_sa
-        qs = self.qs
         if sa is not None:
             live = np.flatnonzero(~ends)
             if len(live) == len(ends):
                 self._learn_transition(runs, sa, states)
-                target = rewards[:, None] + self._gamma * \
-                    qs.reshape(self.n_runs, self.n_modules, -1, 4)[runs, :, states].max(axis=2)
+                target = rewards[:, None] + self._gamma * self._q_max(states)
             else:
                 if len(live):
                     self._learn_transition(live, sa[live], states[live])
-                nxt = qs.reshape(self.n_runs, self.n_modules, -1, 4)[runs, :, states]
                 target = np.where(ends[:, None], rewards[:, None],
-                                  rewards[:, None] + self._gamma * nxt.max(axis=2))
-            q0 = qs[runs, :, sa]
+                                  rewards[:, None] + self._gamma * self._q_max(states))
+            entry = self._modules * (4 * self.n_states) + sa[:, None]
+            q0 = self._q_flat[entry]
             q0 += self._alpha * self.lam * (target - q0)
-            qs[runs, :, sa] = q0
-        row = qs.reshape(self.n_runs, self.n_modules, -1, 4)[runs, :, states]
+            self._q_flat[entry] = q0
+        row = self._q_row(states)
         combined = _sum_modules(self.lam[:, :, None] * row)
         if self.sources is None:
             self.lfsr, draws = lfsr_draw(self.lfsr, self._random_bits)
@@ -165,8 +177,11 @@ class MMRLBatch:
     def _learn_transition(self, runs, sa, s1):
         """Responsibilities from the likelihood of ``sa -> s1`` in the given runs, then the
         predictors' step toward it."""
+        index = self._modules[runs] * (4 * self.n_states) + sa[:, None]     # (runs, M)
+        rows = np.take(self._pred_rows, index, axis=0)         # a copy, (runs, M, n_states)
+        each = np.arange(len(runs))
         x = self._rho * self.log_lam[runs] + \
-            np.log(np.maximum(self.pred[runs, :, sa, s1], self._floor))
+            np.log(np.maximum(rows[each, :, s1], self._floor))
         x -= x.max(axis=1, keepdims=True)
         e = np.exp(x)
         total = _sum_modules(e)[:, None]
@@ -174,10 +189,9 @@ class MMRLBatch:
         self.lam[runs] = lam
         self.log_lam[runs] = x - np.log(total)
         k = self._eta * lam
-        rows = self.pred[runs, :, sa]                 # a copy, (runs, M, n_states)
         rows *= (1.0 - k)[:, :, None]
-        rows[np.arange(len(runs)), :, s1] += k
-        self.pred[runs, :, sa] = rows
+        rows[each, :, s1] += k
+        self._pred_rows[index] = rows
 
 
 class MMRL:
