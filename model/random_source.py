@@ -312,11 +312,16 @@ def _check_counts(**counts):
 #: MMRL runs per lockstep batch at most (about 0.1 s a run from 100 on, against 2.4 s alone).
 MMRL_BATCH = 100
 
+#: A run that collects less reward than this is counted as caught in a trap (stale values
+#: that keep the greedy policy circling; at 20,000 steps a run that learns collects 300 and
+#: more).
+TRAPPED = 100
+
 
 def study(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed",
-          params=None, workers=None, progress=True, strong="pcg64"):
+          params=None, workers=None, progress=True, strong="pcg64", first_seed=0):
     """Paired runs, the LFSR against the strong source ``strong``, of every learner at every
-    Nc with seeds ``0 .. seeds-1``.
+    Nc with the ``seeds`` seeds from ``first_seed`` on.
 
     The table learners run in ``mode`` (one :func:`model.run.run` each), MMRL in float (in
     lockstep batches, :func:`model.mmrl.run_batch`, whose runs are :func:`~model.run.run`'s).
@@ -326,16 +331,22 @@ def study(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
     Returns
     -------
     dict
-        ``nc``, ``seeds``, ``steps``, ``mode``, ``sources`` (``["lfsr", strong]``) and
-        ``learners``: per learner its ``mode``, ``reward`` and ``rps`` (per source, one list
-        of per-seed values per Nc), ``mean`` (per source, per Nc), ``diff`` and
-        ``rps_diff``: ``mean`` and ``ci95`` per Nc of the per-seed differences
-        (``strong`` minus LFSR) and ``significant`` (the interval excludes 0).
+        ``nc``, ``seeds``, ``first_seed``, ``steps``, ``mode``, ``sources``
+        (``["lfsr", strong]``) and ``learners``: per learner its ``mode``, ``reward`` and
+        ``rps`` (per source, one list of per-seed values per Nc), ``mean`` (per source, per
+        Nc), ``diff`` and ``rps_diff``: ``mean`` and ``ci95`` per Nc of the per-seed
+        differences (``strong`` minus LFSR) and ``significant`` (the interval excludes 0),
+        ``trapped`` (per source, per Nc: the runs under :data:`TRAPPED` reward) and
+        ``trapped_alone`` (per Nc: the seeds trapped with the LFSR only, with ``strong``
+        only).
     """
     p = Params() if params is None else params
     if mode == "fixed":
         p.check_fixed()
     _check_counts(seeds=seeds, steps=steps, workers=workers)
+    if not isinstance(first_seed, int) or isinstance(first_seed, bool) or first_seed < 0:
+        raise ParamError(f"first_seed={first_seed!r}: must be an integer, 0 or more")
+    seed_list = range(first_seed, first_seed + seeds)
     for nc in ncs:
         _check_counts(nc=nc)
     for l in learners:
@@ -350,12 +361,12 @@ def study(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
     # MMRL's batches first (the longest jobs), then one job per table learner's run
     jobs = []
     if "mmrl" in learners:
-        pairs = [(nc, s) for nc in ncs for s in range(seeds)]
+        pairs = [(nc, s) for nc in ncs for s in seed_list]
         size = min(MMRL_BATCH, math.ceil(len(pairs) / workers))
         jobs += [("mmrl_batch", pairs[i:i + size], steps, p, name)
                  for name in names for i in range(0, len(pairs), size)]
     jobs += [(l, nc, s, steps, modes[l], p, name) for l in learners if l != "mmrl"
-             for nc in ncs for s in range(seeds) for name in names]
+             for nc in ncs for s in seed_list for name in names]
     total = 2 * len(learners) * len(ncs) * seeds
     bar = None
     if progress:
@@ -387,18 +398,22 @@ def study(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
         for job in jobs:
             collect(_job(job))
 
-    res = {"nc": list(ncs), "seeds": seeds, "steps": steps, "mode": mode,
-           "sources": list(names), "learners": {}}
+    res = {"nc": list(ncs), "seeds": seeds, "first_seed": first_seed, "steps": steps,
+           "mode": mode, "sources": list(names), "learners": {}}
     for l in learners:
-        reward = {n: [[out[(l, nc, s, n)][0] for s in range(seeds)] for nc in ncs]
+        reward = {n: [[out[(l, nc, s, n)][0] for s in seed_list] for nc in ncs]
                   for n in names}
-        rps = {n: [[out[(l, nc, s, n)][1] for s in range(seeds)] for nc in ncs]
+        rps = {n: [[out[(l, nc, s, n)][1] for s in seed_list] for nc in ncs]
                for n in names}
         res["learners"][l] = {
             "mode": modes[l], "reward": reward, "rps": rps,
             "mean": {n: [statistics.mean(v) for v in reward[n]] for n in names},
             "diff": _paired(reward[strong], reward["lfsr"]),
             "rps_diff": _paired(rps[strong], rps["lfsr"]),
+            "trapped": {n: [sum(r < TRAPPED for r in v) for v in reward[n]] for n in names},
+            "trapped_alone": [[sum(a < TRAPPED <= b for a, b in zip(u, v)),
+                               sum(b < TRAPPED <= a for a, b in zip(u, v))]
+                              for u, v in zip(reward["lfsr"], reward[strong])],
         }
     return res
 
@@ -419,6 +434,7 @@ SHORT = {"q": "Q-learning", "ppc": "PPC", "rp": "RP system", "mmrl": "MMRL"}
 
 
 def _cell(mean, half, sig, digits=0):
+    mean = mean if round(mean, digits) else 0.0         # no "-0"
     text = f"{mean:+.{digits}f} ± {half:.{digits}f}"
     return f"**{text}**" if sig else text
 
@@ -516,13 +532,25 @@ def markdown(data):
             lines.append(f"- a = {t['a']}, b = {t['b']}: {_fmt(t['explore_given_both'])} / "
                          + " / ".join(_fmt(m) for m in ms))
     header, rows = paired_rows(res)
-    lines += ["", f"## Paired runs ({res['seeds']} seeds, {res['steps']:,} steps)", "",
+    last = res["first_seed"] + res["seeds"] - 1
+    lines += ["", f"## Paired runs ({res['seeds']} seeds, {res['first_seed']} to {last}, "
+              f"{res['steps']:,} steps)", "",
               "Per learner and Nc, mean ± 95% interval (Student's t) of the seed-by-seed "
               "difference, PCG64 minus LFSR, of total reward (and of RPs built); bold where "
               "the interval excludes 0. A seed gives both runs the same maze schedule.", "",
               "| " + " | ".join(header) + " |", "|---" + "|---:" * (len(header) - 1) + "|"]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
-    lines += ["", _verdict(res), ""]
+    lines += ["", _verdict(res), "",
+              f"Runs under {TRAPPED} reward (caught in a trap), LFSR / PCG64, and in "
+              "brackets the seeds trapped with one source only (LFSR only / PCG64 only):", "",
+              "| trapped runs | " + " | ".join(str(nc) for nc in res["nc"]) + " |",
+              "|---" + "|---:" * len(res["nc"]) + "|"]
+    for l, v in res["learners"].items():
+        t = v["trapped"]
+        lines.append(f"| {SHORT.get(l, l)} | " + " | ".join(
+            f"{a} / {b} ({x} / {y})" for a, b, (x, y) in
+            zip(t["lfsr"], t[res["sources"][1]], v["trapped_alone"])) + " |")
+    lines.append("")
     return "\n".join(lines)
 
 
@@ -564,6 +592,16 @@ def _positive(text):
     return value
 
 
+def _natural(text):
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer, 0 or more")
+    return value
+
+
 def _seeds(text):
     value = _positive(text)
     if value < 2:
@@ -589,6 +627,8 @@ def build_parser():
         "of RPs built, with its 95% interval. Writes random_source.json and "
         "random_source.md into --out."))
     p.add_argument("--seeds", type=_seeds, default=20, help="seeds per learner and Nc [20]")
+    p.add_argument("--first-seed", type=_natural, default=0,
+                   help="the first seed; the runs take --seeds seeds from it [0]")
     p.add_argument("--steps", type=_positive, default=20000, help="steps of each run [20000]")
     p.add_argument("--nc", type=_positive, nargs="+", default=list(FIG4_NC),
                    help=f"the Nc to run [{ncs}]")
@@ -611,7 +651,7 @@ def main(argv=None):
         date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
         c = characterise(params)
         res = study(args.learners, args.nc, args.seeds, args.steps, "fixed", params,
-                    args.workers)
+                    args.workers, first_seed=args.first_seed)
         workers = args.workers or os.cpu_count() or 1
         data = {"characterisation": c, "study": res,
                 "run": {"date": date, "elapsed_s": time.monotonic() - start,

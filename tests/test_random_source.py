@@ -207,14 +207,17 @@ def test_characterise_in_small():
 # -- the paired study --------------------------------------------------------------------
 
 def test_study_pairs_the_runs_made_independently():
-    ncs, seeds, steps = (100, 500), 3, 1500
-    res = rs.study(ncs=ncs, seeds=seeds, steps=steps, workers=2, progress=False)
+    ncs, seeds, steps, first = (100, 500), 3, 1500, 4
+    res = rs.study(ncs=ncs, seeds=seeds, steps=steps, workers=2, progress=False,
+                   first_seed=first)
+    assert res["first_seed"] == first and res["seeds"] == seeds
     nonzero = 0
     for l, v in res["learners"].items():
         mode = "float" if l == "mmrl" else "fixed"
         for i, nc in enumerate(ncs):
-            a = [run(l, nc, s, steps, mode) for s in range(seeds)]
-            b = [run(l, nc, s, steps, mode, source=rs.Pcg64Source(s)) for s in range(seeds)]
+            a = [run(l, nc, s, steps, mode) for s in range(first, first + seeds)]
+            b = [run(l, nc, s, steps, mode, source=rs.Pcg64Source(s))
+                 for s in range(first, first + seeds)]
             assert v["reward"]["lfsr"][i] == [r.total_reward for r in a]
             assert v["reward"]["pcg64"][i] == [r.total_reward for r in b]
             d = [y.total_reward - x.total_reward for x, y in zip(a, b)]
@@ -222,6 +225,10 @@ def test_study_pairs_the_runs_made_independently():
             assert v["diff"]["ci95"][i] == pytest.approx(rs.ci95(d))
             e = [y.rps_built - x.rps_built for x, y in zip(a, b)]
             assert v["rps_diff"]["mean"][i] == pytest.approx(sum(e) / seeds)
+            assert v["trapped"]["lfsr"][i] == sum(r.total_reward < rs.TRAPPED for r in a)
+            assert v["trapped_alone"][i] == [
+                sum(x.total_reward < rs.TRAPPED <= y.total_reward for x, y in zip(a, b)),
+                sum(y.total_reward < rs.TRAPPED <= x.total_reward for x, y in zip(a, b))]
             nonzero += any(d)
     assert nonzero          # the two sources do differ, or the test would prove nothing
 
@@ -234,6 +241,7 @@ def test_study_in_one_process_is_the_same():
 @pytest.mark.parametrize("kw, match", [
     ({"seeds": 0}, "seeds=0"), ({"steps": -1}, "steps=-1"), ({"ncs": [0]}, "nc=0"),
     ({"learners": ["x"]}, "learner 'x'"), ({"strong": "lfsr"}, "strong source"),
+    ({"first_seed": -1}, "first_seed=-1"),
 ])
 def test_study_refuses_bad_arguments(kw, match):
     with pytest.raises(ParamError, match=match):
@@ -245,13 +253,15 @@ def test_study_refuses_bad_arguments(kw, match):
 def test_cli_writes_its_files(tmp_path, capsys):
     out = tmp_path / "figs"
     assert rs.main(["--seeds", "2", "--steps", "200", "--nc", "100", "250", "--workers", "1",
-                    "--learners", "q,rp", "--out", str(out)]) == 0
+                    "--learners", "q,rp", "--first-seed", "7", "--out", str(out)]) == 0
     data = json.loads((out / "random_source.json").read_text())
     assert data["study"]["nc"] == [100, 250] and list(data["study"]["learners"]) == ["q", "rp"]
     assert data["manifest"]["params"] == Params().to_dict()
     assert data["characterisation"]["xor_28_31"] is True
     md = (out / "random_source.md").read_text()
-    assert "## Paired runs (2 seeds, 200 steps)" in md and "| Q-learning (fixed), reward |" in md
+    assert data["study"]["first_seed"] == 7
+    assert "## Paired runs (2 seeds, 7 to 8, 200 steps)" in md
+    assert "| Q-learning (fixed), reward |" in md and "| trapped runs | 100 | 250 |" in md
     assert sorted(p.name for p in out.iterdir()) == ["random_source.json", "random_source.md"]
     printed = capsys.readouterr()
     assert "strong − LFSR" in printed.out and "random_source: 16/16 runs" in printed.err
@@ -260,7 +270,7 @@ def test_cli_writes_its_files(tmp_path, capsys):
 @pytest.mark.parametrize("argv, match", [
     (["--seeds", "1"], "at least 2 seeds"), (["--nc", "0"], "'0' is not a positive"),
     (["--steps", "x"], "'x' is not a positive"), (["--learners", "q,sarsa"], "q,sarsa"),
-    (["--bogus"], "unrecognized"),
+    (["--first-seed", "-1"], "'-1' is not an integer, 0 or more"), (["--bogus"], "unrecognized"),
 ])
 def test_cli_refuses_a_bad_option(argv, match, capsys):
     with pytest.raises(SystemExit) as e:
