@@ -476,7 +476,8 @@ def build_parser():
                  f"Fig. 4: each learner's total reward against Nc ({ncs}), mean and 95% "
                  f"interval over seeds, the oracle and the RPs built (fig4.png, fig4.json); "
                  f"the table is printed.")
-    sp.add_argument("--seeds", type=positive, default=20, help="seeds per learner and Nc")
+    sp.add_argument("--seeds", type=positive, default=experiments.FIG4_SEEDS,
+                    help="seeds per learner and Nc")
     sp.add_argument("--steps", type=positive, default=20000, help="steps of each run")
     sp.add_argument("--workers", type=positive, default=None,
                     help="processes (default: one per core)")
@@ -488,7 +489,8 @@ def build_parser():
                  "Fig. 4 table, the memory) is printed at the end.")
     sp.add_argument("--nc", type=positive, default=1000, help="Nc of Fig. 3")
     sp.add_argument("--seed", type=int, default=0, help="seed of Fig. 3")
-    sp.add_argument("--seeds", type=positive, default=20, help="seeds of Fig. 4")
+    sp.add_argument("--seeds", type=positive, default=experiments.FIG4_SEEDS,
+                    help="seeds of Fig. 4")
     sp.add_argument("--steps", type=positive, default=20000, help="steps of every run")
     sp.add_argument("--workers", type=positive, default=None,
                     help="processes for Fig. 4 (default: one per core)")
@@ -521,7 +523,8 @@ def build_parser():
                  "interval (paired over seeds), the seeds and a verdict, holds, refuted or "
                  "not significant (claims.md, claims.json; the definitions are in "
                  "claims.md).")
-    sp.add_argument("--seeds", type=positive, default=20, help="seeds per learner and Nc")
+    sp.add_argument("--seeds", type=positive, default=experiments.FIG4_SEEDS,
+                    help="seeds per learner and Nc")
     sp.add_argument("--steps", type=positive, default=20000, help="steps of each run")
     sp.add_argument("--nc", type=nc_list, default=experiments.FIG4_NC, metavar="LIST",
                     help=f"Nc of claims 1 to 3, comma-separated (default: {ncs})")

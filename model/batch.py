@@ -127,6 +127,7 @@ class WorldBatch:
             self.schedule[r, :1 + steps // nc] = [rng.randrange(n_mazes)
                                                   for _ in range(1 + steps // nc)]
         self._runs = np.arange(len(seeds))
+        self.total_steps = steps
         self.maze = self.schedule[:, 0].copy()
         self.state = self.start[self.maze]
         self.steps = 0
@@ -134,6 +135,13 @@ class WorldBatch:
         self.total_reward = np.zeros(len(seeds), dtype=np.int64)
         self.trials = np.zeros(len(seeds), dtype=np.int64)
         self.trial_log = [[] for _ in seeds] if keep_trials else None
+
+    def switches(self, run):
+        """Run ``run``'s maze draws as :attr:`model.world.World.switches` lists them after
+        the run's steps: ``(step from which the maze is active, maze)``, the first at step
+        0, the last on the run's last step if Nc divides it."""
+        nc = int(self.ncs[run])
+        return [(k * nc, int(self.schedule[run, k])) for k in range(1 + self.total_steps // nc)]
 
     def observe(self):
         """The observations before the first action: ``(states, rewards, ends)``."""
@@ -423,7 +431,7 @@ REPORT_EVERY = 1000
 
 
 def run_many(tasks, steps=20000, mode="fixed", params=None, mazes=None, trace=False,
-             report=None):
+             report=None, keep_trials=False):
     """Runs in lockstep, one per ``(learner, nc, seed)`` of ``tasks``; ``learner`` is
     ``"q"``, ``"ppc"``, ``"rp"`` or ``"oracle"`` (:func:`model.experiments.oracle_reward`:
     it walks the active maze's shortest path, and learns nothing).
@@ -435,7 +443,8 @@ def run_many(tasks, steps=20000, mode="fixed", params=None, mazes=None, trace=Fa
     ``learners.records(i, mazes=world_mazes[i])`` where ``world_mazes`` is the third value
     returned (the active maze per step and run; None without trace). ``report``, if
     given, is called with the run-steps done since its last call, every
-    :data:`REPORT_EVERY` steps and at the end.
+    :data:`REPORT_EVERY` steps and at the end. With ``keep_trials``, the world keeps each
+    run's trials (:attr:`WorldBatch.trial_log`).
     """
     params = Params() if params is None else params
     if not isinstance(steps, int) or isinstance(steps, bool) or steps < 1:
@@ -443,7 +452,7 @@ def run_many(tasks, steps=20000, mode="fixed", params=None, mazes=None, trace=Fa
     mazes = check_mazes(mazes, params)
     tasks = list(tasks)
     world = WorldBatch([nc for _, nc, _ in tasks], [s for _, _, s in tasks], steps,
-                       params.trial_limit, mazes)
+                       params.trial_limit, mazes, keep_trials)
     oracle = np.array([l == "oracle" for l, _, _ in tasks])
     learners = None
     if not oracle.all():

@@ -31,15 +31,13 @@ for claim 4, from one run per learner and seed at Fig. 3's Nc, whose trials are 
 
 import json
 import math
-import multiprocessing
 import os
 import statistics
 from fractions import Fraction
 
-from .experiments import (FIG4_NC, Progress, ci95, learner_mode, memory_table,
-                          memory_totals, paired_differences, sweep)
+from .experiments import (FIG4_NC, FIG4_SEEDS, Progress, ci95, memory_table, memory_totals,
+                          paired_differences, sweep, trial_runs)
 from .params import Params, ParamError
-from .run import run
 from .world import check_mazes
 
 __all__ = ["HOLDS", "REFUTED", "NOT_SIGNIFICANT", "VERDICTS", "EFFECTIVE_LAST",
@@ -199,13 +197,6 @@ def effective_periods(trials, switches, steps, shortest, last=EFFECTIVE_LAST,
     return out
 
 
-def _effective_job(job):
-    learner, nc, seed, steps, mode, params, mazes = job
-    r = run(learner, nc, seed, steps, learner_mode(learner, mode), params, mazes)
-    shortest = [m.shortest_path_length() for m in mazes]
-    return learner, seed, effective_periods(r.trials, r.switches, steps, shortest)
-
-
 def effective_runs(seeds, nc=FIG3_NC, steps=20000, mode="fixed", params=None, mazes=None,
                    workers=None, progress=True, learners=LEARNERS):
     """Claim 4's data: for every learner and seed, one run at ``nc`` and whether each of
@@ -221,32 +212,22 @@ def effective_runs(seeds, nc=FIG3_NC, steps=20000, mode="fixed", params=None, ma
     params = Params() if params is None else params
     mazes = check_mazes(mazes, params)
     workers = (os.cpu_count() or 1) if workers is None else workers
-    jobs = [(l, nc, s, steps, mode, params, mazes) for l in learners for s in range(seeds)]
+    tasks = [(l, nc, s) for l in learners for s in range(seeds)]
     bar = None
     if progress:
-        bar = Progress(progress if isinstance(progress, str) else "claims", len(jobs),
-                       intro=f"{len(jobs)} runs for claim 4 ({', '.join(learners)}; "
+        bar = Progress(progress if isinstance(progress, str) else "claims", len(tasks),
+                       intro=f"{len(tasks)} runs for claim 4 ({', '.join(learners)}; "
                              f"Nc = {nc} x {seeds} seeds, {steps} steps, {mode}), their "
                              f"trials kept")
     names = [m.name for m in mazes]
+    shortest = [m.shortest_path_length() for m in mazes]
     out = {l: [None] * seeds for l in learners}
-
-    def collect(result):
-        learner, seed, periods = result
+    runs = trial_runs(tasks, steps, mode, params, mazes, workers, bar)
+    for (learner, _, seed), (trials, switches) in runs.items():
         by = {name: [] for name in names}
-        for m, ok in periods:
+        for m, ok in effective_periods(trials, switches, steps, shortest):
             by[names[m]].append(bool(ok))
         out[learner][seed] = by
-        if bar:
-            bar.tick()
-
-    if workers > 1:
-        with multiprocessing.get_context("fork").Pool(workers) as pool:
-            for result in pool.imap_unordered(_effective_job, jobs):
-                collect(result)
-    else:
-        for job in jobs:
-            collect(_effective_job(job))
     return {"nc": nc, "steps": steps, "seeds": seeds, "last": EFFECTIVE_LAST,
             "factor": EFFECTIVE_FACTOR, "mazes": names,
             "shortest": [m.shortest_path_length() for m in mazes], "learners": out}
@@ -487,8 +468,8 @@ def evaluate(summary, effective, memory, rps_used):
     return out
 
 
-def claims(seeds=20, steps=20000, mode="fixed", params=None, ncs=FIG4_NC, fig3_nc=FIG3_NC,
-           workers=None, progress=True, mazes=None, source=None, mazes_file=None):
+def claims(seeds=FIG4_SEEDS, steps=20000, mode="fixed", params=None, ncs=FIG4_NC,
+           fig3_nc=FIG3_NC, workers=None, progress=True, mazes=None, source=None, mazes_file=None):
     """Every claim of the paper, measured (:func:`evaluate`): what ``claims.json`` holds.
 
     Parameters

@@ -15,11 +15,15 @@ from .params import LEARNERS, Params, ParamError
 from .run import ALL_LEARNERS, SOFTWARE_LEARNERS, run
 from .world import World, check_mazes
 
-__all__ = ["FIG4_NC", "ALL_LEARNERS", "sweep", "fig3", "fig4", "oracle_reward",
+__all__ = ["FIG4_NC", "FIG4_SEEDS", "ALL_LEARNERS", "sweep", "fig3", "fig4", "oracle_reward",
            "memory_table", "memory_totals", "sensitivity", "ci95", "learner_mode",
            "mmrl_modules", "mmrl_sensitivity", "param_docs", "Progress"]
 
 FIG4_NC = (100, 250, 500, 1000, 2000, 5000, 10000)
+
+#: Seeds of Fig. 4 by default (``make figures``): the lockstep batches make 100 cheap, and
+#: at 20 most of the paired differences are within the noise.
+FIG4_SEEDS = 100
 
 # Two-sided 95% quantiles of Student's t, by degrees of freedom.
 _T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306,
@@ -111,7 +115,9 @@ def _share(counter):
 def _job(job, report=None):
     """A batch of runs in lockstep (the core's learners and the oracle with
     :func:`model.batch.run_many`, or MMRL with :func:`model.mmrl.run_batch`), or one run;
-    ``report`` (default :data:`_report`) is told the run-steps done as they are done."""
+    ``report`` (default :data:`_report`) is told the run-steps done as they are done. A
+    batch of kind ``"trials"`` gives each run's trials and maze switches instead of its
+    totals."""
     report = report or _report or (lambda n: None)
     kind = job[0]
     if kind == "batch":
@@ -120,6 +126,11 @@ def _job(job, report=None):
         built = [0] * len(tasks) if learners is None else learners.rps_built.tolist()
         return [(task, int(reward), rps)
                 for task, reward, rps in zip(tasks, world.total_reward.tolist(), built)]
+    if kind == "trials":
+        _, tasks, steps, mode, params, mazes = job
+        _, world, _ = run_many(tasks, steps, mode, params, mazes, report=report,
+                               keep_trials=True)
+        return [(task, world.trial_log[i], world.switches(i)) for i, task in enumerate(tasks)]
     if kind == "mmrl" and isinstance(job[1], list):
         _, pairs, steps, params, mazes = job
         worlds = run_batch(pairs, steps, params, mazes)
@@ -142,6 +153,52 @@ def _split(items, parts):
     if there are no items)."""
     parts = min(parts, len(items))
     return [items[i::parts] for i in range(parts)]
+
+
+def _results(jobs, workers, steps, bar=None):
+    """Every result of ``jobs`` (:func:`_job`), as the jobs finish, on ``workers``
+    processes; ``bar`` (a :class:`Progress` of whole runs of ``steps`` steps) shows the
+    run-steps done, batches under way included."""
+    def advance(run_steps):
+        if bar:
+            bar.tick(min(bar.total, run_steps // steps) - bar.done)
+
+    if workers > 1:
+        ctx = multiprocessing.get_context("fork")
+        counter = ctx.Value("q", 0)
+        with ctx.Pool(workers, initializer=_share, initargs=(counter,)) as pool:
+            it = pool.imap_unordered(_job, jobs, chunksize=1)
+            for _ in jobs:
+                while True:
+                    try:
+                        results = it.next(timeout=1.0)
+                        break
+                    except multiprocessing.TimeoutError:
+                        advance(counter.value)      # a batch under way: the runs move
+                advance(counter.value)
+                yield from results
+    else:
+        done = [0]
+
+        def report(n):
+            done[0] += n
+            advance(done[0])
+        for job in jobs:
+            yield from _job(job, report)
+
+
+def trial_runs(tasks, steps=20000, mode="fixed", params=None, mazes=None, workers=None,
+               progress=None):
+    """The trials and maze switches of each run ``(learner, nc, seed)`` of ``tasks`` (the
+    core's learners), as :func:`model.run.run` gives them, in lockstep batches over
+    ``workers`` processes (default: every core); ``progress``, a :class:`Progress` of
+    ``len(tasks)`` runs, shows them done. Returns ``{task: (trials, switches)}``."""
+    params = Params() if params is None else params
+    mazes = check_mazes(mazes, params)
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    jobs = [("trials", part, steps, mode, params, mazes) for part in _split(list(tasks), workers)]
+    return {task: (trials, switches)
+            for task, trials, switches in _results(jobs, workers, steps, progress)}
 
 
 def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None,
@@ -197,41 +254,11 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
             intro += f"; MMRL's {len(ncs) * seeds} in {batches}, last and longest"
         bar = Progress(progress if isinstance(progress, str) else f"sweep ({mode})", total,
                        intro=intro)
-    out = {}
-
-    def advance(run_steps):
-        """Show the runs done: ``run_steps`` run-steps in all, in whole runs."""
-        if bar:
-            bar.tick(min(total, run_steps // steps) - bar.done)
-
-    if workers > 1:
-        ctx = multiprocessing.get_context("fork")
-        counter = ctx.Value("q", 0)
-        with ctx.Pool(workers, initializer=_share, initargs=(counter,)) as pool:
-            it = pool.imap_unordered(_job, jobs, chunksize=1)
-            for _ in jobs:
-                while True:
-                    try:
-                        results = it.next(timeout=1.0)
-                        break
-                    except multiprocessing.TimeoutError:
-                        advance(counter.value)      # a batch under way: the runs move
-                for key, reward, rps in results:
-                    out[key] = (reward, rps)
-                advance(counter.value)
-    else:
-        done = [0]
-
-        def report(n):
-            done[0] += n
-            advance(done[0])
-        for job in jobs:
-            for key, reward, rps in _job(job, report):
-                out[key] = (reward, rps)
+    out = {key: (reward, rps) for key, reward, rps in _results(jobs, workers, steps, bar)}
     return {(l, nc): [out[(l, nc, s)] for s in range(seeds)] for l in learners for nc in ncs}
 
 
-def fig4(ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None, workers=None,
+def fig4(ncs=FIG4_NC, seeds=FIG4_SEEDS, steps=20000, mode="fixed", params=None, workers=None,
          progress=True, learners=ALL_LEARNERS, mazes=None):
     """Total reward in ``steps`` steps against Nc: mean and 95% interval per learner, RPs
     built (mean and 95% interval), the oracle bound and each learner's fraction of it. The

@@ -7,7 +7,7 @@ import pytest
 
 from model import Params, default_mazes, run
 from model.batch import LearnerBatch, batchable, lfsr_draw, run_many, select_actions
-from model.experiments import oracle_reward, sweep
+from model.experiments import oracle_reward, sweep, trial_runs
 from model.learner import select_action
 from model.lfsr import Lfsr
 from model.params import ParamError
@@ -129,3 +129,13 @@ def test_too_wide_a_format_runs_one_run_at_a_time():
 def test_bad_arguments_are_refused_by_name(call, message):
     with pytest.raises(ParamError, match=message):
         call()
+
+
+def test_trial_runs_are_the_runs_trials_and_switches():
+    """The batches that keep trials (claim 4's) give model.run.run's trials and switches,
+    the draw on the last step included (Nc 500 divides 3000)."""
+    tasks = [(l, nc, s) for l in ("q", "rp") for nc in (500, 700) for s in (0, 1)]
+    got = trial_runs(tasks, 3000, workers=2)
+    for task in tasks:
+        r = run(*task, steps=3000)
+        assert got[task] == (r.trials, r.switches), task

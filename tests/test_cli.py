@@ -610,14 +610,14 @@ def test_model_help_describes_the_tool_and_lists_every_command(capsys):
 def test_each_command_shows_only_its_own_options_with_true_texts(capsys):
     fig4 = model_help(capsys, "fig4")
     assert "Fig. 3" not in fig4 and "--nc" not in fig4 and "--seed " not in fig4
-    assert "--seeds SEEDS seeds per learner and Nc (default: 20)" in fig4
+    assert "--seeds SEEDS seeds per learner and Nc (default: 100)" in fig4
     fig3 = model_help(capsys, "fig3")
     assert "Fig. 4" not in fig3 and "--seeds" not in fig3 and "--workers" not in fig3
     assert "--nc NC Nc: steps between maze changes (default: 1000)" in fig3
     figures = model_help(capsys, "figures")
     assert "--nc NC Nc of Fig. 3 (default: 1000)" in figures
     assert "--seed SEED seed of Fig. 3 (default: 0)" in figures
-    assert "--seeds SEEDS seeds of Fig. 4 (default: 20)" in figures
+    assert "--seeds SEEDS seeds of Fig. 4 (default: 100)" in figures
     # MMRL and the memory table run in one arithmetic whatever --mode says: none offered
     for command in ("memory", "mmrl"):
         assert "--mode" not in model_help(capsys, command), command
