@@ -4,7 +4,8 @@ the core, measured in cosimulation; for the closed loop, counted from its golden
 events with :func:`hdl.closed_loop.loop_cycles`, which the tests hold to the simulated
 clock count), the core's state in bits, cosimulation steps per second per simulator, and
 the model's steps per second, and the wall time of the default Fig. 4 sweep (``make
-figures``' 20 seeds on every core). Every figure comes with the machine (cores, CPU) and its
+figures``' seeds, ``model.experiments.FIG4_SEEDS``, on every core). Every figure comes
+with the machine (cores, CPU) and its
 load averages before and after, since a shared machine's timings vary with what else runs.
 Writes ``build/bench/summary.json`` (with a manifest) and ``build/bench/summary.md``;
 asserts nothing.
@@ -32,7 +33,7 @@ from model.learner import Learner  # noqa: E402
 from model.trace import FIELD_NAMES  # noqa: E402
 from hdl.report import state_bits  # noqa: E402
 from model import LEARNERS, Params  # noqa: E402
-from model.experiments import fig4  # noqa: E402
+from model.experiments import FIG4_SEEDS, fig4  # noqa: E402
 from model.output import manifest, write_atomic  # noqa: E402
 from sim.config import CosimConfig  # noqa: E402
 from sim.runner import cosimulate  # noqa: E402
@@ -86,7 +87,8 @@ def main():
                          "registers": sum(bits["registers"].values())}
     out["model_steps_per_s"] = {f"{l}/{mode}": round(steps_per_second(l, mode, repeat=3))
                                 for mode in ("fixed", "float") for l in LEARNERS}
-    print("the default Fig. 4 sweep (20 seeds, every core) ...", file=sys.stderr, flush=True)
+    print(f"the default Fig. 4 sweep ({FIG4_SEEDS} seeds, every core) ...", file=sys.stderr,
+          flush=True)
     start = time.perf_counter()
     fig4(progress=False)
     out["fig4_sweep_s"] = round(time.perf_counter() - start, 1)
@@ -119,7 +121,8 @@ def main():
         lines.append(f"| cosimulation steps/s, {k} | {v:,} |")
     for k, v in out["model_steps_per_s"].items():
         lines.append(f"| model steps/s, {k} | {v:,} |")
-    lines.append(f"| Fig. 4 sweep, default (20 seeds, {os.cpu_count()} processes), wall "
+    lines.append(f"| Fig. 4 sweep, default ({FIG4_SEEDS} seeds, {os.cpu_count()} processes), "
+                 f"wall "
                  f"| {out['fig4_sweep_s']} s |")
     before, after = out["machine_before"], out["machine_after"]
     lines.append(f"| machine | {before['cores']} cores, {before['cpu']} |")
