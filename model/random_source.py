@@ -149,8 +149,8 @@ def _span(masks):
 
 
 def _fields(w, eps_count):
-    """A draw's explore decision, random action and tie offset (:func:`model.learner.
-    select_action`)."""
+    """A draw's explore decision, random action and tie offset, as
+    :func:`model.learner.select_action` reads them."""
     return (w >> 4) < eps_count, w & 3, (w >> 2) & 3
 
 
