@@ -20,7 +20,7 @@ from amaranth.lib import data, fifo, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from model.lfsr import WIDTH as LFSR_WIDTH
-from model.params import ParamError
+from model.params import READINGS, ParamError
 from model.trace import CORE_FIELDS, Event
 
 from .argmax import Argmax
@@ -44,6 +44,10 @@ def check_params(params):
     """Refuse, with a :class:`~model.params.ParamError` that says why, parameters the core
     cannot be built for (beyond :class:`~model.params.Params`'s own checks)."""
     params.check_fixed()
+    for name, value in params.readings().items():
+        raise ParamError(f"{name}={value!r}: the core implements the specification's reading, "
+                         f"{READINGS[name][0]!r}; the others are the model's, for the study of "
+                         f"the paper's open choices (python -m model study)")
     if params.rp_slots < 1:
         raise ParamError(f"rp_slots={params.rp_slots!r}: the core needs at least one RP slot "
                          f"(the ppc learner is chosen at run time instead)")

@@ -21,7 +21,7 @@ import numpy as np
 
 from .learner import HOLD, LEARN, TRY
 from .lfsr import MASK, MAX_DRAW, TAP, WIDTH, seed_state
-from .params import LEARNERS, Params, ParamError
+from .params import LEARNERS, Params, ParamError, exact
 from .trace import Event, TraceRecord
 from .world import check_mazes
 
@@ -256,6 +256,13 @@ class LearnerBatch:
         self._threshold, self._success_run = p.rate_count_threshold, p.success_run
         self._visit_threshold, self._random_bits = p.visit_threshold, p.random_bits
         self._eps_count, self._corr_threshold = p.epsilon_count, p.corr_match_threshold
+        c_th = exact(p.corr_threshold)
+        self._corr_num, self._corr_den = c_th.numerator, c_th.denominator
+        self._window_judge = p.rp_judge == "window"
+        self._every_failure = p.ppc_trigger == "failure"
+        self._replace_on_load = p.rp_load == "replace"
+        self._seen_domain = p.corr_domain == "visited"
+        self.learn_seen = np.zeros((r, n), dtype=bool)
         self._state_index = np.arange(n) * 4
         self._row_base = self._runs * (n * 4)       # each run's Q-table in the flat array
         self._visit_base = self._runs * n
@@ -281,6 +288,9 @@ class LearnerBatch:
         actions = select_actions(np.take(q_rows, cell, axis=0), draws, self._eps_count)
         visits = self.visits.reshape(-1)
         visits[cell] = np.minimum(visits[cell] + 1, self._visit_threshold)
+        if self._seen_domain:
+            seen = self.learn_seen.reshape(-1)
+            seen[cell] |= self.mode == LEARN
         if self.tracing:
             self._trace.append((states, rewards, ends, actions, self.r_count.copy(),
                                 self.mode.copy(), self.cursor.copy(), self.n_rps.copy(),
@@ -327,7 +337,11 @@ class LearnerBatch:
             other = ~trying & below[act]
             bits = np.zeros(len(runs), dtype=np.int64)
             if (trying | other).any():         # under an RP, or R below Rg
-                bits = self._detection(runs, success, mode, trying, other)
+                if self._window_judge:         # an RP judged by R once K trials followed
+                    judged, keep = filled[act] == k, ~below[act]
+                else:                          # by the one trial that followed
+                    judged, keep = True, success
+                bits = self._detection(runs, success, mode, trying & judged, keep, other)
             decide = settled & self.use_rp[runs] & (mode == LEARN)
             if decide.any():
                 bits[decide] |= self._add_or_eliminate(runs[decide])
@@ -340,13 +354,14 @@ class LearnerBatch:
         self.visits[ended] = 0
         return events
 
-    def _detection(self, runs, success, mode, trying, other):
+    def _detection(self, runs, success, mode, judged, keep, other):
         """The detection part of a trial end on ``runs`` (all of which detect changes):
-        accept or reject a loaded RP, begin an episode, load the next RP or fall back to
+        accept or reject a loaded RP (``judged``: the runs under one that is judged now,
+        ``keep``: whether it is kept), begin an episode, load the next RP or fall back to
         learning with partial policy correction. ``mode`` (the runs' modes) is updated in
         place; returns the Event bits."""
-        accept = trying & success
-        reject = trying & ~success
+        accept = judged & keep
+        reject = judged & ~keep
         fresh = other & ~self.in_episode[runs]
         self.in_episode[runs[fresh]] = True
         self.tries[runs[fresh]] = 0
@@ -354,11 +369,15 @@ class LearnerBatch:
         more = self.tries[runs] < self.n_rps[runs]
         load = (reject | other) & more
         learn = (reject | other) & ~more
-        correct = other & learn & ~success & ~self.ppc_done[runs]
+        correct = other & learn & ~success
+        if not self._every_failure:
+            correct &= ~self.ppc_done[runs]
         mode[accept] = HOLD
         mode[learn] = LEARN
         mode[load] = TRY
         self.mode[runs] = mode
+        if self._seen_domain:                  # a learning episode begins anew
+            self.learn_seen[runs[learn]] = False
         if correct.any():
             self._correct(runs[correct])
             self.ppc_done[runs[correct]] = True
@@ -372,9 +391,12 @@ class LearnerBatch:
         cursor = (self.cursor[runs] + 1) % self.n_rps[runs]
         self.cursor[runs] = cursor
         self.tries[runs] += 1
-        policies = self.rp[runs, cursor]                  # (runs, n_states)
-        self.q[runs] = self.zero
-        self.q[runs[:, None], self._state_index + policies] = self.load
+        entries = (runs[:, None], self._state_index + self.rp[runs, cursor])
+        if self._replace_on_load:
+            self.q[runs] = self.zero
+            self.q[entries] = self.load
+        else:
+            self.q[entries] = np.maximum(self.q[entries], self.load)
         self.window[runs] = 0
         self.filled[runs] = 0
         self.r_count[runs] = 0
@@ -391,9 +413,19 @@ class LearnerBatch:
         (:meth:`Learner._add_or_eliminate`); returns the Event bit of each of ``runs``."""
         p = self.params
         pi = self.q[runs].reshape(len(runs), self.n_states, 4).argmax(axis=2)
-        matches = (pi[:, None, :] == self.rp[runs]).sum(axis=2)        # (runs, slots)
+        same = pi[:, None, :] == self.rp[runs]                          # (runs, slots, n)
+        if p.corr_domain == "all":
+            close = same.sum(axis=2) >= self._corr_threshold
+        else:
+            domain = self.learn_seen[runs] if p.corr_domain == "visited" \
+                else self.visits[runs] > 0
+            domain[~domain.any(axis=1)] = True              # empty: every state
+            matches = (same & domain[:, None, :]).sum(axis=2)
+            # matches / size >= c_th, exactly: c_th = num / den
+            close = matches * self._corr_den >= \
+                self._corr_num * domain.sum(axis=1)[:, None]
         stored = np.arange(p.rp_slots) < self.n_rps[runs][:, None]
-        new = ~((matches >= self._corr_threshold) & stored).any(axis=1)
+        new = ~(close & stored).any(axis=1)
         add = runs[new]
         slot = self.write_slot[add]
         self.rp[add, slot] = pi[new]

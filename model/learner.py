@@ -16,7 +16,7 @@ import operator
 
 from .arith import make_arith
 from .lfsr import Lfsr, seed_state
-from .params import LEARNERS, ParamError
+from .params import LEARNERS, ParamError, exact
 from .rate import RateCounter
 from .trace import Event
 
@@ -97,6 +97,9 @@ class Learner:
         self.arith = make_arith(mode, params)
         self.detect = kind != "q"
         self.use_rp = kind == "rp" and params.rp_slots > 0
+        self._window_judge = params.rp_judge == "window"
+        self._every_failure = params.ppc_trigger == "failure"
+        self._seen_domain = params.corr_domain == "visited"
         self.lfsr = Lfsr(seed_state(seed)) if source is None else None
         self.source = self.lfsr if source is None else source
         self.tracing = trace
@@ -117,6 +120,7 @@ class Learner:
         self.tries = 0           # RPs loaded since the episode began
         self.ppc_done = False    # PPC has fired in this episode
         self.visits = [0] * n    # visits in the current trial, up to V
+        self.learn_seen = [False] * n   # states decided in since learning began (corr_domain)
         self.prev = None         # (state, action) of the last decision
         self.steps = 0
         self.rps_built = 0
@@ -153,6 +157,8 @@ class Learner:
         visits = self.visits
         if visits[state] < p.visit_threshold:
             visits[state] += 1
+        if self._seen_domain and self.mode == LEARN:
+            self.learn_seen[state] = True
         self.prev = (state, action)
         if self.tracing:
             self.records.append(self._record(state, reward, end, action, written, events))
@@ -196,15 +202,20 @@ class Learner:
         events = 0
         if self.detect:
             if self.mode == TRY:
-                if success:
+                if self._window_judge:      # judged by R once K trials have followed
+                    judged = self.rate.filled == p.rate_window
+                    keep = not below
+                else:                       # judged by the one trial that followed
+                    judged, keep = True, success
+                if judged and keep:
                     self.mode = HOLD
                     events |= Event.ACCEPT
-                else:
+                elif judged:
                     events |= Event.REJECT
                     if self.tries < self.n_rps:
                         events |= self._load_next()
                     else:
-                        self.mode = LEARN
+                        self._learn()
             elif below:
                 if not self.in_episode:
                     self.in_episode = True
@@ -214,8 +225,8 @@ class Learner:
                 if self.tries < self.n_rps:
                     events |= self._load_next()
                 else:
-                    self.mode = LEARN
-                    if not success and not self.ppc_done:
+                    self._learn()
+                    if not success and (self._every_failure or not self.ppc_done):
                         self._correct()
                         self.ppc_done = True
                         events |= Event.PPC
@@ -230,16 +241,26 @@ class Learner:
                 self.event_counts[i] += 1
         return events
 
+    def _learn(self):
+        """Fall back to learning; the states of the learning episode begin anew."""
+        self.mode = LEARN
+        if self._seen_domain:
+            self.learn_seen = [False] * self.params.n_states
+
     def _load_next(self):
         """Move the cursor to the next newer RP (wrapping to the oldest), load it into the
-        Q-table and clear R."""
+        Q-table (``Params.rp_load``) and clear R."""
         self.cursor = (self.cursor + 1) % self.n_rps
         self.tries += 1
         zero, load, q = self.arith.zero, self.arith.load, self.q
+        replace = self.params.rp_load == "replace"
         for s, a in enumerate(self.rp[self.cursor]):
             b = s * 4
-            q[b:b + 4] = [zero] * 4
-            q[b + a] = load
+            if replace:
+                q[b:b + 4] = [zero] * 4
+                q[b + a] = load
+            elif q[b + a] < load:
+                q[b + a] = load
         self.rate.clear()
         self.mode = TRY
         return Event.LOAD
@@ -258,11 +279,28 @@ class Learner:
         q = self.q
         return [greedy_lowest(q[b:b + 4]) for b in range(0, len(q), 4)]
 
+    def correlation_domain(self):
+        """The states a learned policy is compared on (``Params.corr_domain``), as a list
+        of booleans; an empty set counts as every state."""
+        domain = self.params.corr_domain
+        if domain == "visited":
+            chosen = self.learn_seen
+        elif domain == "path":
+            chosen = [v > 0 for v in self.visits]
+        else:
+            chosen = None
+        return chosen if chosen and any(chosen) else [True] * self.params.n_states
+
     def _add_or_eliminate(self):
         p = self.params
         pi = self.policy()
-        threshold = p.corr_match_threshold
-        if all(correlation_matches(pi, self.rp[i]) < threshold for i in range(self.n_rps)):
+        domain = self.correlation_domain()
+        size = sum(domain)
+        c_th = exact(p.corr_threshold)
+        close = any(
+            sum(1 for x, y, d in zip(pi, self.rp[i], domain) if d and x == y)
+            >= c_th * size for i in range(self.n_rps))
+        if not close:
             slot = self.write_slot
             self.rp[slot] = pi
             if self.n_rps < p.rp_slots:

@@ -10,13 +10,22 @@ import math
 from dataclasses import dataclass
 from fractions import Fraction
 
-__all__ = ["ParamError", "Params", "LEARNERS"]
+__all__ = ["ParamError", "Params", "LEARNERS", "READINGS"]
 
 #: The learners the core runs, chosen at run time (spec 2.1 to 2.3).
 LEARNERS = ("q", "ppc", "rp")
 
 #: Rounding of the fixed-point TD step.
 ROUNDINGS = ("nearest", "floor")
+
+#: The readings of the paper's open choices (spec 2.3): each field's values, the first
+#: the specification's reading and the default. Only the defaults are in the core.
+READINGS = {
+    "corr_domain": ("all", "visited", "path"),
+    "ppc_trigger": ("episode", "failure"),
+    "rp_load": ("replace", "raise"),
+    "rp_judge": ("trial", "window"),
+}
 
 
 class ParamError(ValueError):
@@ -72,6 +81,24 @@ class Params:
     rounding : str
         How the fixed-point TD step is rounded to ``q_frac`` bits: ``"nearest"`` (half up)
         or ``"floor"`` (truncation toward minus infinity).
+    corr_domain : str
+        The states a learned policy is compared with a stored RP on (spec 2.3, a reading
+        of the paper's): ``"all"`` the whole grid, ``"visited"`` the states where the
+        learner decided since it last began learning, ``"path"`` the states of the trial
+        that just ended (the last of the S successes). The correlation is the share of
+        them on which the two choose the same action; an empty set counts as all states.
+    ppc_trigger : str
+        When partial policy correction fires (a reading): ``"episode"`` at the first
+        failed trial of a detection episode with no RP left to try, ``"failure"`` at every
+        failed trial while R is below Rg with no RP left to try.
+    rp_load : str
+        What loading an RP does to the Q-table (a reading): ``"replace"`` the table is
+        cleared and ``Q(s, RP(s)) = q_load``, ``"raise"`` only ``Q(s, RP(s))`` is raised to
+        ``q_load`` where it is below, the rest kept.
+    rp_judge : str
+        How a loaded RP is judged (a reading): ``"trial"`` by the one trial that follows
+        (success keeps it), ``"window"`` by R over the K trials that follow (kept unless
+        below Rg).
     mmrl_modules : int
         [M] modules of the MMRL comparison (spec 2.4), each a transition predictor and a
         Q-table. The ``mmrl_*`` fields are used by :mod:`model.mmrl` only (software, float).
@@ -106,6 +133,10 @@ class Params:
     coef_frac: int = 8
     eps_bits: int = 4
     rounding: str = "nearest"
+    corr_domain: str = "all"
+    ppc_trigger: str = "episode"
+    rp_load: str = "replace"
+    rp_judge: str = "trial"
     mmrl_modules: int = 6
     mmrl_rho: float = 0.9
     mmrl_eta: float = 0.25
@@ -158,6 +189,8 @@ class Params:
              f"q_width must be at least q_frac + 2")
         need(1 <= self.coef_frac <= 16, "coef_frac", "must be from 1 to 16")
         need(self.rounding in ROUNDINGS, "rounding", f"must be one of {', '.join(ROUNDINGS)}")
+        for name, values in READINGS.items():
+            need(getattr(self, name) in values, name, f"must be one of {', '.join(values)}")
         need(1 <= self.mmrl_modules <= 64, "mmrl_modules", "[M] must be from 1 to 64")
         need(0 <= self.mmrl_rho <= 1, "mmrl_rho", "[rho] must be in [0, 1]")
         need(0 < self.mmrl_eta <= 1, "mmrl_eta", "must be in (0, 1]")
@@ -225,6 +258,12 @@ class Params:
             raise ParamError(f"q_load={self.q_load!r}: not a multiple of 2**-{self.q_frac} "
                              f"(q_frac={self.q_frac})")
         return int(value)
+
+    def readings(self):
+        """The open choices (:data:`READINGS`) that differ from the specification's
+        reading: ``{name: value}``, empty for the defaults."""
+        return {name: getattr(self, name) for name, values in READINGS.items()
+                if getattr(self, name) != values[0]}
 
     def check_fixed(self):
         """Check that the fixed-point mode (and so the hardware) can hold these values."""
