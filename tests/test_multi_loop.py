@@ -1,0 +1,98 @@
+"""The multi-learner loop (:class:`hdl.multi_loop.MultiLoop`) under Amaranth's simulator:
+every learner's trace equal to its own golden run (:class:`model.learner.Learner` stepping
+:class:`hdl.world.WorldReference`), each record on the clock :func:`learner_rounds` says,
+and bad input refused."""
+
+import pytest
+from amaranth.sim import Simulator
+
+from hdl.core import LEARNER_CODES
+from hdl.multi_loop import DEPTH, START_CLOCKS, MultiLoop, learner_rounds
+from hdl.world import WorldReference, world_seed_state
+from model.learner import Learner
+from model.lfsr import seed_state
+from model.params import ParamError, Params
+from model.trace import FIELD_NAMES, Event, TraceRecord
+from step_reference import SMALL, SMALL_MAZES
+
+BUSY = Params(trial_limit=30, success_run=2, rp_slots=2)
+
+
+def golden(params, kind, nc, seed, steps, mazes=None):
+    """The model's records of a closed-loop run (the maze the one active at the step)."""
+    agent = Learner(params, kind, "fixed", seed, trace=True)
+    world = WorldReference(nc, seed, params.trial_limit, mazes)
+    obs = world.observe()
+    active = []
+    for _ in range(steps):
+        active.append(world.maze)
+        obs = world.step(agent.step(*obs))
+    return [TraceRecord(r[0], mz, *r[2:]) for r, mz in zip(agent.records, active)], agent
+
+
+def run_multi(params, runs, steps, mazes=None, learners=None, configure=None):
+    """The records of each learner slot (``runs[i]`` = (kind, nc, seed)) and the clock,
+    counted from the first clock of running, on which each record left."""
+    learners = learners or len(runs)
+    dut = MultiLoop(params, learners, mazes)
+    got = [[] for _ in range(learners)]
+    when = [[] for _ in range(learners)]
+    out = {}
+
+    async def bench(ctx):
+        for i, (kind, nc, seed) in enumerate(runs):
+            ctx.set(dut.cfg_we, 1)
+            ctx.set(dut.cfg_addr, i)
+            code = LEARNER_CODES[kind] if isinstance(kind, str) else kind
+            ctx.set(dut.cfg, {"learner": code, "seed": seed_state(seed) if seed else 0,
+                              "world_seed": world_seed_state(seed), "nc": nc})
+            await ctx.tick()
+        ctx.set(dut.cfg_we, 0)
+        ctx.set(dut.start, 1)
+        while not ctx.get(dut.running):
+            await ctx.tick()
+        clock = 0
+        while any(len(got[i]) < steps for i in range(len(runs))):
+            if ctx.get(dut.trace.valid):
+                rec = ctx.get(dut.trace.payload)
+                i = rec.learner
+                got[i].append(TraceRecord(*(getattr(rec.record, f) for f in FIELD_NAMES)))
+                when[i].append(clock)
+            await ctx.tick()
+            clock += 1
+            assert clock < 60 * steps * learners + 2000, "the loop stopped"
+        out["errors"] = ctx.get(dut.errors)
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    sim.run()
+    return got, when, out["errors"]
+
+
+def check_learner(params, run, got, when, steps, slot, learners, mazes=None):
+    kind, nc, seed = run
+    want, agent = golden(params, kind, nc, seed, steps, mazes)
+    assert got[:steps] == want, next((t, g, w) for t, (g, w) in enumerate(zip(got, want))
+                                     if g != w)
+    events = [r.events for r in want]
+    # record t leaves on the learner's round learner_rounds(events[:t + 1]) - 1
+    assert when[:steps] == [START_CLOCKS + slot + learners * (learner_rounds(params,
+                            events[:t + 1]) - 1) for t in range(steps)]
+    return agent
+
+
+def test_every_learner_is_its_golden_run(tier):
+    # the three learners, several Nc and seeds, one slot each; the SMALL world reaches every
+    # RP event quickly (seed 87 by step 76 in the closed-loop test)
+    steps = tier.pick(quick=120, long=2000)
+    runs = [("rp", 10, 87), ("ppc", 10, 3), ("q", 7, 3), ("rp", 10, 5),
+            ("rp", 20, 1), ("ppc", 5, 9), ("q", 10, 11), ("rp", 3, 87)]
+    got, when, errors = run_multi(SMALL, runs, steps, SMALL_MAZES)
+    assert errors == 0
+    agents = [check_learner(SMALL, r, got[i], when[i], steps, i, len(runs), SMALL_MAZES)
+              for i, r in enumerate(runs)]
+    rp_events = [sum(a.event_counts[j] for a in agents if a.kind == "rp")
+                 for j in range(Event.WIDTH)]
+    assert all(rp_events[j] for j in range(Event.WIDTH) if Event.NAMES[j] != "ppc")
+    assert any(a.event_counts[Event.NAMES.index("ppc")] for a in agents)
