@@ -323,6 +323,32 @@ def cmd_claims(args):
     _wrote(args.out, ["claims.md", "claims.json"])
 
 
+def cmd_study(args):
+    from . import study
+    from .plots import plot_study
+    p = _params(args)
+    if args.mode == "fixed":
+        p.check_fixed()
+    names = ("reconstruction.md", "reconstruction.json", "reconstruction.png")
+    md, js, png = (os.path.join(args.out, name) for name in names)
+    for path in (md, js, png):
+        check_writable(path)
+    data = study.study(args.seeds, args.steps, args.mode, p, args.nc, args.fig3_nc,
+                       args.workers, True, _mazes(args))
+    _write_json(js, data, p, args, quiet=True)
+    write_atomic(md, study.markdown(data, manifest(p, overrides=list(args.set or []),
+                                                   mazes=args.mazes)))
+    plot_study(data, png)
+    print(f"The paper's open choices ({len(data['combinations'])} combinations, "
+          f"{data['seeds']} seeds, {data['steps']} steps, {args.mode}):")
+    for cid, hits in data["reproduces"].items():
+        print(f"  claim {cid:<3} holds under {len(hits)} of {len(data['combinations'])}")
+    spread = data["main_effects"]["spread"]
+    print("  spread of RP - Q by choice: " + ", ".join(
+        f"{n} {s:.0f}" for n, s in sorted(spread.items(), key=lambda x: -x[1])))
+    _wrote(args.out, list(names))
+
+
 def cmd_figures(args):
     start = time.monotonic()
     files = []
@@ -536,6 +562,22 @@ def build_parser():
                          "steps, mode, parameters and maze file) instead of a sweep")
     common(sp, out="claims.md and claims.json", mode=" (MMRL is not run: claim 5 counts "
                                                    "its structures)")
+
+    sp = command("study", cmd_study, "which reading of the paper's open choices reproduces it",
+                 "The paper's open choices (corr_domain, ppc_trigger, rp_load, rp_judge) "
+                 "in a full factorial: the RP system under every combination, paired against "
+                 "Q-learning and PPC on the same seeds, each combination judged claim by "
+                 "claim; the combinations that reproduce each claim and the main effects "
+                 "(reconstruction.md, reconstruction.json, reconstruction.png).")
+    sp.add_argument("--seeds", type=positive, default=experiments.FIG4_SEEDS,
+                    help="seeds per learner, Nc and combination")
+    sp.add_argument("--steps", type=positive, default=20000, help="steps of each run")
+    sp.add_argument("--nc", type=nc_list, default=experiments.FIG4_NC, metavar="LIST",
+                    help=f"Nc of claims 1 to 3, comma-separated (default: {ncs})")
+    sp.add_argument("--fig3-nc", type=positive, default=1000, help="Nc of claim 4 (Fig. 3)")
+    sp.add_argument("--workers", type=positive, default=None,
+                    help="processes (default: one per core)")
+    common(sp, out="reconstruction.md, .json and .png", mmrl=False)
 
     sp = command("detection", cmd_detection, "what detecting a change costs the RP system",
                  "What detecting a change costs the RP system: the steps from a maze change "

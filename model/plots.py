@@ -15,7 +15,8 @@ from matplotlib.patches import Patch
 from .output import atomic_file
 
 __all__ = ["LABELS", "COLORS", "EVENT_STYLE", "fig3_figure", "fig4_figure",
-           "sensitivity_figure", "plot_fig3", "plot_fig4", "plot_sensitivity", "save"]
+           "sensitivity_figure", "plot_fig3", "plot_fig4", "plot_sensitivity", "study_figure",
+           "plot_study", "save"]
 
 LABELS = {"q": "Q-learning", "ppc": "partial policy correction", "rp": "RP system (proposed)",
           "mmrl": "MMRL (Doya)", "oracle": "oracle (shortest path)"}
@@ -280,3 +281,42 @@ def sensitivity_figure(data):
 def plot_sensitivity(data, path):
     """Write the sensitivity plot (:func:`sensitivity_figure`) to ``path``."""
     save(sensitivity_figure(data), path)
+
+
+# -- the study of the readings ---------------------------------------------------------------
+
+def study_figure(data):
+    """The main effects of the study of the paper's open choices
+    (:func:`model.study.study`): one column per choice; in the top row the paired
+    RP - Q difference against Nc, in the bottom row the RPs built, each line the mean over
+    the combinations with one value of the choice (the specification's reading solid)."""
+    effects = data["main_effects"]["by_choice"]
+    ncs = data["nc"]
+    fig = Figure(figsize=(3.2 * len(effects) + 0.4, 5.4))
+    axes = fig.subplots(2, len(effects), sharex=True, sharey="row", squeeze=False)
+    for col, (name, by) in enumerate(effects.items()):
+        top, bottom = axes[0][col], axes[1][col]
+        for k, (value, e) in enumerate(by.items()):
+            style = "-" if k == 0 else ("--", ":", "-.")[(k - 1) % 3]
+            top.plot(ncs, e["rp-q"], marker="o", ms=3.5, ls=style, label=value)
+            bottom.plot(ncs, e["rps"], marker="o", ms=3.5, ls=style, label=value)
+        top.axhline(0, color="black", lw=0.8)
+        bottom.axhline(2, color="gray", lw=0.8, ls="--")
+        top.set_title(name, fontsize=9)
+        top.legend(fontsize=7, frameon=False)
+        for ax in (top, bottom):
+            ax.set_xscale("log")
+            ax.grid(alpha=0.3)
+        bottom.set_xlabel("Nc", fontsize=9)
+    axes[0][0].set_ylabel("RP − Q, paired\n(mean over combinations)", fontsize=9)
+    axes[1][0].set_ylabel("RPs built\n(dashed: the paper's 2)", fontsize=9)
+    fig.suptitle(f"The paper's open choices: main effects over "
+                 f"{len(data['combinations'])} combinations, {data['seeds']} seeds",
+                 fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def plot_study(data, path):
+    """Write the study's main effects (:func:`study_figure`) to ``path``."""
+    save(study_figure(data), path)
