@@ -97,10 +97,12 @@ synth: $(STAMP)
 
 # The whole Fig. 4 sweep on the closed loop's generated Verilog (Verilator and a C++ main),
 # every run compared bit-exact with the golden model's: make rtl-fig4 [JOBS=n] [MAZES=file]
-# (a maze file of model/mazes.txt's format; the grid size comes from it)
+# [DESIGN=multi_loop [SLOTS=P]] (a maze file of model/mazes.txt's format; the grid size
+# comes from it; DESIGN=multi_loop: the multi-learner loop, one run per learner slot)
 rtl-fig4: $(STAMP)
-	$(PY) -m sim.rtl_fig4 --out build/rtl-fig4 $(if $(JOBS),--jobs $(JOBS)) \
-	    $(if $(MAZES),--mazes $(MAZES))
+	$(PY) -m sim.rtl_fig4 --out build/rtl-fig4$(if $(DESIGN),-$(DESIGN)) \
+	    $(if $(JOBS),--jobs $(JOBS)) $(if $(MAZES),--mazes $(MAZES)) \
+	    $(if $(DESIGN),--design $(DESIGN)) $(if $(SLOTS),--slots $(SLOTS))
 
 # Formal proofs of the core with SymbiYosys from PyPI (YoWASP Yosys and Boolector):
 # build/formal/summary.json; make test runs the quick subset (python -m formal --quick)

@@ -12,7 +12,11 @@ A batch is one learner at one Nc over every seed, a task on a pool of local proc
 (``--jobs``, default one per core): the golden model's runs (which start while the main
 process builds the closed loop), then one process of the native main for the batch's
 runs, then the comparisons. A line per finished batch. The world is the six 5x5 mazes, or
-those of ``--mazes FILE`` (the grid comes from the file). Writes ``OUT/fig4_rtl.png``,
+those of ``--mazes FILE`` (the grid comes from the file). ``--design multi_loop`` runs
+the sweep on the multi-learner loop (:class:`hdl.multi_loop.MultiLoop`, ``--slots P``
+learners, default 8) instead: its native main takes a batch's runs P at a time, each
+learner slot one run, and every run is checked the same way (its records, and the clock of
+its last record). Writes ``OUT/fig4_rtl.png``,
 ``OUT/runs.json`` (every run) and ``OUT/summary.json`` (atomically): a manifest (the
 parameters, the ``--set`` overrides, the maze file, the command, the project's version and
 commit, the tools), ``runs``, ``steps``, ``mismatches`` (and the first ones),
@@ -73,7 +77,8 @@ def run_batch(task):
     model_s = time.perf_counter() - t
     info = _wait_for_build(announce)
     native = fastpath.NativeBuild(Path(info["folder"]), Path(info["binary"]), info["key"],
-                                  info["build_s"], params, mazes)
+                                  info["build_s"], params, mazes, info["design"],
+                                  info["slots"])
     runs = [fastpath.Run(learner, nc, s, steps,
                          os.path.join(trace_dir, f"{learner}-nc{nc}-s{s}.trace"))
             for s in seeds]
@@ -92,9 +97,10 @@ def run_batch(task):
 
 def sweep(params, learners=LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, jobs=None,
           out="build/rtl-fig4", keep=False, mazes=None, report=print,
-          make_vars=fastpath.MAKE_VARS):
-    """Build the closed loop (``make_vars`` as :func:`sim.fastpath.build` takes them) and run
-    every batch on a pool of ``jobs`` processes, the golden model's runs meanwhile;
+          make_vars=fastpath.MAKE_VARS, design="closed_loop", slots=None):
+    """Build the closed loop (``make_vars`` as :func:`sim.fastpath.build` takes them; with
+    ``design="multi_loop"`` the multi-learner loop of ``slots`` learners, each slot one run)
+    and run every batch on a pool of ``jobs`` processes, the golden model's runs meanwhile;
     ``report`` gets a line per batch. Returns the build and the batches' results in the
     order they finished."""
     jobs = jobs or os.cpu_count() or 1
@@ -115,7 +121,8 @@ def sweep(params, learners=LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, jobs=No
                                                     mp_context=context) as pool:
             futures = [pool.submit(run_batch, t) for t in tasks]
             try:
-                native = fastpath.build(params, mazes, make_vars=make_vars, log=report)
+                native = fastpath.build(params, mazes, make_vars=make_vars, log=report,
+                                        design=design, learners=slots)
             except BaseException as e:
                 for fut in futures:     # the batches not yet started need not start
                     fut.cancel()
@@ -123,7 +130,9 @@ def sweep(params, learners=LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, jobs=No
                 raise
             write_atomic(announce, json.dumps({"folder": str(native.folder),
                                                "binary": str(native.binary),
-                                               "key": native.key, "build_s": native.build_s}))
+                                               "key": native.key, "build_s": native.build_s,
+                                               "design": native.design,
+                                               "slots": native.learners}))
             report(f"build: {native.folder.name} ({native.build_s:.1f} s"
                    f"{', reused' if not native.build_s else ''}); "
                    f"{time.perf_counter() - start:.0f} s")
@@ -161,7 +170,8 @@ def plot(summary, path):
     from model.plots import COLORS, LABELS
     nc = summary["nc"]
     fig, axes = plt.subplots(1, 2, figsize=(12, 5), sharey=True)
-    for ax, key, title in ((axes[0], "rtl", "closed loop on Verilator (generated Verilog)"),
+    design = summary.get("design", "closed_loop").replace("_", " ")
+    for ax, key, title in ((axes[0], "rtl", f"{design} on Verilator (generated Verilog)"),
                            (axes[1], "model", "golden model (same closed loop)")):
         for l, v in summary["reward"][key].items():
             ax.errorbar(nc, v["mean"], yerr=v["ci95"], marker="o", capsize=3,
@@ -200,6 +210,11 @@ def main(argv=None):
     ap.add_argument("--mazes", metavar="FILE",
                     help="maze file (default: the six 5x5 mazes); the grid size comes from "
                          "it")
+    ap.add_argument("--design", default="closed_loop", choices=fastpath.DESIGNS,
+                    help="the closed loop (default), or the multi-learner loop, each of its "
+                         "learner slots running one run (hdl.multi_loop)")
+    ap.add_argument("--slots", type=positive, default=None,
+                    help="multi_loop: its learners P (default: hdl.multi_loop.DEPTH, 8)")
     ap.add_argument("--keep-traces", action="store_true",
                     help="keep every run's trace file (OUT/traces; default: each is removed "
                          "after its check)")
@@ -212,7 +227,9 @@ def main(argv=None):
             if len(set(values)) != len(values):
                 raise ParamError(f"--{name} {' '.join(map(str, values))}: each at most once")
         params, mazes = world_params(args.set, args.mazes)
-        check_design("closed_loop", params, None, mazes)
+        if args.slots is not None and args.design != "multi_loop":
+            raise ParamError(f"--slots {args.slots}: only with --design multi_loop")
+        check_design(args.design, params, None, mazes, args.slots)
         check_writable(args.out, folder=True)
     except (ParamError, MazeError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
@@ -221,7 +238,8 @@ def main(argv=None):
         native, batches = sweep(params, args.learners, args.nc, args.seeds, args.steps,
                                 args.jobs, args.out, args.keep_traces, mazes=mazes,
                                 report=lambda line: print(line, flush=True),
-                                make_vars=fastpath.MAKE_VARS)
+                                make_vars=fastpath.MAKE_VARS, design=args.design,
+                                slots=args.slots)
     except RuntimeError as e:       # the build or the native main failed: not bad input
         print(f"error: {e}", file=sys.stderr)
         return 1
@@ -237,6 +255,7 @@ def main(argv=None):
         "nc": args.nc, "seeds": args.seeds,
         "steps_per_run": args.steps, "learners": args.learners,
         "jobs": args.jobs or os.cpu_count() or 1, "build": native.folder.name,
+        "design": native.design, "slots": native.learners,
         "runs": len(checks), "steps": steps, "mismatches": len(bad),
         "first_mismatches": [{k: c[k] for k in ("learner", "nc", "seed", "mismatch")}
                              for c in bad[:10]],
