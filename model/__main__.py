@@ -11,7 +11,7 @@ import time
 
 from . import experiments
 from .maze import MazeError, load_mazes
-from .params import Params, ParamError
+from .params import READINGS, Params, ParamError
 from .run import ALL_LEARNERS, run
 from .output import OutputError, check_writable, manifest, write_atomic
 from .trace import write_trace
@@ -291,6 +291,17 @@ def cmd_mmrl(args):
             print(f"{name + '=' + v:23s}" + " ".join(f"{x:7.1f}" for x in r))
 
 
+def reading_list(text):
+    """An option's value that must be a comma-separated list of open choices
+    (:data:`model.params.READINGS`), each once."""
+    names = text.split(",")
+    bad = [n for n in names if n not in READINGS]
+    if bad or len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: give open choices, each once, of {', '.join(READINGS)}")
+    return names
+
+
 def nc_list(text):
     """An option's value that must be a comma-separated list of positive integers."""
     try:
@@ -333,8 +344,9 @@ def cmd_study(args):
     md, js, png = (os.path.join(args.out, name) for name in names)
     for path in (md, js, png):
         check_writable(path)
+    choices = None if args.choices is None else {n: READINGS[n] for n in args.choices}
     data = study.study(args.seeds, args.steps, args.mode, p, args.nc, args.fig3_nc,
-                       args.workers, True, _mazes(args))
+                       args.workers, True, _mazes(args), choices)
     _write_json(js, data, p, args, quiet=True)
     write_atomic(md, study.markdown(data, manifest(p, overrides=list(args.set or []),
                                                    mazes=args.mazes)))
@@ -575,6 +587,9 @@ def build_parser():
     sp.add_argument("--nc", type=nc_list, default=experiments.FIG4_NC, metavar="LIST",
                     help=f"Nc of claims 1 to 3, comma-separated (default: {ncs})")
     sp.add_argument("--fig3-nc", type=positive, default=1000, help="Nc of claim 4 (Fig. 3)")
+    sp.add_argument("--choices", type=reading_list, default=None, metavar="LIST",
+                    help=f"cross only these choices, comma-separated, the others at the "
+                         f"specification's reading (default: all, {','.join(READINGS)})")
     sp.add_argument("--workers", type=positive, default=None,
                     help="processes (default: one per core)")
     common(sp, out="reconstruction.md, .json and .png", mmrl=False)
