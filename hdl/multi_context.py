@@ -6,21 +6,25 @@ Each function mirrors a component of the single core or world: :func:`trial_end_
 :class:`hdl.controller.Controller`'s trial-end decision, :func:`rate_next` is
 :class:`hdl.rate_counter.RateCounter`'s, :func:`lfsr_value` and :func:`lfsr_advance` are
 :class:`hdl.lfsr.Lfsr`'s, :func:`moves_table` is :class:`hdl.world.MazeWorld`'s move table.
-The reference for all of it is the golden model (``tests/test_multi_loop.py``).
+:class:`TrialEnd` and :class:`Choice` are the loop's stage-2 trial end and stage-6
+decision as components. The reference for all of it is the golden model
+(``tests/test_multi_loop.py``).
 """
 
-from amaranth.hdl import Cat, Const, Mux, Signal, signed
-from amaranth.lib import data, enum
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed
+from amaranth.lib import data, enum, wiring
+from amaranth.lib.wiring import In, Out
 
 from model import lfsr as ref_lfsr
 from model.learner import HOLD, LEARN, TRY
 from model.trace import Event
 
+from .argmax import first_from, pairwise_ge
 from .controller import LEARNER_CODES
 from .world import NC_BITS
 
 __all__ = ["Phase", "context_layout", "config_layout", "lfsr_value", "lfsr_advance",
-           "trial_end_logic", "rate_next", "moves_table"]
+           "trial_end_logic", "rate_next", "moves_table", "TrialEnd", "Choice"]
 
 
 class Phase(enum.Enum, shape=3):
@@ -175,3 +179,83 @@ def moves_table(mazes, sb):
                 (moves_i[s * 4 + a] | (moves_i[s * 4 + a] == mz.goal) << sb) << (a * field)
                 for a in range(4))
     return table
+
+
+class TrialEnd(wiring.Component):
+    """A learner's trial-end decision and R counter update from its context, combinational
+    (:func:`rate_next` and :func:`trial_end_logic` as one part of the loop's stage 2).
+
+    Parameters
+    ----------
+    params : model.params.Params
+    n_mazes : int
+
+    Attributes
+    ----------
+    ctx : In(context_layout)
+        The context; its ``reward`` is the trial's outcome.
+    mode, cursor, in_episode, tries, ppc_done, consec : Out
+        The controller's registers after the trial end.
+    load, ppc, correlate : Out(1)
+        The burst it sets off.
+    events : Out(Event.WIDTH)
+    window, count, filled : Out
+        The R counter after the outcome (emptied if an RP is loaded).
+    """
+
+    def __init__(self, params, n_mazes):
+        self.params = params
+        p = params
+        super().__init__({
+            "ctx": In(context_layout(p, n_mazes)),
+            "mode": Out(2), "cursor": Out(p.rp_index_bits), "in_episode": Out(1),
+            "tries": Out(range(p.rp_slots + 1)), "ppc_done": Out(1),
+            "consec": Out(range(p.success_run + 1)), "load": Out(1), "ppc": Out(1),
+            "correlate": Out(1), "events": Out(Event.WIDTH), "window": Out(p.rate_window),
+            "count": Out(range(p.rate_window + 1)), "filled": Out(range(p.rate_window + 1)),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        c = self.ctx
+        clear = Signal()
+        window, count, filled, below = rate_next(m, self.params, c, c.reward, clear, "rate")
+        te = trial_end_logic(m, self.params, c, c.reward, below, "ctl")
+        m.d.comb += [clear.eq(te["load"]), self.window.eq(window), self.count.eq(count),
+                     self.filled.eq(filled)]
+        m.d.comb += [getattr(self, key).eq(v) for key, v in te.items()]
+        return m
+
+
+class Choice(wiring.Component):
+    """The epsilon-greedy decision on a row (:func:`model.learner.select_action`),
+    combinational: the loop's stage 6.
+
+    Attributes
+    ----------
+    row : In(ArrayLayout(signed(q_width), 4))
+    draw : In(random_bits)
+        Bits ``[1:0]`` the random action, ``[3:2]`` the tie offset.
+    explore : In(1)
+        The draw's exploration test (``draw[4:] < epsilon_count``, taken a stage earlier).
+    action : Out(2)
+    chosen_q : Out(signed(q_width))
+        The row's entry of ``action``.
+    """
+
+    def __init__(self, params):
+        super().__init__({
+            "row": In(data.ArrayLayout(signed(params.q_width), 4)),
+            "draw": In(params.random_bits), "explore": In(1),
+            "action": Out(2), "chosen_q": Out(signed(params.q_width)),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        q = [self.row[a] for a in range(4)]
+        ge = pairwise_ge(m, q, "ge")
+        is_max = Cat(*(Cat(*(ge[i][j] for j in range(4) if j != i)).all() for i in range(4)))
+        tie = first_from(m, is_max, self.draw[2:4], "tie")
+        m.d.comb += [self.action.eq(Mux(self.explore, self.draw[:2], tie)),
+                     self.chosen_q.eq(self.row[self.action])]
+        return m

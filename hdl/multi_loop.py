@@ -31,11 +31,11 @@ from model.params import ParamError
 from model.trace import MAX_MAZES, Event
 from model.world import check_mazes
 
-from .argmax import first_from, max_select, pairwise_ge
+from .argmax import max_select, pairwise_ge
 from .closed_loop import loop_trace_layout
 from .core import check_params
-from .multi_context import (Phase, config_layout, context_layout, lfsr_advance, lfsr_value,
-                            moves_table, rate_next, trial_end_logic)
+from .multi_context import (Choice, Phase, TrialEnd, config_layout, context_layout,
+                            lfsr_advance, lfsr_value, moves_table)
 from .update import UpdateDatapath
 from .world import DRAW_BITS, NC_BITS
 
@@ -201,10 +201,12 @@ class MultiLoop(wiring.Component):
         ge2 = pairwise_ge(m, q2, "s2ge")
         td2 = Signal()
         m.d.comb += td2.eq((ctx2.phase == Phase.RUN) & ctx2.started & ~ctx2.done)
-        clear2 = Signal()
-        window2, count2, filled2, below2 = rate_next(m, p, ctx2, ctx2.reward, clear2, "s2rate")
-        te2 = trial_end_logic(m, p, ctx2, ctx2.reward, below2, "s2ctl")
-        m.d.comb += clear2.eq(te2["load"])
+        m.submodules.trial_end = tend = TrialEnd(p, n_mazes)
+        m.d.comb += tend.ctx.eq(ctx2)
+        te2 = {key: getattr(tend, key) for key in ("mode", "cursor", "in_episode", "tries",
+                                                    "ppc_done", "consec", "load", "ppc",
+                                                    "correlate", "events")}
+        window2, count2, filled2 = tend.window, tend.count, tend.filled
         draw2 = lfsr_value(ctx2.lfsr, k)
         lanes2 = Array(rp_rd.data[2 * i:2 * i + 2] for i in range(slots))
 
@@ -291,12 +293,10 @@ class MultiLoop(wiring.Component):
         rowp6 = rowp5
 
         # -- stage 6: the epsilon-greedy decision --------------------------------------------
-        ge6 = pairwise_ge(m, rowp6, "s6ge")
-        is_max6 = Cat(*(Cat(*(ge6[i][j] for j in range(4) if j != i)).all()
-                        for i in range(4)))
-        tie6 = first_from(m, is_max6, s6["draw"][2:4], "s6tie")
-        action6 = Mux(s6["explore"], s6["draw"][:2], tie6)
-        chosen6 = Array(rowp6)[action6]
+        m.submodules.choice = choice = Choice(p)
+        m.d.comb += [choice.row[a].eq(rowp6[a]) for a in range(4)]
+        m.d.comb += [choice.draw.eq(s6["draw"]), choice.explore.eq(s6["explore"])]
+        action6, chosen6 = choice.action, choice.chosen_q
         s7 = carry(s6, 7)
         ctx7 = reg(ctx6, "ctx7", ctx_l)
         q_new7 = reg(q_new6, "q_new7")

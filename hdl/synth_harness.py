@@ -2,8 +2,9 @@
 package's pins.
 
 :data:`DESIGNS` names them (``core``: :class:`hdl.core.LearnerCore` alone, ``closed_loop``:
-:class:`hdl.closed_loop.ClosedLoop`, the core and the hardware maze world), each with its
-harness, :class:`CoreHarness` or :class:`LoopHarness`: inputs come straight from pins, wide
+:class:`hdl.closed_loop.ClosedLoop`, the core and the hardware maze world, ``multi_loop``:
+:class:`hdl.multi_loop.MultiLoop`, P such loops interleaved), each with its harness,
+:class:`CoreHarness`, :class:`LoopHarness` or :class:`MultiHarness`: inputs come straight from pins, wide
 outputs are XOR-folded (:func:`fold`) into a few pins, and nothing is registered.
 :func:`design_verilog` is the Verilog the flow hands to Yosys; :func:`check_design` refuses
 what a design cannot be built for before any of it. No tools are run here.
@@ -18,7 +19,8 @@ from model.lfsr import seed_state
 
 from .core import LearnerCore, check_params
 
-__all__ = ["fold", "CoreHarness", "LoopHarness", "DESIGNS", "check_design", "design_verilog"]
+__all__ = ["fold", "CoreHarness", "LoopHarness", "MultiHarness", "DESIGNS", "check_design",
+           "design_learners", "design_verilog"]
 
 
 def fold(value, width):
@@ -115,22 +117,82 @@ class LoopHarness(wiring.Component):
         return m
 
 
-def _closed_loop(params, nc, mazes):
+class MultiHarness(wiring.Component):
+    """The multi-learner loop on pins: a configuration write (enable, address, the learner
+    code from 2 pins, both seeds made from them and the address by :func:`_pin_seed`, Nc
+    from the address pins and a constant), ``start``, and the trace's valid, its payload
+    (learner index and record) XOR-folded into 6 pins, ``running`` and the error bits
+    folded into 1.
+
+    Parameters
+    ----------
+    params : model.params.Params
+    learners : int
+    mazes : sequence of Maze, optional
+    """
+
+    def __init__(self, params, learners, mazes=None):
+        from .multi_loop import MultiLoop
+        self.loop = MultiLoop(params, learners, mazes)     # refused before any Module
+        ab = (learners - 1).bit_length()
+        super().__init__({"cfg_we": In(1), "cfg_addr": In(ab), "learner": In(2),
+                          "start": In(1), "trace_valid": Out(1), "trace_fold": Out(6),
+                          "status_fold": Out(1)})
+
+    def elaborate(self, platform):
+        m = Module()
+        m.submodules.loop = loop = self.loop
+        pins = Cat(self.learner, self.cfg_addr)
+        m.d.comb += [
+            loop.cfg_we.eq(self.cfg_we), loop.cfg_addr.eq(self.cfg_addr),
+            loop.cfg.learner.eq(self.learner), loop.cfg.seed.eq(_pin_seed(pins, 0)),
+            loop.cfg.world_seed.eq(_pin_seed(pins, 1)),
+            loop.cfg.nc.eq(Cat(self.cfg_addr, 1) << 7),
+            loop.start.eq(self.start),
+            self.trace_valid.eq(loop.trace.valid),
+            self.trace_fold.eq(fold(loop.trace.payload.as_value(), 6)),
+            self.status_fold.eq(fold(Cat(loop.running, loop.errors), 1)),
+        ]
+        return m
+
+
+def _closed_loop(params, nc, mazes, learners=None):
     from .closed_loop import ClosedLoop
     return ClosedLoop(params, nc, mazes)
 
 
+def _multi_loop(params, nc, mazes, learners=None):
+    from .multi_loop import DEPTH, MultiLoop
+    return MultiLoop(params, DEPTH if learners is None else learners, mazes)
+
+
+def _multi_harness(params, nc, mazes, learners=None):
+    from .multi_loop import DEPTH
+    return MultiHarness(params, DEPTH if learners is None else learners, mazes)
+
+
 #: design: (the design itself, its top name; its harness), each made of
-#: ``(params, nc, mazes)`` (the core takes neither Nc nor mazes)
+#: ``(params, nc, mazes, learners)`` (the core takes neither Nc nor mazes, only the
+#: multi-learner loop takes ``learners``: None for its default, ``hdl.multi_loop.DEPTH``;
+#: it takes Nc at run time)
 DESIGNS = {
-    "core": (lambda p, nc, mazes: LearnerCore(p), "learner_core",
-             lambda p, nc, mazes: CoreHarness(p)),
+    "core": (lambda p, nc, mazes, learners=None: LearnerCore(p), "learner_core",
+             lambda p, nc, mazes, learners=None: CoreHarness(p)),
     "closed_loop": (_closed_loop, "closed_loop",
-                    lambda p, nc, mazes: LoopHarness(p, nc, mazes)),
+                    lambda p, nc, mazes, learners=None: LoopHarness(p, nc, mazes)),
+    "multi_loop": (_multi_loop, "multi_loop", _multi_harness),
 }
 
 
-def check_design(design, params, nc=1000, mazes=None):
+def design_learners(design, learners=None):
+    """How many learners ``design`` runs: 1 but for the multi-learner loop."""
+    if design != "multi_loop":
+        return 1
+    from .multi_loop import DEPTH
+    return DEPTH if learners is None else learners
+
+
+def check_design(design, params, nc=1000, mazes=None, learners=None):
     """Refuse, with the :class:`~model.params.ParamError` of the design's own checks, what
     ``design`` cannot be built for: the core's parameters (:func:`hdl.core.check_params`),
     and the design's constructor's (for the closed loop, its mazes: the grid of ``params``,
@@ -139,14 +201,15 @@ def check_design(design, params, nc=1000, mazes=None):
     check_params(params)
     make, _, _ = DESIGNS[design]
     # only a check: the design is not used (no UnusedElaboratable warning for it)
-    make(params, nc, mazes)._MustUse__silence = True
+    make(params, nc, mazes, learners)._MustUse__silence = True
 
 
-def design_verilog(design, params, nc=1000, harness=True, mazes=None):
+def design_verilog(design, params, nc=1000, harness=True, mazes=None, learners=None):
     """Verilog of a design (top ``top`` with the harness, else its own name); ``mazes``
     are the closed loop's world (default: the project's six)."""
     make, name, make_harness = DESIGNS[design]
-    top = make_harness(params, nc, mazes) if harness else make(params, nc, mazes)
+    top = (make_harness(params, nc, mazes, learners) if harness
+           else make(params, nc, mazes, learners))
     # the ports are the signature's signals (an always-ready stream's ready is a constant)
     ports = [Value.cast(v) for _, _, v in top.signature.flatten(top)]
     ports = [v for v in ports if isinstance(v, Signal)]

@@ -12,9 +12,11 @@ are run here.
 
 import json
 import re
+import statistics
 
 __all__ = ["TARGETS", "STEPS_PER_CYCLE", "parse_yosys_stat", "is_clock", "short_cell_name",
-           "parse_nextpnr_log", "parse_nextpnr_report", "summarize", "summary_markdown"]
+           "parse_nextpnr_log", "parse_nextpnr_report", "steps_per_clock", "summarize",
+           "add_seeds", "summary_markdown"]
 
 #: name: (family, synthesis options, nextpnr options, device). One synthesis per family
 #: serves its targets. The UP5K's DSPs are not used: ``synth_ice40 -dsp`` puts the TD step's
@@ -29,11 +31,43 @@ TARGETS = {
                    "ECP5-25F speed 6 (CABGA256)"),
     "ecp5-25f-8": ("ecp5", "", ["--25k", "--speed", "8", "--package", "CABGA256"],
                    "ECP5-25F speed 8 (CABGA256)"),
+    "ecp5-85f-6": ("ecp5", "", ["--85k", "--speed", "6", "--package", "CABGA381"],
+                   "ECP5-85F speed 6 (CABGA381)"),
     "gates": ("gates", "", None, "generic gates (yosys abc -g)"),
 }
 
-#: Learning steps per clock of the closed loop (one step per clock but for the bursts).
+#: Learning steps per clock of a closed loop, bursts aside (:func:`summarize`'s default;
+#: the flow gives it :func:`steps_per_clock`, bursts counted).
 STEPS_PER_CYCLE = 1.0
+
+
+def steps_per_clock(design, params, mazes=None, learners=1, steps=20000):
+    """Learning steps per clock *per learner* over the Fig. 3 run (the RP system, Nc 1000,
+    seed 0, ``steps`` steps, in the hardware world of ``mazes``), bursts and the start
+    counted from the golden run's records exactly as the designs' tests hold them: the
+    core's ``n_states + 1 + steps`` plus its bursts' clocks, the closed loop's
+    :func:`hdl.closed_loop.loop_cycles`, the multi-learner loop's ``learners`` clocks a
+    round for :func:`hdl.multi_loop.learner_rounds` rounds."""
+    from model.learner import Learner
+
+    from .closed_loop import loop_cycles
+    from .interface import step_burst_cycles
+    from .multi_loop import learner_rounds
+    from .world import WorldReference
+    agent = Learner(params, "rp", "fixed", 0, trace=True)
+    world = WorldReference(1000, 0, params.trial_limit, mazes)
+    obs = world.observe()
+    for _ in range(steps):
+        obs = world.step(agent.step(*obs))
+    events = [r[-1] for r in agent.records]
+    if design == "closed_loop":
+        clocks = loop_cycles(params, events)
+    elif design == "multi_loop":
+        clocks = learners * learner_rounds(params, events)
+    else:
+        clocks = params.n_states + 1 + steps + sum(step_burst_cycles(params, e)
+                                                   for e in events)
+    return steps / clocks
 
 
 def parse_yosys_stat(stat):
@@ -140,11 +174,13 @@ def _ffs_from_cells(by_type, family):
                if re.match(r"^\$_(S?DFF|DFFE|SDFFE|SDFFCE|ALDFF|DFFSR|DFFSRE|DLATCH)", k))
 
 
-def summarize(design, target, stat, pnr=None, log_text=""):
-    """One summary entry from the yosys census and (FPGA targets) nextpnr's report."""
+def summarize(design, target, stat, pnr=None, log_text="", learners=1, per_clock=None):
+    """One summary entry from the yosys census and (FPGA targets) nextpnr's report:
+    ``learners``, and for the loops ``steps_per_s``, Fmax x ``per_clock`` (steps per clock
+    per learner; default :data:`STEPS_PER_CYCLE`) x ``learners``."""
     family, _, _, device = TARGETS[target]
     cells = stat["by_type"]
-    entry = {"design": design, "target": target, "device": device}
+    entry = {"design": design, "target": target, "device": device, "learners": learners}
     if family == "gates":
         entry.update(cells=stat["cells"], ffs=_ffs_from_cells(cells, family), brams=0, dsps=0,
                      fmax_mhz=None, by_type=dict(sorted(cells.items())))
@@ -166,34 +202,68 @@ def summarize(design, target, stat, pnr=None, log_text=""):
             fmax = parse_nextpnr_log(log_text)
         entry["fmax_mhz"] = None if fmax is None else round(fmax, 2)
         entry["critical_path"] = pnr["path"]
-        if design == "closed_loop" and fmax:
-            entry["steps_per_s"] = round(fmax * 1e6 * STEPS_PER_CYCLE)
+        per = STEPS_PER_CYCLE if per_clock is None else per_clock
+        if (design != "core" or per_clock is not None) and fmax:
+            entry["steps_per_clock"] = round(per, 6)
+            entry["steps_per_s"] = round(fmax * 1e6 * per * learners)
+    return entry
+
+
+def add_seeds(entries):
+    """One entry from the entries of the same design and target placed with several seeds
+    (in seed order): the median seed's (the lower middle one), with ``seeds``,
+    ``fmax_mhz_seeds``, ``fmax_mhz_median`` and ``steps_per_s_median`` (the medians over
+    every seed)."""
+    placed = [e for e in entries if e.get("fmax_mhz")]
+    if not placed:
+        return entries[0]
+    fmaxes = [e["fmax_mhz"] for e in placed]
+    order = sorted(range(len(placed)), key=lambda i: fmaxes[i])
+    entry = dict(placed[order[(len(placed) - 1) // 2]])
+    entry.update(seeds=len(placed), fmax_mhz_seeds=fmaxes,
+                 fmax_mhz_median=round(statistics.median(fmaxes), 2))
+    if "steps_per_s" in entry:
+        entry["steps_per_s_median"] = round(statistics.median(
+            e["steps_per_s"] for e in placed))
     return entry
 
 
 def summary_markdown(entries):
     """The summary as a Markdown table."""
     lines = ["| design | device | LUT4s / gates | placed cells (of device) | FFs | BRAMs | DSPs "
-             "| Fmax (MHz) | critical path: start -> end (delay) |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---|"]
+             "| Fmax (MHz) | learners | steps/s | critical path: start -> end (delay) |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
     for e in entries:
         if "error" in e:
             lines.append(f"| {e['design']} | {e['device']} | failed: {e['error']} "
-                         f"| | | | | | |")
+                         f"| | | | | | | | |")
             continue
         size = e.get("luts", e.get("cells"))
         placed = e.get("placed", {}).get("luts")
         placed = f"{placed[0]} / {placed[1]}" if placed else ""
-        fmax = "" if e.get("fmax_mhz") is None else f"{e['fmax_mhz']:.1f}"
+        fmax = e.get("fmax_mhz_median", e.get("fmax_mhz"))
+        fmax = "" if fmax is None else f"{fmax:.1f}"
+        rate = e.get("steps_per_s_median", e.get("steps_per_s"))
+        rate = "" if rate is None else f"{rate / 1e6:.1f} M"
         if "does_not_fit" in e:
             placed, fmax = f"does not fit ({e['does_not_fit']})", ""
         cp = e.get("critical_path")
         path = f"`{cp['from']}` -> `{cp['to']}` ({cp['delay_ns']:.1f} ns)" if cp else ""
         lines.append(f"| {e['design']} | {e['device']} | {size} | {placed} | {e['ffs']} "
-                     f"| {e['brams']} | {e['dsps']} | {fmax} | {path} |")
+                     f"| {e['brams']} | {e['dsps']} | {fmax} | {e.get('learners', 1)} "
+                     f"| {rate} | {path} |")
     loops = [e for e in entries if e.get("steps_per_s")]
     if loops:
-        lines += ["", "Closed loop, learning steps per second (Fmax x "
-                  f"{STEPS_PER_CYCLE:g} step per clock, bursts aside):", ""]
-        lines += [f"- {e['device']}: {e['steps_per_s'] / 1e6:.1f} M steps/s" for e in loops]
+        lines += ["", "Learning steps per second, aggregate (Fmax x steps per clock per "
+                  "learner x learners; with several placement seeds, the medians, and the "
+                  "table's Fmax, path and cells are the median seed's):", ""]
+        for e in loops:
+            rate = e.get("steps_per_s_median", e["steps_per_s"])
+            fmax = e.get("fmax_mhz_median", e["fmax_mhz"])
+            seeds = e.get("seeds", 1)
+            lines.append(f"- {e['design']}, {e['device']}: {rate / 1e6:.1f} M steps/s "
+                         f"({fmax:.1f} MHz x {e.get('steps_per_clock', STEPS_PER_CYCLE):.4g} "
+                         f"x {e.get('learners', 1)}; {seeds} seed{'s' if seeds > 1 else ''}"
+                         + (f": {', '.join(f'{f:.1f}' for f in e['fmax_mhz_seeds'])} MHz"
+                            if seeds > 1 else "") + ")")
     return "\n".join(lines) + "\n"
