@@ -90,10 +90,14 @@ regress: $(STAMP)
 # Synthesis and place and route with YoWASP's Yosys and nextpnr (from PyPI): the core alone
 # and closed with the hardware maze world, for iCE40 UP5K, HX8K, ECP5-25F speed 6 and 8,
 # and a generic gate-level synthesis as the LSI estimate. make synth [MAZES=file]: the closed
-# loop's mazes (default the six 5x5; the grid size of both designs comes from the file)
+# loop's mazes (default the six 5x5; the grid size of both designs comes from the file);
+# [SEEDS=n]: placement seeds 1 to n, the summary's medians; [DESIGN=...] [TARGET=...]: only
+# those (each may list several); [LEARNERS=P]: the multi-learner loop's learners
 synth: $(STAMP)
 	PYTHONWARNINGS=ignore $(PY) -m pip install -q -e '.[synth]'
-	$(PY) -m hdl.synth --out build/synth $(if $(MAZES),--mazes $(MAZES))
+	$(PY) -m hdl.synth --out build/synth $(if $(MAZES),--mazes $(MAZES)) \
+	    $(if $(SEEDS),--seeds $(SEEDS)) $(if $(LEARNERS),--learners $(LEARNERS)) \
+	    $(foreach d,$(DESIGN),--design $(d)) $(foreach t,$(TARGET),--target $(t))
 
 # The whole Fig. 4 sweep on the closed loop's generated Verilog (Verilator and a C++ main),
 # every run compared bit-exact with the golden model's: make rtl-fig4 [JOBS=n] [MAZES=file]
