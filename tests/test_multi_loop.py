@@ -30,9 +30,10 @@ def golden(params, kind, nc, seed, steps, mazes=None):
     return [TraceRecord(r[0], mz, *r[2:]) for r, mz in zip(agent.records, active)], agent
 
 
-def run_multi(params, runs, steps, mazes=None, learners=None, configure=None):
+def run_multi(params, runs, steps, mazes=None, learners=None, idle=()):
     """The records of each learner slot (``runs[i]`` = (kind, nc, seed)) and the clock,
-    counted from the first clock of running, on which each record left."""
+    counted from the first clock of running, on which each record left, until every slot
+    but those of ``idle`` has ``steps``."""
     learners = learners or len(runs)
     dut = MultiLoop(params, learners, mazes)
     got = [[] for _ in range(learners)]
@@ -52,7 +53,7 @@ def run_multi(params, runs, steps, mazes=None, learners=None, configure=None):
         while not ctx.get(dut.running):
             await ctx.tick()
         clock = 0
-        while any(len(got[i]) < steps for i in range(len(runs))):
+        while any(len(got[i]) < steps for i in range(len(runs)) if i not in idle):
             if ctx.get(dut.trace.valid):
                 rec = ctx.get(dut.trace.payload)
                 i = rec.learner
@@ -96,3 +97,64 @@ def test_every_learner_is_its_golden_run(tier):
                  for j in range(Event.WIDTH)]
     assert all(rp_events[j] for j in range(Event.WIDTH) if Event.NAMES[j] != "ppc")
     assert any(a.event_counts[Event.NAMES.index("ppc")] for a in agents)
+
+
+def test_lanes_are_each_their_golden_runs(tier):
+    # two lanes of 8: learner lane * 8 + slot is slot `slot` of lane `lane`
+    from hdl.multi_lanes import MultiLanes
+    steps = tier.pick(quick=40, long=600)
+    runs = [(("rp", "ppc", "q")[i % 3], 5 + i, 80 + i) for i in range(16)]
+    dut = MultiLanes(SMALL, 8, 2, SMALL_MAZES)
+    got = [[] for _ in runs]
+
+    async def bench(ctx):
+        for i, (kind, nc, seed) in enumerate(runs):
+            ctx.set(dut.cfg_we, 1)
+            ctx.set(dut.cfg_addr, i)
+            ctx.set(dut.cfg, {"learner": LEARNER_CODES[kind], "seed": seed_state(seed),
+                              "world_seed": world_seed_state(seed), "nc": nc})
+            await ctx.tick()
+        ctx.set(dut.cfg_we, 0)
+        ctx.set(dut.start, 1)
+        for _ in range(60 * steps * 8 + 2000):
+            for lane in range(2):
+                if ctx.get(dut.trace[lane].valid):
+                    rec = ctx.get(dut.trace[lane].payload)
+                    got[lane * 8 + rec.learner].append(
+                        TraceRecord(*(getattr(rec.record, f) for f in FIELD_NAMES)))
+            if all(len(g) >= steps for g in got):
+                break
+            await ctx.tick()
+        assert ctx.get(dut.errors) == 0
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    sim.run()
+    for i, (kind, nc, seed) in enumerate(runs):
+        assert got[i][:steps] == golden(SMALL, kind, nc, seed, steps, SMALL_MAZES)[0], i
+
+
+def test_bad_configuration_is_refused_and_flagged():
+    # a learner code of none, a zero seed: those slots flag an error and take no step; the
+    # others run as ever (10 learners: more than the pipeline's depth)
+    runs = [("rp", 10, 87), ("ppc", 10, 3), ("q", 7, 3), ("rp", 10, 5), ("rp", 20, 1),
+            ("ppc", 5, 9), ("q", 10, 11), ("rp", 3, 87), (3, 10, 1), ("q", 10, 0)]
+    got, when, errors = run_multi(SMALL, runs, 30, SMALL_MAZES, idle=(8, 9))
+    assert len(runs) == 10 and DEPTH == 8
+    assert errors == 0b11 << 8
+    assert got[8] == [] and got[9] == []
+    for i, r in enumerate(runs[:8]):
+        check_learner(SMALL, r, got[i], when[i], 30, i, len(runs), SMALL_MAZES)
+
+
+@pytest.mark.parametrize("learners", [DEPTH - 1, 0, True, 2.0, 1025])
+def test_impossible_learner_counts_are_refused(learners):
+    with pytest.raises(ParamError, match="learners="):
+        MultiLoop(Params(), learners)
+
+
+def test_impossible_lane_counts_are_refused():
+    from hdl.multi_lanes import MultiLanes
+    with pytest.raises(ParamError, match="lanes="):
+        MultiLanes(Params(), 8, 0)
