@@ -92,11 +92,13 @@ regress: $(STAMP)
 # and a generic gate-level synthesis as the LSI estimate. make synth [MAZES=file]: the closed
 # loop's mazes (default the six 5x5; the grid size of both designs comes from the file);
 # [SEEDS=n]: placement seeds 1 to n, the summary's medians; [DESIGN=...] [TARGET=...]: only
-# those (each may list several); [LEARNERS=P]: the multi-learner loop's learners
+# those (each may list several); [LEARNERS=P] [LANES=L]: the multi-learner loop's learners
+# a lane and its lanes
 synth: $(STAMP)
 	PYTHONWARNINGS=ignore $(PY) -m pip install -q -e '.[synth]'
 	$(PY) -m hdl.synth --out build/synth $(if $(MAZES),--mazes $(MAZES)) \
 	    $(if $(SEEDS),--seeds $(SEEDS)) $(if $(LEARNERS),--learners $(LEARNERS)) \
+	    $(if $(LANES),--lanes $(LANES)) \
 	    $(foreach d,$(DESIGN),--design $(d)) $(foreach t,$(TARGET),--target $(t))
 
 # The whole Fig. 4 sweep on the closed loop's generated Verilog (Verilator and a C++ main),

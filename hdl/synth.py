@@ -16,7 +16,8 @@ mazes, or those of ``--mazes FILE``, whose grid both designs then take). Targets
   design itself, not the wrapper; memories become flip-flops.
 
 ``multi_loop`` is :class:`hdl.multi_loop.MultiLoop`, P closed loops interleaved
-(``--learners P``). Each entry gives ``learners``, ``fmax_mhz`` and ``steps_per_s``, the
+(``--learners P``), in ``--lanes L`` lanes side by side (:class:`hdl.multi_lanes.MultiLanes`,
+P x L learners). Each entry gives ``learners``, ``fmax_mhz`` and ``steps_per_s``, the
 aggregate: Fmax x steps per clock per learner (over the Fig. 3 run, bursts counted:
 :func:`hdl.synth_report.steps_per_clock`) x learners. With ``--seeds N`` each target is
 placed with seeds 1 to N and its entry is the median seed's, with ``fmax_mhz_median``,
@@ -129,11 +130,11 @@ def _does_not_fit(path):
 
 
 def _job(out, design, targets, params, nc, mazes, report, learners=None, seeds=1,
-         per_clock=None):
+         per_clock=None, lanes=None):
     """Synthesize ``design`` once for the family of ``targets`` and place it for each, with
     placement seeds 1 to ``seeds`` (the entry the median seed's, with the medians:
     :func:`hdl.synth_report.add_seeds`)."""
-    count = design_learners(design, learners)
+    count = design_learners(design, learners, lanes)
     family, options, _, _ = TARGETS[targets[0]]
     _, name, _ = DESIGNS[design]
     folder = os.path.join(out, design, family)
@@ -142,7 +143,7 @@ def _job(out, design, targets, params, nc, mazes, report, learners=None, seeds=1
     try:
         with open(os.path.join(folder, "design.v"), "w", encoding="utf-8") as f:
             f.write(design_verilog(design, params, nc, harness=family != "gates",
-                                   mazes=mazes, learners=learners))
+                                   mazes=mazes, learners=learners, lanes=lanes))
         stat = _yosys(folder, family, options, name)
     except Exception as e:          # reported per target; the run goes on
         report(f"{design:<11} {family:<11} synthesis failed: {e}")
@@ -212,12 +213,14 @@ def _maze_record(mazes):
 
 
 def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), params=None,
-        nc=1000, jobs=2, report=print, mazes=None, maze_file=None, learners=None, seeds=1):
+        nc=1000, jobs=2, report=print, mazes=None, maze_file=None, learners=None, seeds=1,
+        lanes=None):
     """Synthesize and place every design for every target (the closed loop's world of
     ``mazes``, default the six, read from ``maze_file``; the multi-learner loop with
-    ``learners``) with placement seeds 1 to ``seeds``, write the summary, return its
+    ``learners`` a lane and ``lanes``) with placement seeds 1 to ``seeds``, write the summary, return its
     entries (in the order of ``designs`` and ``targets``)."""
     params = Params() if params is None else params
+    # steps per clock per learner: a lane's P learners share its clocks
     per_clock = {d: steps_per_clock(d, params, mazes, design_learners(d, learners))
                  for d in designs}
     order = {"ecp5": 0, "ice40": 1, "gates": 2}     # the slowest first
@@ -231,7 +234,8 @@ def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), param
     t0 = time.monotonic()
     with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
         done = list(pool.map(lambda g: _job(out, g[0], g[1], params, nc, mazes, report,
-                                            learners, seeds, per_clock[g[0]]), groups))
+                                            learners, seeds, per_clock[g[0]], lanes),
+                             groups))
     flat = {(e["design"], e["target"]): e for es in done for e in es}
     entries = [flat[(d, t)] for d in designs for t in targets if (d, t) in flat]
     wall = round(time.monotonic() - t0, 1)
@@ -279,6 +283,9 @@ def main(argv=None):
                     help="closed loop: steps between maze draws (default: 1000)")
     ap.add_argument("--learners", type=positive, default=None,
                     help="multi_loop: its learners P (default: hdl.multi_loop.DEPTH)")
+    ap.add_argument("--lanes", type=positive, default=None,
+                    help="multi_loop: lanes of P learners side by side (hdl.multi_lanes; "
+                         "default: 1)")
     ap.add_argument("--seeds", type=positive, default=1,
                     help="placement seeds 1 to SEEDS per target; the summary gives the "
                          "medians (default: 1)")
@@ -292,14 +299,14 @@ def main(argv=None):
         # the grid is checked against the mazes only if the closed loop (a world) is built
         params, mazes = world_params(args.set, args.mazes, world="closed_loop" in designs)
         for design in designs:
-            check_design(design, params, args.nc, mazes, args.learners)
+            check_design(design, params, args.nc, mazes, args.learners, args.lanes)
         check_writable(args.out, folder=True)
     except (ParamError, MazeError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     entries = run(args.out, designs, targets, params, args.nc, args.jobs,
                   report=lambda s: print(s, flush=True), mazes=mazes, maze_file=args.mazes,
-                  learners=args.learners, seeds=args.seeds)
+                  learners=args.learners, seeds=args.seeds, lanes=args.lanes)
     return 1 if any("error" in e for e in entries) else 0
 
 

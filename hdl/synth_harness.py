@@ -118,81 +118,93 @@ class LoopHarness(wiring.Component):
 
 
 class MultiHarness(wiring.Component):
-    """The multi-learner loop on pins: a configuration write (enable, address, the learner
-    code from 2 pins, both seeds made from them and the address by :func:`_pin_seed`, Nc
-    from the address pins and a constant), ``start``, and the trace's valid, its payload
-    (learner index and record) XOR-folded into 6 pins, ``running`` and the error bits
-    folded into 1.
+    """The multi-learner loop (L lanes of P learners: :class:`hdl.multi_lanes.MultiLanes`,
+    or :class:`hdl.multi_loop.MultiLoop` for one lane) on pins: a configuration write
+    (enable, address, the learner code from 2 pins, both seeds made from them and the
+    address by :func:`_pin_seed`, Nc from the address pins), ``start``, and each lane's
+    trace valid and payload (learner index and record) XOR-folded together into 6 pins,
+    ``running`` and the error bits folded into 1.
 
     Parameters
     ----------
     params : model.params.Params
     learners : int
+        P, each lane's.
+    lanes : int
     mazes : sequence of Maze, optional
     """
 
-    def __init__(self, params, learners, mazes=None):
+    def __init__(self, params, learners, lanes=1, mazes=None):
+        from .multi_lanes import MultiLanes
         from .multi_loop import MultiLoop
-        self.loop = MultiLoop(params, learners, mazes)     # refused before any Module
-        ab = (learners - 1).bit_length()
+        # refused before any Module
+        self.loop = (MultiLoop(params, learners, mazes) if lanes == 1
+                     else MultiLanes(params, learners, lanes, mazes))
+        self.lanes = lanes
+        ab = (learners * lanes - 1).bit_length()
         super().__init__({"cfg_we": In(1), "cfg_addr": In(ab), "learner": In(2),
-                          "start": In(1), "trace_valid": Out(1), "trace_fold": Out(6),
-                          "status_fold": Out(1)})
+                          "start": In(1), "trace_fold": Out(6), "status_fold": Out(1)})
 
     def elaborate(self, platform):
         m = Module()
         m.submodules.loop = loop = self.loop
         pins = Cat(self.learner, self.cfg_addr)
+        traces = [loop.trace] if self.lanes == 1 else list(loop.trace)
         m.d.comb += [
             loop.cfg_we.eq(self.cfg_we), loop.cfg_addr.eq(self.cfg_addr),
             loop.cfg.learner.eq(self.learner), loop.cfg.seed.eq(_pin_seed(pins, 0)),
             loop.cfg.world_seed.eq(_pin_seed(pins, 1)),
             loop.cfg.nc.eq(Cat(self.cfg_addr, 1) << 7),
             loop.start.eq(self.start),
-            self.trace_valid.eq(loop.trace.valid),
-            self.trace_fold.eq(fold(loop.trace.payload.as_value(), 6)),
+            self.trace_fold.eq(fold(Cat(*(Cat(t.payload.as_value(), t.valid)
+                                          for t in traces)), 6)),
             self.status_fold.eq(fold(Cat(loop.running, loop.errors), 1)),
         ]
         return m
 
 
-def _closed_loop(params, nc, mazes, learners=None):
+def _closed_loop(params, nc, mazes, learners=None, lanes=None):
     from .closed_loop import ClosedLoop
     return ClosedLoop(params, nc, mazes)
 
 
-def _multi_loop(params, nc, mazes, learners=None):
+def _multi_loop(params, nc, mazes, learners=None, lanes=None):
+    from .multi_lanes import MultiLanes
     from .multi_loop import DEPTH, MultiLoop
-    return MultiLoop(params, DEPTH if learners is None else learners, mazes)
+    p_count = DEPTH if learners is None else learners
+    if lanes is None or lanes == 1:
+        return MultiLoop(params, p_count, mazes)
+    return MultiLanes(params, p_count, lanes, mazes)
 
 
-def _multi_harness(params, nc, mazes, learners=None):
+def _multi_harness(params, nc, mazes, learners=None, lanes=None):
     from .multi_loop import DEPTH
-    return MultiHarness(params, DEPTH if learners is None else learners, mazes)
+    return MultiHarness(params, DEPTH if learners is None else learners,
+                        1 if lanes is None else lanes, mazes)
 
 
 #: design: (the design itself, its top name; its harness), each made of
-#: ``(params, nc, mazes, learners)`` (the core takes neither Nc nor mazes, only the
-#: multi-learner loop takes ``learners``: None for its default, ``hdl.multi_loop.DEPTH``;
-#: it takes Nc at run time)
+#: ``(params, nc, mazes, learners, lanes)`` (the core takes neither Nc nor mazes, only the
+#: multi-learner loop takes ``learners`` a lane, None for ``hdl.multi_loop.DEPTH``, and
+#: ``lanes``, None for 1; it takes Nc at run time)
 DESIGNS = {
-    "core": (lambda p, nc, mazes, learners=None: LearnerCore(p), "learner_core",
-             lambda p, nc, mazes, learners=None: CoreHarness(p)),
+    "core": (lambda p, nc, mazes, learners=None, lanes=None: LearnerCore(p), "learner_core",
+             lambda p, nc, mazes, learners=None, lanes=None: CoreHarness(p)),
     "closed_loop": (_closed_loop, "closed_loop",
-                    lambda p, nc, mazes, learners=None: LoopHarness(p, nc, mazes)),
+                    lambda p, nc, mazes, learners=None, lanes=None: LoopHarness(p, nc, mazes)),
     "multi_loop": (_multi_loop, "multi_loop", _multi_harness),
 }
 
 
-def design_learners(design, learners=None):
-    """How many learners ``design`` runs: 1 but for the multi-learner loop."""
+def design_learners(design, learners=None, lanes=None):
+    """How many learners ``design`` runs: 1 but for the multi-learner loop (P x L)."""
     if design != "multi_loop":
         return 1
     from .multi_loop import DEPTH
-    return DEPTH if learners is None else learners
+    return (DEPTH if learners is None else learners) * (1 if lanes is None else lanes)
 
 
-def check_design(design, params, nc=1000, mazes=None, learners=None):
+def check_design(design, params, nc=1000, mazes=None, learners=None, lanes=None):
     """Refuse, with the :class:`~model.params.ParamError` of the design's own checks, what
     ``design`` cannot be built for: the core's parameters (:func:`hdl.core.check_params`),
     and the design's constructor's (for the closed loop, its mazes: the grid of ``params``,
@@ -201,15 +213,16 @@ def check_design(design, params, nc=1000, mazes=None, learners=None):
     check_params(params)
     make, _, _ = DESIGNS[design]
     # only a check: the design is not used (no UnusedElaboratable warning for it)
-    make(params, nc, mazes, learners)._MustUse__silence = True
+    make(params, nc, mazes, learners, lanes)._MustUse__silence = True
 
 
-def design_verilog(design, params, nc=1000, harness=True, mazes=None, learners=None):
+def design_verilog(design, params, nc=1000, harness=True, mazes=None, learners=None,
+                   lanes=None):
     """Verilog of a design (top ``top`` with the harness, else its own name); ``mazes``
     are the closed loop's world (default: the project's six)."""
     make, name, make_harness = DESIGNS[design]
-    top = (make_harness(params, nc, mazes, learners) if harness
-           else make(params, nc, mazes, learners))
+    top = (make_harness(params, nc, mazes, learners, lanes) if harness
+           else make(params, nc, mazes, learners, lanes))
     # the ports are the signature's signals (an always-ready stream's ready is a constant)
     ports = [Value.cast(v) for _, _, v in top.signature.flatten(top)]
     ports = [v for v in ports if isinstance(v, Signal)]
