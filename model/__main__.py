@@ -11,29 +11,12 @@ import time
 
 from . import experiments
 from .maze import MazeError, load_mazes
+from .cli import Parser, nc_list, positive, reading_list  # noqa: F401 (hdl, sim use them)
 from .params import READINGS, Params, ParamError
 from .run import ALL_LEARNERS, run
 from .output import OutputError, check_writable, manifest, write_atomic
 from .trace import write_trace
 from .world import world_params
-
-
-class Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line, ``error: ...``, and exit code 2."""
-
-    def error(self, message):
-        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
-
-
-def positive(text):
-    """An option's value that must be a positive integer (counts of steps, seeds, ...)."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a positive integer")
-    return value
 
 
 def _params(args):
@@ -289,29 +272,6 @@ def cmd_mmrl(args):
     for name, by in sens["sweeps"].items():
         for v, r in by.items():
             print(f"{name + '=' + v:23s}" + " ".join(f"{x:7.1f}" for x in r))
-
-
-def reading_list(text):
-    """An option's value that must be a comma-separated list of open choices
-    (:data:`model.params.READINGS`), each once."""
-    names = text.split(",")
-    bad = [n for n in names if n not in READINGS]
-    if bad or len(set(names)) != len(names):
-        raise argparse.ArgumentTypeError(
-            f"{text!r}: give open choices, each once, of {', '.join(READINGS)}")
-    return names
-
-
-def nc_list(text):
-    """An option's value that must be a comma-separated list of positive integers."""
-    try:
-        values = tuple(int(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if not values or min(values) < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of "
-                                         f"positive integers")
-    return values
 
 
 def cmd_claims(args):

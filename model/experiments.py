@@ -15,7 +15,7 @@ from .params import LEARNERS, Params, ParamError
 from .run import ALL_LEARNERS, SOFTWARE_LEARNERS, run
 from .world import World, check_mazes
 
-__all__ = ["FIG4_NC", "FIG4_SEEDS", "ALL_LEARNERS", "sweep", "fig3", "fig4", "oracle_reward",
+__all__ = ["FIG4_NC", "FIG4_SEEDS", "ALL_LEARNERS", "check_counts", "sweep", "fig3", "fig4", "oracle_reward",
            "memory_table", "memory_totals", "sensitivity", "ci95", "learner_mode",
            "mmrl_modules", "mmrl_sensitivity", "param_docs", "Progress"]
 
@@ -141,7 +141,7 @@ def _job(job, report=None):
     return out
 
 
-def _check_counts(**counts):
+def check_counts(**counts):
     """Refuse a count (steps, seeds, workers) that is not a positive integer."""
     for name, v in counts.items():
         if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 1):
@@ -221,9 +221,9 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
     params = Params() if params is None else params
     if mode == "fixed":
         params.check_fixed()
-    _check_counts(seeds=seeds, steps=steps, workers=workers)
+    check_counts(seeds=seeds, steps=steps, workers=workers)
     for nc in ncs:
-        _check_counts(nc=nc)
+        check_counts(nc=nc)
     mazes = check_mazes(mazes, params)
     workers = (os.cpu_count() or 1) if workers is None else workers
     table = [(l, nc, s) for l in learners if l in LEARNERS for nc in ncs for s in range(seeds)]
@@ -520,9 +520,9 @@ def mmrl_modules(ncs=(250, 1000, 5000), seeds=10, steps=20000, params=None, work
     reward, the mean number of distinct owners over the mazes met (1: one module serves
     every maze), the mean number of mazes met, and the owners' mean responsibility."""
     params = Params() if params is None else params
-    _check_counts(seeds=seeds, steps=steps, workers=workers)
+    check_counts(seeds=seeds, steps=steps, workers=workers)
     for nc in ncs:
-        _check_counts(nc=nc)
+        check_counts(nc=nc)
     mazes = check_mazes(mazes, params)
     workers = (os.cpu_count() or 1) if workers is None else workers
     out = {"nc": list(ncs), "seeds": seeds, "steps": steps, "modules": params.mmrl_modules,
@@ -570,7 +570,7 @@ def detection_cost(nc=1000, seeds=20, steps=20000, mode="fixed", params=None, ma
     the run are spent (trying RPs, learning, holding)."""
     from .learner import TRY
     from .trace import Event
-    _check_counts(seeds=seeds)
+    check_counts(seeds=seeds)
     latencies, missed, switches = [], 0, 0
     loads = accepts = detects = try_steps = total = 0
     for seed in range(seeds):

@@ -34,7 +34,8 @@ import time
 
 import numpy as np
 
-from .experiments import FIG4_NC, Progress, ci95
+from .cli import Parser, natural, positive
+from .experiments import FIG4_NC, Progress, check_counts, ci95
 from .lfsr import TAP, WIDTH, Lfsr, seed_state
 from .mmrl import run_batch
 from .output import OutputError, check_writable, manifest, write_atomic
@@ -303,12 +304,6 @@ def _job(job):
     return [((learner, nc, seed, name), r.total_reward, r.rps_built)]
 
 
-def _check_counts(**counts):
-    for name, v in counts.items():
-        if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 1):
-            raise ParamError(f"{name}={v!r}: must be a positive integer")
-
-
 #: MMRL runs per lockstep batch at most (about 0.1 s a run from 100 on, against 2.4 s alone).
 MMRL_BATCH = 100
 
@@ -343,12 +338,12 @@ def study(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
     p = Params() if params is None else params
     if mode == "fixed":
         p.check_fixed()
-    _check_counts(seeds=seeds, steps=steps, workers=workers)
+    check_counts(seeds=seeds, steps=steps, workers=workers)
     if not isinstance(first_seed, int) or isinstance(first_seed, bool) or first_seed < 0:
         raise ParamError(f"first_seed={first_seed!r}: must be an integer, 0 or more")
     seed_list = range(first_seed, first_seed + seeds)
     for nc in ncs:
-        _check_counts(nc=nc)
+        check_counts(nc=nc)
     for l in learners:
         if l not in ALL_LEARNERS:
             raise ParamError(f"learner {l!r}: must be one of {', '.join(ALL_LEARNERS)}")
@@ -575,35 +570,8 @@ def _print_summary(data, out=None):
     print(_verdict(data["study"]), file=out)
 
 
-class _Parser(argparse.ArgumentParser):
-    """Errors in one line, ``error: ...``, exit code 2 (as ``python -m model``)."""
-
-    def error(self, message):
-        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
-
-
-def _positive(text):
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a positive integer")
-    return value
-
-
-def _natural(text):
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer, 0 or more")
-    return value
-
-
 def _seeds(text):
-    value = _positive(text)
+    value = positive(text)
     if value < 2:
         raise argparse.ArgumentTypeError(f"{text!r}: an interval needs at least 2 seeds")
     return value
@@ -620,21 +588,21 @@ def _learners(text):
 
 def build_parser():
     ncs = " ".join(str(n) for n in FIG4_NC)
-    p = _Parser(prog="python -m model.random_source", description=(
+    p = Parser(prog="python -m model.random_source", description=(
         "The learner's random source examined: how the LFSR's draws depend on each other "
         "(exact and measured), then paired runs of every learner with the LFSR and with "
         "PCG64 (same seeds, same maze schedules): the mean difference of total reward and "
         "of RPs built, with its 95% interval. Writes random_source.json and "
         "random_source.md into --out."))
     p.add_argument("--seeds", type=_seeds, default=20, help="seeds per learner and Nc [20]")
-    p.add_argument("--first-seed", type=_natural, default=0,
+    p.add_argument("--first-seed", type=natural, default=0,
                    help="the first seed; the runs take --seeds seeds from it [0]")
-    p.add_argument("--steps", type=_positive, default=20000, help="steps of each run [20000]")
-    p.add_argument("--nc", type=_positive, nargs="+", default=list(FIG4_NC),
+    p.add_argument("--steps", type=positive, default=20000, help="steps of each run [20000]")
+    p.add_argument("--nc", type=positive, nargs="+", default=list(FIG4_NC),
                    help=f"the Nc to run [{ncs}]")
     p.add_argument("--learners", type=_learners, default=list(ALL_LEARNERS),
                    help=f"comma-separated [{','.join(ALL_LEARNERS)}]")
-    p.add_argument("--workers", type=_positive, default=None,
+    p.add_argument("--workers", type=positive, default=None,
                    help="processes [every core]")
     p.add_argument("--out", default=os.path.join("build", "figures"),
                    help="output folder [build/figures]")

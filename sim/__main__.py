@@ -9,7 +9,7 @@ import dataclasses
 import os
 import sys
 
-from model.__main__ import Parser
+from model.cli import Parser
 from model.maze import parse_mazes, read_text
 from model.params import LEARNERS, Params, ParamError
 from model.output import check_writable
