@@ -19,7 +19,7 @@ from model import lfsr as ref_lfsr
 from model.learner import HOLD, LEARN, TRY
 from model.trace import Event
 
-from .argmax import first_from, pairwise_ge
+from .argmax import first_from
 from .controller import LEARNER_CODES
 from .world import NC_BITS
 
@@ -182,8 +182,8 @@ def moves_table(mazes, sb):
 
 
 class TrialEnd(wiring.Component):
-    """A learner's trial-end decision and R counter update from its context, combinational
-    (:func:`rate_next` and :func:`trial_end_logic` as one part of the loop's stage 2).
+    """A learner's trial-end decision from its context, combinational
+    (:func:`trial_end_logic` as one part of the loop's stage 2).
 
     Parameters
     ----------
@@ -194,68 +194,62 @@ class TrialEnd(wiring.Component):
     ----------
     ctx : In(context_layout)
         The context; its ``reward`` is the trial's outcome.
+    below : In(1)
+        R is below Rg once the outcome is counted (:func:`rate_next`).
     mode, cursor, in_episode, tries, ppc_done, consec : Out
         The controller's registers after the trial end.
     load, ppc, correlate : Out(1)
         The burst it sets off.
     events : Out(Event.WIDTH)
-    window, count, filled : Out
-        The R counter after the outcome (emptied if an RP is loaded).
     """
+
+    #: the outputs, by name
+    OUTPUTS = ("mode", "cursor", "in_episode", "tries", "ppc_done", "consec", "load", "ppc",
+               "correlate", "events")
 
     def __init__(self, params, n_mazes):
         self.params = params
         p = params
         super().__init__({
-            "ctx": In(context_layout(p, n_mazes)),
+            "ctx": In(context_layout(p, n_mazes)), "below": In(1),
             "mode": Out(2), "cursor": Out(p.rp_index_bits), "in_episode": Out(1),
             "tries": Out(range(p.rp_slots + 1)), "ppc_done": Out(1),
             "consec": Out(range(p.success_run + 1)), "load": Out(1), "ppc": Out(1),
-            "correlate": Out(1), "events": Out(Event.WIDTH), "window": Out(p.rate_window),
-            "count": Out(range(p.rate_window + 1)), "filled": Out(range(p.rate_window + 1)),
+            "correlate": Out(1), "events": Out(Event.WIDTH),
         })
 
     def elaborate(self, platform):
         m = Module()
-        c = self.ctx
-        clear = Signal()
-        window, count, filled, below = rate_next(m, self.params, c, c.reward, clear, "rate")
-        te = trial_end_logic(m, self.params, c, c.reward, below, "ctl")
-        m.d.comb += [clear.eq(te["load"]), self.window.eq(window), self.count.eq(count),
-                     self.filled.eq(filled)]
+        te = trial_end_logic(m, self.params, self.ctx, self.ctx.reward, self.below, "ctl")
         m.d.comb += [getattr(self, key).eq(v) for key, v in te.items()]
         return m
 
 
 class Choice(wiring.Component):
-    """The epsilon-greedy decision on a row (:func:`model.learner.select_action`),
-    combinational: the loop's stage 6.
+    """The epsilon-greedy decision (:func:`model.learner.select_action`) from a row's
+    pairwise compares, combinational: the loop's stage 7.
 
     Attributes
     ----------
-    row : In(ArrayLayout(signed(q_width), 4))
+    ge : In(12)
+        ``row[i] >= row[j]`` for the pairs ``i != j`` in order (``(0, 1), (0, 2), (0, 3),
+        (1, 0), ...``), as :func:`hdl.argmax.pairwise_ge` makes them.
     draw : In(random_bits)
         Bits ``[1:0]`` the random action, ``[3:2]`` the tie offset.
     explore : In(1)
-        The draw's exploration test (``draw[4:] < epsilon_count``, taken a stage earlier).
+        The draw's exploration test (``draw[4:] < epsilon_count``, taken earlier).
     action : Out(2)
-    chosen_q : Out(signed(q_width))
-        The row's entry of ``action``.
     """
 
     def __init__(self, params):
-        super().__init__({
-            "row": In(data.ArrayLayout(signed(params.q_width), 4)),
-            "draw": In(params.random_bits), "explore": In(1),
-            "action": Out(2), "chosen_q": Out(signed(params.q_width)),
-        })
+        super().__init__({"ge": In(12), "draw": In(params.random_bits), "explore": In(1),
+                          "action": Out(2)})
 
     def elaborate(self, platform):
         m = Module()
-        q = [self.row[a] for a in range(4)]
-        ge = pairwise_ge(m, q, "ge")
-        is_max = Cat(*(Cat(*(ge[i][j] for j in range(4) if j != i)).all() for i in range(4)))
+        pairs = [(i, j) for i in range(4) for j in range(4) if i != j]
+        ge = {pair: self.ge[k] for k, pair in enumerate(pairs)}
+        is_max = Cat(*(Cat(*(ge[i, j] for j in range(4) if j != i)).all() for i in range(4)))
         tie = first_from(m, is_max, self.draw[2:4], "tie")
-        m.d.comb += [self.action.eq(Mux(self.explore, self.draw[:2], tie)),
-                     self.chosen_q.eq(self.row[self.action])]
+        m.d.comb += self.action.eq(Mux(self.explore, self.draw[:2], tie))
         return m

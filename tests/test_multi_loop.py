@@ -88,7 +88,8 @@ def test_every_learner_is_its_golden_run(tier):
     # RP event quickly (seed 87 by step 76 in the closed-loop test)
     steps = tier.pick(quick=120, long=2000)
     runs = [("rp", 10, 87), ("ppc", 10, 3), ("q", 7, 3), ("rp", 10, 5),
-            ("rp", 20, 1), ("ppc", 5, 9), ("q", 10, 11), ("rp", 3, 87)]
+            ("rp", 20, 1), ("ppc", 5, 9), ("q", 10, 11), ("rp", 3, 87), ("ppc", 8, 87)]
+    assert len(runs) == DEPTH
     got, when, errors = run_multi(SMALL, runs, steps, SMALL_MAZES)
     assert errors == 0
     agents = [check_learner(SMALL, r, got[i], when[i], steps, i, len(runs), SMALL_MAZES)
@@ -100,11 +101,12 @@ def test_every_learner_is_its_golden_run(tier):
 
 
 def test_lanes_are_each_their_golden_runs(tier):
-    # two lanes of 8: learner lane * 8 + slot is slot `slot` of lane `lane`
+    # two lanes of P: learner lane * P + slot is slot `slot` of lane `lane`
     from hdl.multi_lanes import MultiLanes
     steps = tier.pick(quick=40, long=600)
-    runs = [(("rp", "ppc", "q")[i % 3], 5 + i, 80 + i) for i in range(16)]
-    dut = MultiLanes(SMALL, 8, 2, SMALL_MAZES)
+    P = DEPTH
+    runs = [(("rp", "ppc", "q")[i % 3], 5 + i, 80 + i) for i in range(2 * P)]
+    dut = MultiLanes(SMALL, P, 2, SMALL_MAZES)
     got = [[] for _ in runs]
 
     async def bench(ctx):
@@ -116,11 +118,11 @@ def test_lanes_are_each_their_golden_runs(tier):
             await ctx.tick()
         ctx.set(dut.cfg_we, 0)
         ctx.set(dut.start, 1)
-        for _ in range(60 * steps * 8 + 2000):
+        for _ in range(60 * steps * P + 2000):
             for lane in range(2):
                 if ctx.get(dut.trace[lane].valid):
                     rec = ctx.get(dut.trace[lane].payload)
-                    got[lane * 8 + rec.learner].append(
+                    got[lane * P + rec.learner].append(
                         TraceRecord(*(getattr(rec.record, f) for f in FIELD_NAMES)))
             if all(len(g) >= steps for g in got):
                 break
@@ -141,7 +143,7 @@ def test_bad_configuration_is_refused_and_flagged():
     runs = [("rp", 10, 87), ("ppc", 10, 3), ("q", 7, 3), ("rp", 10, 5), ("rp", 20, 1),
             ("ppc", 5, 9), ("q", 10, 11), ("rp", 3, 87), (3, 10, 1), ("q", 10, 0)]
     got, when, errors = run_multi(SMALL, runs, 30, SMALL_MAZES, idle=(8, 9))
-    assert len(runs) == 10 and DEPTH == 8
+    assert len(runs) > DEPTH
     assert errors == 0b11 << 8
     assert got[8] == [] and got[9] == []
     for i, r in enumerate(runs[:8]):
@@ -157,4 +159,4 @@ def test_impossible_learner_counts_are_refused(learners):
 def test_impossible_lane_counts_are_refused():
     from hdl.multi_lanes import MultiLanes
     with pytest.raises(ParamError, match="lanes="):
-        MultiLanes(Params(), 8, 0)
+        MultiLanes(Params(), DEPTH, 0)
