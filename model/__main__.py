@@ -516,19 +516,25 @@ def build_parser():
                     help="processes (default: one per core)")
     common(sp, out="mmrl.json", mode=None)
 
+    def claim_options(sp, seeds_help):
+        """The options of the commands that judge the claims: seeds, steps, the Nc of
+        claims 1 to 3 and of claim 4, the workers."""
+        sp.add_argument("--seeds", type=positive, default=experiments.FIG4_SEEDS,
+                        help=seeds_help)
+        sp.add_argument("--steps", type=positive, default=20000, help="steps of each run")
+        sp.add_argument("--nc", type=nc_list, default=experiments.FIG4_NC, metavar="LIST",
+                        help=f"Nc of claims 1 to 3, comma-separated (default: {ncs})")
+        sp.add_argument("--fig3-nc", type=positive, default=1000,
+                        help="Nc of claim 4 (Fig. 3)")
+        sp.add_argument("--workers", type=positive, default=None,
+                        help="processes (default: one per core)")
+
     sp = command("claims", cmd_claims, "the paper's claims, each with a verdict",
                  "The paper's claims, one row each: the claim, the measured figure, its 95% "
                  "interval (paired over seeds), the seeds and a verdict, holds, refuted or "
                  "not significant (claims.md, claims.json; the definitions are in "
                  "claims.md).")
-    sp.add_argument("--seeds", type=positive, default=experiments.FIG4_SEEDS,
-                    help="seeds per learner and Nc")
-    sp.add_argument("--steps", type=positive, default=20000, help="steps of each run")
-    sp.add_argument("--nc", type=nc_list, default=experiments.FIG4_NC, metavar="LIST",
-                    help=f"Nc of claims 1 to 3, comma-separated (default: {ncs})")
-    sp.add_argument("--fig3-nc", type=positive, default=1000, help="Nc of claim 4 (Fig. 3)")
-    sp.add_argument("--workers", type=positive, default=None,
-                    help="processes (default: one per core)")
+    claim_options(sp, "seeds per learner and Nc")
     sp.add_argument("--from", dest="source", metavar="FOLDER",
                     help="take claims 1 to 3 from FOLDER/fig4.json (of the same seeds, "
                          "steps, mode, parameters and maze file) instead of a sweep")
@@ -541,17 +547,10 @@ def build_parser():
                  "Q-learning and PPC on the same seeds, each combination judged claim by "
                  "claim; the combinations that reproduce each claim and the main effects "
                  "(reconstruction.md, reconstruction.json, reconstruction.png).")
-    sp.add_argument("--seeds", type=positive, default=experiments.FIG4_SEEDS,
-                    help="seeds per learner, Nc and combination")
-    sp.add_argument("--steps", type=positive, default=20000, help="steps of each run")
-    sp.add_argument("--nc", type=nc_list, default=experiments.FIG4_NC, metavar="LIST",
-                    help=f"Nc of claims 1 to 3, comma-separated (default: {ncs})")
-    sp.add_argument("--fig3-nc", type=positive, default=1000, help="Nc of claim 4 (Fig. 3)")
+    claim_options(sp, "seeds per learner, Nc and combination")
     sp.add_argument("--choices", type=reading_list, default=None, metavar="LIST",
                     help=f"cross only these choices, comma-separated, the others at the "
                          f"specification's reading (default: all, {','.join(READINGS)})")
-    sp.add_argument("--workers", type=positive, default=None,
-                    help="processes (default: one per core)")
     common(sp, out="reconstruction.md, .json and .png", mmrl=False)
 
     sp = command("detection", cmd_detection, "what detecting a change costs the RP system",

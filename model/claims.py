@@ -468,6 +468,20 @@ def evaluate(summary, effective, memory, rps_used):
     return out
 
 
+def check_settings(what, seeds, steps, ncs, fig3_nc):
+    """Refuse, naming it, a count that is not a positive integer, fewer than 2 seeds (an
+    interval needs two) or an Nc given twice; ``what`` (``"claims"``) names the job."""
+    for name, v in (("seeds", seeds), ("steps", steps), ("fig3_nc", fig3_nc),
+                    *(("nc", nc) for nc in ncs)):
+        if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+            raise ParamError(f"{name}={v!r}: must be a positive integer")
+    if seeds < 2:
+        raise ParamError(f"seeds={seeds}: the {what} need{'s' if what == 'study' else ''} "
+                         f"at least 2 seeds (an interval needs two)")
+    if not ncs or len(set(ncs)) != len(ncs):
+        raise ParamError(f"nc={','.join(map(str, ncs))}: give each Nc once, at least one")
+
+
 def claims(seeds=FIG4_SEEDS, steps=20000, mode="fixed", params=None, ncs=FIG4_NC,
            fig3_nc=FIG3_NC, workers=None, progress=True, mazes=None, source=None, mazes_file=None):
     """Every claim of the paper, measured (:func:`evaluate`): what ``claims.json`` holds.
@@ -489,15 +503,7 @@ def claims(seeds=FIG4_SEEDS, steps=20000, mode="fixed", params=None, ncs=FIG4_NC
     params = Params() if params is None else params
     if mode == "fixed":
         params.check_fixed()
-    for name, v in (("seeds", seeds), ("steps", steps), ("fig3_nc", fig3_nc),
-                    *(("nc", nc) for nc in ncs)):
-        if not isinstance(v, int) or isinstance(v, bool) or v < 1:
-            raise ParamError(f"{name}={v!r}: must be a positive integer")
-    if seeds < 2:
-        raise ParamError(f"seeds={seeds}: the claims need at least 2 seeds (an interval "
-                         f"needs two)")
-    if not ncs or len(set(ncs)) != len(ncs):
-        raise ParamError(f"nc={','.join(map(str, ncs))}: give each Nc once, at least one")
+    check_settings("claims", seeds, steps, ncs, fig3_nc)
     mazes = check_mazes(mazes, params)
     if source is not None:
         summary = fig4_summary(source, list(ncs), seeds, steps, mode, params, mazes_file)

@@ -1,6 +1,7 @@
 """The paper's experiments (SPEC section 3): Fig. 3, Fig. 4, the memory table, the oracle
 bound, and a sensitivity sweep over the reconstructed constants."""
 
+import functools
 import math
 import multiprocessing
 import os
@@ -15,7 +16,7 @@ from .params import LEARNERS, Params, ParamError
 from .run import ALL_LEARNERS, SOFTWARE_LEARNERS, run
 from .world import World, check_mazes
 
-__all__ = ["FIG4_NC", "FIG4_SEEDS", "ALL_LEARNERS", "check_counts", "sweep", "fig3", "fig4", "oracle_reward",
+__all__ = ["FIG4_NC", "FIG4_SEEDS", "ALL_LEARNERS", "check_counts", "run_jobs", "sweep", "fig3", "fig4", "oracle_reward",
            "memory_table", "memory_totals", "sensitivity", "ci95", "learner_mode",
            "mmrl_modules", "mmrl_sensitivity", "param_docs", "Progress"]
 
@@ -155,10 +156,19 @@ def _split(items, parts):
     return [items[i::parts] for i in range(parts)]
 
 
-def _results(jobs, workers, steps, bar=None):
-    """Every result of ``jobs`` (:func:`_job`), as the jobs finish, on ``workers``
-    processes; ``bar`` (a :class:`Progress` of whole runs of ``steps`` steps) shows the
-    run-steps done, batches under way included."""
+def _reporting(job, task):
+    """In a worker: ``job(task, report)`` with the pool's shared counter as ``report``."""
+    return job(task, _report or (lambda n: None))
+
+
+def run_jobs(jobs, workers, steps, bar=None, job=None):
+    """Every result of ``jobs``, as the jobs finish, on ``workers`` processes (fork
+    context; in this one for 1). ``job(task, report)`` (default :func:`_job`) runs one
+    task, a module-level function returning a list of results and telling ``report`` the
+    run-steps it has done; ``bar`` (a :class:`Progress` of whole runs of ``steps`` steps)
+    shows them, batches under way included."""
+    job = _job if job is None else job
+
     def advance(run_steps):
         if bar:
             bar.tick(min(bar.total, run_steps // steps) - bar.done)
@@ -167,7 +177,7 @@ def _results(jobs, workers, steps, bar=None):
         ctx = multiprocessing.get_context("fork")
         counter = ctx.Value("q", 0)
         with ctx.Pool(workers, initializer=_share, initargs=(counter,)) as pool:
-            it = pool.imap_unordered(_job, jobs, chunksize=1)
+            it = pool.imap_unordered(functools.partial(_reporting, job), jobs, chunksize=1)
             for _ in jobs:
                 while True:
                     try:
@@ -183,8 +193,8 @@ def _results(jobs, workers, steps, bar=None):
         def report(n):
             done[0] += n
             advance(done[0])
-        for job in jobs:
-            yield from _job(job, report)
+        for task in jobs:
+            yield from job(task, report)
 
 
 def trial_runs(tasks, steps=20000, mode="fixed", params=None, mazes=None, workers=None,
@@ -198,7 +208,7 @@ def trial_runs(tasks, steps=20000, mode="fixed", params=None, mazes=None, worker
     workers = (os.cpu_count() or 1) if workers is None else workers
     jobs = [("trials", part, steps, mode, params, mazes) for part in _split(list(tasks), workers)]
     return {task: (trials, switches)
-            for task, trials, switches in _results(jobs, workers, steps, progress)}
+            for task, trials, switches in run_jobs(jobs, workers, steps, progress)}
 
 
 def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None,
@@ -254,7 +264,7 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
             intro += f"; MMRL's {len(ncs) * seeds} in {batches}, last and longest"
         bar = Progress(progress if isinstance(progress, str) else f"sweep ({mode})", total,
                        intro=intro)
-    out = {key: (reward, rps) for key, reward, rps in _results(jobs, workers, steps, bar)}
+    out = {key: (reward, rps) for key, reward, rps in run_jobs(jobs, workers, steps, bar)}
     return {(l, nc): [out[(l, nc, s)] for s in range(seeds)] for l in learners for nc in ncs}
 
 

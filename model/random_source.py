@@ -26,7 +26,6 @@ import argparse
 import datetime
 import json
 import math
-import multiprocessing
 import os
 import statistics
 import sys
@@ -35,7 +34,7 @@ import time
 import numpy as np
 
 from .cli import Parser, natural, positive
-from .experiments import FIG4_NC, Progress, check_counts, ci95
+from .experiments import FIG4_NC, Progress, check_counts, ci95, run_jobs
 from .lfsr import TAP, WIDTH, Lfsr, seed_state
 from .mmrl import run_batch
 from .output import OutputError, check_writable, manifest, write_atomic
@@ -291,16 +290,19 @@ def characterise(params=None, lags=range(1, 33), window=32, n=STREAM):
 
 # -- the effect on learning ------------------------------------------------------------------
 
-def _job(job):
+def _job(job, report):
     """One run of a table learner, or a lockstep batch of MMRL runs (``mmrl_batch``), with
-    the source named; returns ``[((learner, nc, seed, source), reward, rps), ...]``."""
+    the source named; returns ``[((learner, nc, seed, source), reward, rps), ...]`` and
+    tells ``report`` the run-steps done (:func:`model.experiments.run_jobs`)."""
     if job[0] == "mmrl_batch":
         _, pairs, steps, params, name = job
         sources = None if name == "lfsr" else [make_source(name, s) for _, s in pairs]
         worlds = run_batch(pairs, steps, params, sources=sources)
+        report(len(pairs) * steps)
         return [(("mmrl", nc, s, name), w.total_reward, 0) for (nc, s), w in zip(pairs, worlds)]
     learner, nc, seed, steps, mode, params, name = job
     r = run(learner, nc, seed, steps, mode, params, source=make_source(name, seed))
+    report(steps)
     return [((learner, nc, seed, name), r.total_reward, r.rps_built)]
 
 
@@ -369,29 +371,8 @@ def study(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
             f"{total} runs ({', '.join(learners)}; {len(ncs)} Nc x {seeds} seeds x "
             f"{' and '.join(names)}, {steps} steps) on {workers} "
             f"process{'es' if workers > 1 else ''}"))
-    out = {}
-
-    def collect(results):
-        for key, reward, rps in results:
-            out[key] = (reward, rps)
-        if bar:
-            bar.tick(len(results))
-
-    if workers > 1:
-        with multiprocessing.get_context("fork").Pool(workers) as pool:
-            it = pool.imap_unordered(_job, jobs, chunksize=1)
-            for _ in jobs:
-                while True:
-                    try:
-                        results = it.next(timeout=1.0)
-                        break
-                    except multiprocessing.TimeoutError:
-                        if bar:
-                            bar.tick(0)
-                collect(results)
-    else:
-        for job in jobs:
-            collect(_job(job))
+    out = {key: (reward, rps)
+           for key, reward, rps in run_jobs(jobs, workers, steps, bar, job=_job)}
 
     res = {"nc": list(ncs), "seeds": seeds, "first_seed": first_seed, "steps": steps,
            "mode": mode, "sources": list(names), "learners": {}}

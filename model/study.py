@@ -19,8 +19,8 @@ import statistics
 import sys
 import time
 
-from .claims import (DIFFERENCES, HOLDS, effective_runs, evaluate, memory_claim,
-                     sweep_summary)
+from .claims import (DIFFERENCES, HOLDS, check_settings, effective_runs, evaluate,
+                     memory_claim, sweep_summary)
 from .experiments import FIG4_NC, FIG4_SEEDS, sweep
 from .params import READINGS, Params, ParamError
 from .world import check_mazes
@@ -81,11 +81,7 @@ def study(seeds=FIG4_SEEDS, steps=20000, mode="fixed", params=None, ncs=FIG4_NC,
         holds) and the settings.
     """
     base = Params() if params is None else params
-    if seeds < 2:
-        raise ParamError(f"seeds={seeds}: the study needs at least 2 seeds (an interval "
-                         f"needs two)")
-    if not ncs or len(set(ncs)) != len(ncs):
-        raise ParamError(f"nc={','.join(map(str, ncs))}: give each Nc once, at least one")
+    check_settings("study", seeds, steps, ncs, fig3_nc)
     mazes = check_mazes(mazes, base)
     combos = combinations(choices)
     say = (lambda text: sys.stderr.write(f"study: {text}\n")) if progress \
