@@ -13,6 +13,8 @@ from model.__main__ import main
 from model.experiments import ci95
 from model.params import Params, ParamError
 
+from test_cli import refused
+
 HOLDS, REFUTED, NS = cl.HOLDS, cl.REFUTED, cl.NOT_SIGNIFICANT
 
 
@@ -348,15 +350,6 @@ def test_claims_from_an_existing_fig4_json(tmp_path, capsys):
     assert "has no Nc = 7" in capsys.readouterr().err
     assert main([*argv[:-1], str(tmp_path)]) == 2
     assert "cannot read" in capsys.readouterr().err
-
-
-def refused(capsys, code, *parts):
-    err = capsys.readouterr().err
-    assert code == 2, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), err
-    for part in parts:
-        assert part in lines[0], (part, lines[0])
 
 
 @pytest.mark.parametrize("argv, part", [

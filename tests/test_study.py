@@ -12,7 +12,7 @@ from model.params import READINGS, ParamError
 from model.plots import study_figure
 from model.study import JUDGED, combinations, main_effects, study
 
-from test_claims import refused
+from test_cli import refused
 
 SMALL = {"ppc_trigger": ("episode", "failure"), "rp_load": ("replace", "raise")}
 
