@@ -246,9 +246,11 @@ class MultiLoop(wiring.Component):
         m.submodules.td_finish = tdf = TdFinish(p)
         m.d.comb += [tdf.const.eq(s5["const"]), tdf.max_next.eq(s5["rowmax"]),
                      tdf.end.eq(ctx5.end)]
-        counts5 = Cat(*(Mux(ctx5.scan == 0, 0, ctx5.counts[i])
-                        + (s5["rp"][2 * i:2 * i + 2] == s5["greedy"])
-                        for i in range(slots)))
+        counts5 = [Signal(range(p.n_states + 1), name=f"s5count{i}") for i in range(slots)]
+        m.d.comb += [counts5[i].eq(Mux(ctx5.scan == 0, 0, ctx5.counts[i])
+                                   + (s5["rp"][2 * i:2 * i + 2] == s5["greedy"]))
+                     for i in range(slots)]
+        counts5 = Cat(*counts5)     # each exactly a count field wide
         s6 = {**s5, "q_new": tdf.q_new, "counts": counts5}
         del s6["const"], s6["rowmax"]
         s6 = carry(s6, 6)
