@@ -78,10 +78,13 @@ class Nak:
                       # STEP with the world on the chip)
     FRAMING = 8       # a byte with a bad stop bit (line noise)
     CORE_ERROR = 9    # the core's sticky error is up (RESET first)
+    BUSY = 10         # bytes that came while a command ran (one at a time: wait for its
+                      # answer)
 
     NAMES = {1: "bad CRC", 2: "unknown command", 3: "bad length", 4: "truncated frame",
              5: "noise", 6: "value outside the contract", 7: "not supported by this build",
-             8: "UART framing error", 9: "core error (reset it)"}
+             8: "UART framing error", 9: "core error (reset it)",
+             10: "bytes while busy"}
 
 
 #: Payload lengths of the fixed responses.

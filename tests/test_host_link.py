@@ -1,0 +1,203 @@
+"""The host link's frame receiver (hdl/host_link.py) against the host's reference
+(host.codec.ReferenceReceiver) on every kind of frame, good and bad; the codec's round
+trip and the CRC's check value; the link's build checks."""
+
+import random
+
+import pytest
+from amaranth.sim import Simulator
+
+from hdl import link_format as lf
+from hdl.host_link import FrameReceiver, HostLink, check_link
+from host.codec import Decoder, FrameError, ReferenceReceiver, encode
+from model.params import Params, ParamError
+
+TIMEOUT = 24
+C, N = lf.Cmd, lf.Nak
+
+
+def good(rng, cmd=None):
+    cmd = rng.choice(list(lf.REQUEST_LEN)) if cmd is None else cmd
+    return encode(cmd, bytes(rng.randrange(256) for _ in range(lf.REQUEST_LEN[cmd])))
+
+
+def bad_frames(rng):
+    """(name, line items): a line item is a byte, "ferr" (a bad stop bit) or "quiet"."""
+    f = bytearray(good(rng, C.CONFIG))
+    crc = bytearray(f)
+    crc[5] ^= 0x10
+    wrong_crc = bytearray(f)
+    wrong_crc[-1] ^= 1
+    unknown = encode(0x42, b"\x01")
+    length = encode(C.STEP, b"\x01\x02\x03")
+    oversize = bytes([lf.SYNC, C.RUN, lf.MAX_PAYLOAD + 1]) + bytes(lf.MAX_PAYLOAD + 3)
+    return [
+        ("payload corrupted", list(crc) + ["quiet"]),
+        ("crc corrupted", list(wrong_crc) + ["quiet"]),
+        ("unknown command", list(unknown) + ["quiet"]),
+        ("wrong length", list(length) + ["quiet"]),
+        ("length above the buffer", list(oversize) + ["quiet"]),
+        ("truncated", list(f[:7]) + ["quiet"]),
+        ("truncated in the crc", list(f[:-1]) + ["quiet"]),
+        ("noise", [0x00, 0x13, 0xFF] + ["quiet"]),
+        ("noise then a frame glued on", [0x55] + list(good(rng)) + ["quiet"]),
+        ("framing error", list(f[:4]) + ["ferr"] + list(f[4:]) + ["quiet"]),
+        ("empty sync", [lf.SYNC, "quiet"]),
+    ]
+
+
+def simulate(items, spacing=3):
+    """Run the receiver on ``items``; returns its events as the reference's tuples."""
+    dut = FrameReceiver(TIMEOUT)
+    got = []
+    waited = [False]
+
+    async def bench(ctx):
+        async def idle(n):
+            for _ in range(n):
+                await tick()
+
+        async def tick():
+            if ctx.get(dut.event.valid) and waited[0]:  # taken a clock after it came
+                ev = dut.event.payload
+                if ctx.get(ev.nak):
+                    got.append(("nak", ctx.get(ev.reason), ctx.get(ev.cmd)))
+                else:
+                    n = ctx.get(ev.length)
+                    got.append(("frame", ctx.get(ev.cmd),
+                                bytes(ctx.get(ev.payload[i]) for i in range(n))))
+                ctx.set(dut.event.ready, 1)
+            waited[0] = ctx.get(dut.event.valid)
+            await ctx.tick()
+            if ctx.get(dut.event.ready):
+                waited[0] = False
+            ctx.set(dut.event.ready, 0)
+            ctx.set(dut.data.valid, 0)
+            ctx.set(dut.framing_error, 0)
+
+        for item in items:
+            if item == "quiet":
+                await idle(TIMEOUT + 4)
+                continue
+            if item == "ferr":
+                ctx.set(dut.framing_error, 1)
+            else:
+                ctx.set(dut.data.valid, 1)
+                ctx.set(dut.data.payload, item)
+            await tick()
+            await idle(spacing - 1)
+        await idle(TIMEOUT + 4)
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-6)
+    sim.add_testbench(bench)
+    sim.run()
+    return got
+
+
+def reference(items):
+    ref = ReferenceReceiver()
+    out = []
+    for item in items:
+        out += ref.quiet() if item == "quiet" else ref.framing_error() if item == "ferr" \
+            else ref.byte(item)
+    return out + ref.quiet()
+
+
+def test_crc_check_value():
+    assert lf.crc16(b"123456789") == 0x29B1
+    assert lf.crc16(b"") == lf.CRC_INIT
+
+
+def test_codec_round_trip_and_bad_crc():
+    rng = random.Random(1)
+    frames = [(c, bytes(rng.randrange(256) for _ in range(n))) for c, n in
+              [(0x81, 0), (0x85, 12), (lf.NAK, 2), (lf.TRACE, 12)]]
+    stream = b"\x00\x11" + b"".join(encode(c, p) for c, p in frames)
+    dec = Decoder()
+    got = []
+    for i in range(0, len(stream), 5):          # in pieces, as a serial port gives them
+        got += dec.feed(stream[i:i + 5])
+    assert got == frames and dec.skipped == 2
+    bad = bytearray(encode(0x87, b"abc"))
+    bad[4] ^= 1
+    with pytest.raises(FrameError, match="bad CRC"):
+        Decoder().feed(bytes(bad))
+
+
+def test_reference_refuses_each_bad_frame():
+    rng = random.Random(2)
+    want = {"payload corrupted": N.CRC, "crc corrupted": N.CRC, "unknown command": N.UNKNOWN,
+            "wrong length": N.LENGTH, "length above the buffer": N.LENGTH,
+            "truncated": N.TRUNCATED, "truncated in the crc": N.TRUNCATED,
+            "noise": N.NOISE, "noise then a frame glued on": N.NOISE,
+            "framing error": N.FRAMING, "empty sync": N.TRUNCATED}
+    for name, items in bad_frames(rng):
+        out = reference(items)
+        assert [o[:2] for o in out] == [("nak", want[name])], name
+
+
+def test_receiver_matches_reference_on_every_bad_frame():
+    rng = random.Random(3)
+    items = []
+    for name, bad in bad_frames(rng):
+        items += list(good(rng)) + ["quiet"] + bad
+    items += list(good(rng))
+    want = reference(items)
+    assert sum(o[0] == "nak" for o in want) == len(bad_frames(rng))
+    assert simulate(items) == want
+
+
+def test_receiver_matches_reference_random_streams():
+    rng = random.Random(4)
+    for trial in range(3):
+        items = []
+        for _ in range(12):
+            r = rng.random()
+            if r < 0.5:
+                items += list(good(rng)) + (["quiet"] if rng.random() < 0.3 else [])
+            else:
+                f = list(good(rng))
+                i = rng.randrange(len(f))
+                f[i] = f[i] ^ (1 << rng.randrange(8)) if rng.random() < 0.7 else "ferr"
+                items += f[:rng.randrange(1, len(f) + 1)] + ["quiet"]
+        # (bytes come no faster than one per 3 clocks: the event is taken before the next)
+        assert simulate(items, spacing=rng.choice([3, 4, 7])) == reference(items)
+
+
+def test_receiver_busy_discards():
+    """Bytes while an event waits (the engine busy) are refused once, as BUSY."""
+    dut = FrameReceiver(TIMEOUT)
+    got = []
+    frame = encode(C.STATUS)
+
+    async def bench(ctx):
+        for b in frame + frame:             # the second arrives while the first waits
+            ctx.set(dut.data.valid, 1)
+            ctx.set(dut.data.payload, b)
+            await ctx.tick()
+            ctx.set(dut.data.valid, 0)
+            await ctx.tick()
+        for _ in range(TIMEOUT + 4):
+            await ctx.tick()
+        for _ in range(2):                  # take the first, then the refusal
+            ctx.set(dut.event.ready, 1)
+            got.append((ctx.get(dut.event.valid), ctx.get(dut.event.payload.nak),
+                        ctx.get(dut.event.payload.reason)))
+            await ctx.tick()
+            ctx.set(dut.event.ready, 0)
+            for _ in range(TIMEOUT + 4):
+                await ctx.tick()
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-6)
+    sim.add_testbench(bench)
+    sim.run()
+    assert got == [(1, 0, 0), (1, 1, N.BUSY)]
+
+
+def test_link_checks():
+    with pytest.raises(ParamError, match="timeout"):
+        FrameReceiver(1)
+    with pytest.raises(ParamError, match="divisor"):
+        HostLink(Params(), False, 2)
