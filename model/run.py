@@ -8,7 +8,7 @@ from .params import LEARNERS, Params, ParamError
 from .trace import TraceRecord
 from .world import World, check_mazes
 
-__all__ = ["RunResult", "run", "SOFTWARE_LEARNERS", "ALL_LEARNERS"]
+__all__ = ["RunResult", "run", "oracle_reward", "SOFTWARE_LEARNERS", "ALL_LEARNERS"]
 
 #: Learners of the model only, in float mode only (not in the core: spec 2.4).
 SOFTWARE_LEARNERS = ("mmrl",)
@@ -85,3 +85,17 @@ def run(learner="rp", nc=1000, seed=0, steps=20000, mode="fixed", params=None, m
         total_reward=world.total_reward, rps_built=agent.rps_built, n_rps=agent.n_rps,
         trials=world.trials, switches=world.switches,
         events=dict(zip(Event.NAMES, agent.event_counts)), records=records, final=agent)
+
+
+def oracle_reward(nc, seed, steps=20000, params=None, mazes=None):
+    """Reward of a robot that knows the active maze and walks its shortest path from where
+    it stands, in the same world (same seed, same maze sequence) as the learners."""
+    params = Params() if params is None else params
+    world = World(nc, seed, params.trial_limit, check_mazes(mazes, params))
+    policies = []
+    for m in world.mazes:
+        policies.append([(m.optimal_actions(s) or (0,))[0] for s in range(m.n_states)])
+    state, _, _ = world.observe()
+    for _ in range(steps):
+        state, _, _ = world.step(policies[world.maze][state])
+    return world.total_reward
