@@ -215,6 +215,12 @@ class MultiLoop(wiring.Component):
         s3 = {**s2, "row": q_rd.data, "rp": rp_rd.data, "mv": mv_rd.data,
               "td": (ctx2.phase == Phase.RUN) & ctx2.started & ~ctx2.done,
               "const": tdc.const, "draw": draw2,
+              "switch": ctx2.wphase == ctx2.nc_last,
+              "at_limit": ctx2.trial_steps == p.trial_limit - 1,
+              # the entry the TD write patches in the observed row, one-hot (0: none)
+              "patch": Cat(*(((ctx2.phase == Phase.RUN) & ctx2.started & ~ctx2.done
+                              & (ctx2.prev_state == ctx2.state) & (ctx2.prev_action == a))
+                             for a in range(4))),
               "explore": draw2[4:] < p.epsilon_count,
               "over": Array(ctx2.visits[s] for s in range(p.n_states))[ctx2.scan]
               == p.visit_threshold,
@@ -226,9 +232,9 @@ class MultiLoop(wiring.Component):
         # -- stage 3: the row's compares, each action's outcome in the world ----------------
         q3 = [s3["row"][a * qw:(a + 1) * qw].as_signed() for a in range(4)]
         ge3 = pairwise_ge(m, q3, "s3ge")
-        outcomes3 = self._outcomes(m, ctx3, s3["mv"])
+        outcomes3 = self._outcomes(m, ctx3, s3["mv"], s3["switch"], s3["at_limit"])
         s4 = {**s3, "lane": Array(s3["rp"][2 * i:2 * i + 2] for i in range(slots))[ctx3.cursor],
-              "outcomes": outcomes3, "switch": ctx3.wphase == ctx3.nc_last}
+              "outcomes": outcomes3}
         s4 = carry(s4, 4)
         ge4 = [[None if i == j else reg(ge3[i][j], f"s4ge{i}{j}") for j in range(4)]
                for i in range(4)]
@@ -259,10 +265,8 @@ class MultiLoop(wiring.Component):
         # -- stage 6: the writes, the row as written back, its compares ---------------------
         self._writes(m, ctx6, s6, q_wr, rp_wr)
         q6 = [s6["row"][a * qw:(a + 1) * qw].as_signed() for a in range(4)]
-        hit6 = s6["td"] & (ctx6.prev_state == ctx6.state)
         rowp6 = [Signal(signed(qw), name=f"s6rowp{a}") for a in range(4)]
-        m.d.comb += [rowp6[a].eq(Mux(hit6 & (ctx6.prev_action == a), s6["q_new"], q6[a]))
-                     for a in range(4)]
+        m.d.comb += [rowp6[a].eq(Mux(s6["patch"][a], s6["q_new"], q6[a])) for a in range(4)]
         ge6 = pairwise_ge(m, rowp6, "s6ge")
         width = len(Value.cast(ctx6.counts[0]))
         counts6 = [s6["counts"][i * width:(i + 1) * width] for i in range(slots)]
@@ -286,16 +290,15 @@ class MultiLoop(wiring.Component):
         last_stage(m, self, ctx8, s8, ctx_wr)
         return m
 
-    def _outcomes(self, m, c, moves):
+    def _outcomes(self, m, c, moves, switch, at_limit):
         """For each action, the next observation ``(state, goal, end)`` in the world of
-        context ``c`` (:meth:`hdl.world.WorldReference.step`), from its move-table word."""
+        context ``c`` (:meth:`hdl.world.WorldReference.step`), from its move-table word
+        (``switch``: the step switches the maze; ``at_limit``: the trial's last step)."""
         p = self.params
         sb, field = p.state_bits, p.state_bits + 1
         starts = Array(Const(mz.start, sb) for mz in self.mazes)
         bads = Array(Const(sum(1 << w for w in mz.walls) | 1 << mz.goal, p.n_states)
                      for mz in self.mazes)
-        switch = c.wphase == c.nc_last
-        at_limit = c.trial_steps == p.trial_limit - 1
         parts = []
         for a in range(4):
             s1, goal = moves[a * field:a * field + sb], moves[a * field + sb]
