@@ -1,0 +1,206 @@
+"""The host's driver of the board link over a serial port (pyserial): one request, one
+answer (``docs/board.md``). :class:`Link` sends commands and decodes the chip's responses
+with :mod:`host.codec`; a NAK raises :class:`Refused` with its reason.
+"""
+
+import struct
+import time
+
+from hdl import link_format as lf
+from model.trace import FIELD_NAMES
+
+from .codec import (Decoder, FrameError, config_payload, encode, run_payload, step_payload)
+
+__all__ = ["LinkError", "Refused", "Link", "open_port", "record_decoder"]
+
+
+class LinkError(RuntimeError):
+    """The link failed: no answer in time, or an answer that is not the one expected."""
+
+
+class Refused(LinkError):
+    """The chip refused a frame (a NAK): ``reason`` (:class:`hdl.link_format.Nak`) and the
+    command code it met."""
+
+    def __init__(self, reason, cmd):
+        self.reason, self.cmd = reason, cmd
+        what = lf.Cmd.NAMES.get(cmd, f"0x{cmd:02x}")
+        super().__init__(f"the chip refused the frame ({lf.Nak.NAMES.get(reason, reason)}; "
+                         f"command {what})")
+
+
+def open_port(port, baud=115200):
+    """A pyserial port: a device path (``/dev/ttyUSB1``) or a pyserial URL. Raises
+    :class:`LinkError` naming the port when it cannot be opened."""
+    try:
+        import serial
+    except ImportError:
+        raise LinkError("pyserial is not installed: pip install pyserial (the project's "
+                        "'host' extra)") from None
+    try:
+        return serial.serial_for_url(port, baudrate=baud, timeout=0.05)
+    except (serial.SerialException, OSError, ValueError) as e:
+        raise LinkError(f"cannot open the serial port {port}: "
+                        f"{getattr(e, 'strerror', None) or e}") from None
+
+
+def record_decoder(params, world_on_chip):
+    """A function from a record's bytes to a tuple in :data:`model.trace.FIELD_NAMES`'
+    order (``maze`` None with the world on the host), as the golden model's records."""
+    fields = lf.trace_fields(params, world_on_chip)
+
+    def decode(raw):
+        x = int.from_bytes(raw, "little")
+        values = {}
+        for name, offset, width, signed in fields:
+            v = (x >> offset) & ((1 << width) - 1)
+            if signed and v >> (width - 1):
+                v -= 1 << width
+            values[name] = v
+        return tuple(values.get(name) for name in FIELD_NAMES)
+    return decode
+
+
+class Link:
+    """The chip behind a serial port.
+
+    Parameters
+    ----------
+    port : serial.Serial-like
+        Has ``write``, ``read`` (with a timeout) and ``close``; see :func:`open_port`.
+    params : model.params.Params
+        What the chip was built for (checked against ``INFO`` by :meth:`check`).
+    timeout : float
+        Seconds to wait for an answer.
+    """
+
+    def __init__(self, port, params, timeout=5.0):
+        self.port = port
+        self.params = params
+        self.timeout = timeout
+        self.decoder = Decoder()
+        self.frames = []
+        self.world_on_chip = None
+        self._decode = None
+
+    def close(self):
+        self.port.close()
+
+    # -- frames ---------------------------------------------------------------------------
+
+    def send_raw(self, data):
+        """Write bytes as they are (a test's bad frames)."""
+        self.port.write(bytes(data))
+        self.port.flush()
+
+    def read_frame(self, timeout=None):
+        """The next response ``(code, payload)``; :class:`LinkError` after ``timeout``."""
+        deadline = time.monotonic() + (self.timeout if timeout is None else timeout)
+        while not self.frames:
+            if time.monotonic() > deadline:
+                raise LinkError(f"no answer from the chip in {self.timeout:g} s")
+            # what is there, else wait (up to the port's timeout) for one byte
+            data = self.port.read(max(1, getattr(self.port, "in_waiting", 0)))
+            if data:
+                try:
+                    self.frames += self.decoder.feed(data)
+                except FrameError as e:
+                    raise LinkError(str(e)) from None
+        return self.frames.pop(0)
+
+    def _answer(self, cmd, timeout=None):
+        code, payload = self.read_frame(timeout)
+        if code == lf.NAK:
+            raise Refused(payload[0], payload[1])
+        if code != lf.ack_code(cmd):
+            raise LinkError(f"expected the answer to {lf.Cmd.NAMES[cmd]}, got code "
+                            f"0x{code:02x}")
+        return payload
+
+    def request(self, cmd, payload=b"", timeout=None):
+        """Send a command; return its answer's payload (:class:`Refused` on a NAK)."""
+        self.send_raw(encode(cmd, payload))
+        return self._answer(cmd, timeout)
+
+    # -- commands ---------------------------------------------------------------------------
+
+    def info(self):
+        v = self.request(lf.Cmd.INFO)
+        keys = ("version", "world_on_chip", "state_bits", "q_width", "rp_slots", "n_mazes",
+                "trace_bytes", "trace_bits")
+        return dict(zip(keys, v))
+
+    def check(self):
+        """Read ``INFO`` and refuse a chip built for other sizes than :attr:`params`."""
+        info = self.info()
+        p = self.params
+        want = {"version": lf.VERSION, "state_bits": p.state_bits, "q_width": p.q_width,
+                "rp_slots": p.rp_slots}
+        for k, v in want.items():
+            if info[k] != v:
+                raise LinkError(f"the chip was built with {k} = {info[k]}, the host "
+                                f"expects {v}")
+        self.world_on_chip = bool(info["world_on_chip"])
+        self._decode = record_decoder(p, self.world_on_chip)
+        if lf.trace_bits(p, self.world_on_chip) != info["trace_bits"]:
+            raise LinkError(f"the chip's trace records have {info['trace_bits']} bits, "
+                            f"the host expects {lf.trace_bits(p, self.world_on_chip)}")
+        return info
+
+    def config(self, learner, seed_state, world_seed_state=1, nc=1000):
+        self.request(lf.Cmd.CONFIG, config_payload(learner, seed_state, world_seed_state, nc))
+
+    def reset(self):
+        self.request(lf.Cmd.RESET)
+
+    def run(self, steps, trace=True, on_record=None, timeout=None):
+        """Run ``steps`` steps on the chip's world; with ``trace``, returns the records
+        (each also given to ``on_record``). Returns ``(records, steps, reward)``, the last
+        two since the reset."""
+        self.send_raw(encode(lf.Cmd.RUN, run_payload(steps, trace)))
+        records = []
+        while True:
+            code, payload = self.read_frame(timeout)
+            if code == lf.TRACE:
+                rec = self._decode(payload)
+                records.append(rec)
+                if on_record:
+                    on_record(rec)
+                continue
+            if code == lf.NAK:
+                raise Refused(payload[0], payload[1])
+            if code != lf.ack_code(lf.Cmd.RUN):
+                raise LinkError(f"expected the answer to run, got code 0x{code:02x}")
+            total, reward = struct.unpack("<II", payload)
+            return records, total, reward
+
+    def step(self, state, reward, end):
+        """One observation in, ``(action, record)`` out (the world on the host)."""
+        v = self.request(lf.Cmd.STEP, step_payload(state, reward, end))
+        return v[0], self._decode(v[1:])
+
+    def read_q(self, state):
+        """The Q row of ``state``: four signed integers (the core's fixed point)."""
+        x = int.from_bytes(self.request(lf.Cmd.READ_Q, bytes([state])), "little")
+        w = self.params.q_width
+        row = []
+        for a in range(4):
+            v = (x >> (a * w)) & ((1 << w) - 1)
+            row.append(v - (1 << w) if v >> (w - 1) else v)
+        return row
+
+    def read_rp(self, state):
+        """Each RP slot's action in ``state`` (slots above the RPs stored read 0)."""
+        x = int.from_bytes(self.request(lf.Cmd.READ_RP, bytes([state])), "little")
+        return [(x >> (2 * i)) & 3 for i in range(self.params.rp_slots)]
+
+    def status(self):
+        v = self.request(lf.Cmd.STATUS)
+        steps, reward, ok, bad = struct.unpack("<IIHH", v[:12])
+        return {"steps": steps, "reward": reward, "frames_ok": ok, "frames_bad": bad,
+                "mode": v[12], "cursor": v[13], "n_rps": v[14], "error_code": v[15]}
+
+    def dump(self):
+        """The whole Q-table (a list of rows) and RP memory (per state, each slot's)."""
+        n = self.params.n_states
+        return [self.read_q(s) for s in range(n)], [self.read_rp(s) for s in range(n)]
