@@ -144,7 +144,16 @@ def _job(out, design, targets, params, nc, mazes, report, learners=None, seeds=1
         with open(os.path.join(folder, "design.v"), "w", encoding="utf-8") as f:
             f.write(design_verilog(design, params, nc, harness=family != "gates",
                                    mazes=mazes, learners=learners, lanes=lanes))
-        stat = _yosys(folder, family, options, name)
+        try:
+            stat = _yosys(folder, family, options, name)
+        except RuntimeError:
+            if family != "ecp5":
+                raise
+            # Yosys's ABC9 step fails on some netlists (see docs/synthesis.md); ABC then
+            options = f"{options} -noabc9".strip()
+            report(f"{design:<11} {family:<11} synthesis with ABC9 failed: again with "
+                   f"-noabc9")
+            stat = _yosys(folder, family, options, name)
     except Exception as e:          # reported per target; the run goes on
         report(f"{design:<11} {family:<11} synthesis failed: {e}")
         return [{"design": design, "target": t, "device": TARGETS[t][3], "error": str(e)}
@@ -168,6 +177,8 @@ def _job(out, design, targets, params, nc, mazes, report, learners=None, seeds=1
                 break           # it failed or does not fit: other seeds would too
         entry = add_seeds(placed)
         entry["pnr_seconds"] = round(time.monotonic() - t1, 1)
+        if options:
+            entry["synth_options"] = options
         if "does_not_fit" in entry:
             what = f"does not fit: {entry['does_not_fit']}"
         elif "error" in entry:
