@@ -130,9 +130,9 @@ class SimBoard:
     """The simulated board running: its process and its pty (``with`` closes both)."""
 
     def __init__(self, binary, divisor=DIVISOR):
-        self.proc = subprocess.Popen([str(binary), str(divisor), "30"],
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                     text=True)
+        self.proc = subprocess.Popen([str(binary), str(divisor), "120"],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True)
         line = self.proc.stdout.readline()
         try:
             self.pty = json.loads(line)["pty"]
@@ -147,7 +147,7 @@ class SimBoard:
 
     def __exit__(self, *exc):
         try:
-            _, err = self.proc.communicate(timeout=30)
+            _, err = self.proc.communicate(timeout=30)     # closes its stdin: it ends
             self.report = json.loads(err.strip().splitlines()[-1]) if err.strip() else None
         except (subprocess.TimeoutExpired, ValueError):
             self.proc.kill()
@@ -296,14 +296,16 @@ def run_board(binary, params, board, learner, nc, seed, steps, chunks, report=pr
 
 
 def run(out="build/board-sim", boards=("chip", "host"), learner="rp", nc=200, seed=0,
-        steps=2000, chunks=None, params=None, report=print, mazes=None, maze_file=None):
-    """Run on each board kind, write ``out/summary.json``; returns the summary."""
+        steps=2000, chunks=None, params=None, report=print, mazes=None, maze_file=None,
+        build_root=None):
+    """Run on each board kind, write ``out/summary.json``; returns the summary. The builds
+    are kept under ``build_root`` (default ``out``) and reused."""
     params = Params() if params is None else params
     chunks = chunks or max(2, min(12, steps // 100))
     results = []
     t0 = time.monotonic()
     for board in boards:
-        binary = build(params, BOARDS[board], root=out, mazes=mazes, log=report)
+        binary = build(params, BOARDS[board], root=build_root or out, mazes=mazes, log=report)
         report(f"{board}: {steps:,} steps of {learner} at Nc = {nc}, seed {seed}, the UART at "
                f"{DIVISOR} clocks a bit")
         results.append(run_board(binary, params, board, learner, nc, seed, steps, chunks,

@@ -10,8 +10,10 @@
 // clocks a bit; the board's tx pin is sampled mid-bit by a receiver like the board's own
 // and each byte goes to the pty. The clock runs on while anything is under way; when the
 // line has been idle both ways for a while it waits for the host (poll) instead of
-// clocking. On exit (the host closed the pty, or IDLE_EXIT_S), one line of JSON on
-// standard error: clocks, bytes each way, framing errors seen on tx.
+// clocking. It ends when its standard input closes (or after IDLE_EXIT_S with nothing
+// from the host); the host may close the pty and open it again meanwhile, as a board's
+// port. On exit, one line of JSON on standard error: clocks, bytes each way, framing
+// errors seen on tx.
 
 #include <cerrno>
 #include <chrono>
@@ -77,7 +79,6 @@ int main(int argc, char** argv) {
     std::string out;
     auto last_host = std::chrono::steady_clock::now();
     bool host_gone = false;
-    bool host_seen = false;
 
     while (!host_gone) {
         // from the host
@@ -87,10 +88,15 @@ int main(int argc, char** argv) {
             for (ssize_t i = 0; i < n; i++) to_board.push_back(buf[i]);
             in_bytes += n;
             last_host = std::chrono::steady_clock::now();
-            host_seen = true;
-        } else if (n < 0 && errno == EIO && host_seen) {
-            host_gone = true;          // the host closed its side
-            break;
+        } else if (n < 0 && errno == EIO) {
+            // no host has the pty open (yet, or any more): the board keeps its state, as a
+            // board does when its port is closed and opened again
+        }
+        // standard input closed: the run is over
+        pollfd in{0, POLLIN, 0};
+        if (poll(&in, 1, 0) > 0) {
+            char c;
+            if (read(0, &c, 1) <= 0) { host_gone = true; break; }
         }
         // run a batch of clocks
         for (int k = 0; k < 4096; k++) {
@@ -141,6 +147,7 @@ int main(int argc, char** argv) {
             // nothing under way: wait for the host
             pollfd p{master, POLLIN, 0};
             poll(&p, 1, 20);
+            if (p.revents & POLLHUP) usleep(5000);   // no host: poll does not wait
             double idle_s = std::chrono::duration<double>(
                 std::chrono::steady_clock::now() - last_host).count();
             if (idle_s > idle_exit) break;

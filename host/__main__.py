@@ -1,0 +1,146 @@
+"""The host's command line for a board running the learner (``docs/board.md``):
+
+    python -m host --port /dev/ttyUSB1 info
+    python -m host --port PORT run   --steps 20000 [--learner rp --seed 0 --nc 1000]
+    python -m host --port PORT trace --steps 2000 --out trace.tsv [...]
+    python -m host --port PORT step  --steps 2000 [--gym SixMaze-v0 | the model's world]
+    python -m host --port PORT dump  [--out dump.json]
+    python -m host --port PORT status
+
+``run`` and ``trace`` need the world on the chip (the ECP5 boards), ``step`` the world on
+the host (the iCEBreaker). ``--port`` takes a device or a pyserial URL (``socket://``,
+``loop://``). Bad input and a port that cannot be opened are one ``error:`` line, exit 2;
+a link failure (no answer, a refusal) exit 1.
+"""
+
+import argparse
+import json
+import sys
+
+from hdl.controller import LEARNER_CODES
+from hdl.world import WorldReference, world_seed_state
+from model.__main__ import Parser, positive
+from model.lfsr import seed_state
+from model.output import OutputError, check_writable, write_atomic
+from model.params import LEARNERS, Params, ParamError
+from model.trace import FIELD_NAMES, MODE_NAMES, write_trace
+
+from .link import Link, LinkError, open_port
+
+COMMANDS = ("info", "run", "trace", "step", "dump", "status")
+
+
+def parse(argv):
+    ap = Parser(prog="python -m host", description=__doc__.split("\n\n")[0],
+                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    ap.add_argument("--port", required=True, help="serial device or pyserial URL")
+    ap.add_argument("--baud", type=positive, default=115200, help="default 115200")
+    ap.add_argument("--timeout", type=float, default=10.0, help="seconds per answer")
+    sub = ap.add_subparsers(dest="command", required=True)
+    for name in COMMANDS:
+        s = sub.add_parser(name)
+        if name in ("run", "trace", "step"):
+            s.add_argument("--steps", type=positive, default=2000)
+            s.add_argument("--learner", choices=LEARNERS, default="rp")
+            s.add_argument("--seed", type=int, default=0)
+            s.add_argument("--nc", type=positive, default=1000)
+        if name in ("trace", "dump"):
+            s.add_argument("--out", help="output file (trace: TSV; dump: JSON)",
+                           required=name == "trace")
+        if name == "step":
+            s.add_argument("--gym", metavar="ENV_ID",
+                           help="a Gymnasium environment id (default: the model's six-maze "
+                                "world, as the chip's would be)")
+    return ap.parse_args(argv)
+
+
+def main(argv=None):
+    args = parse(argv)
+    params = Params()
+    try:
+        if getattr(args, "out", None):
+            check_writable(args.out)
+        if getattr(args, "nc", 1) >= 1 << 32:
+            raise ParamError(f"nc={args.nc}: at most 2**32 - 1")
+        port = open_port(args.port, args.baud)
+    except (ParamError, OutputError, LinkError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    link = Link(port, params, timeout=args.timeout)
+    try:
+        info = link.check()
+        where = "on the chip" if info["world_on_chip"] else "on the host"
+        if args.command == "info":
+            print(json.dumps(info))
+        elif args.command == "status":
+            s = link.status()
+            s["mode"] = MODE_NAMES[s["mode"]] if s["mode"] < 3 else s["mode"]
+            print(json.dumps(s))
+        elif args.command == "dump":
+            q, rp = link.dump()
+            text = json.dumps({"q": q, "rp": rp, "status": link.status()})
+            if args.out:
+                write_atomic(args.out, text)
+                print(f"wrote {args.out}")
+            else:
+                print(text)
+        else:
+            link.config(LEARNER_CODES[args.learner], seed_state(args.seed),
+                        world_seed_state(args.seed), args.nc)
+            link.reset()
+            if args.command in ("run", "trace"):
+                if not info["world_on_chip"]:
+                    raise LinkError("this board has the world on the host: use step")
+                trace = args.command == "trace"
+                done, records = 0, []
+                chunk = max(1, min(args.steps, 10000 if not trace else 500))
+                while done < args.steps:
+                    n = min(chunk, args.steps - done)
+                    got, total, reward = link.run(n, trace=trace)
+                    records += got
+                    done += n
+                    print(f"\r{done:,} of {args.steps:,} steps", end="", file=sys.stderr,
+                          flush=True)
+                print(file=sys.stderr)
+                if trace:
+                    write_trace(args.out, records)
+            else:
+                if info["world_on_chip"]:
+                    raise LinkError("this board has the world on the chip: use run")
+                if args.gym:
+                    import gymnasium as gym
+
+                    from model.gym_env import register
+                    from .gym_adapter import drive
+                    register()
+                    env = gym.make(args.gym)
+                    _, _, records = drive(env, link, args.steps,
+                                          continuing=args.gym.startswith("SixMaze"),
+                                          seed=args.seed)
+                else:
+                    world = WorldReference(args.nc, args.seed, params.trial_limit)
+                    obs = world.observe()
+                    for i in range(args.steps):
+                        action, _ = link.step(*obs)
+                        obs = world.step(action)
+                        if i % 500 == 499:
+                            print(f"\r{i + 1:,} of {args.steps:,} steps", end="",
+                                  file=sys.stderr, flush=True)
+                    print(file=sys.stderr)
+            s = link.status()
+            print(f"{args.learner}, Nc = {args.nc}, seed {args.seed}, world {where}: "
+                  f"{s['steps']:,} steps, total reward {s['reward']:,}, {s['n_rps']} RPs, "
+                  f"mode {MODE_NAMES[s['mode']] if s['mode'] < 3 else s['mode']}; "
+                  f"{s['frames_ok']} frames answered, {s['frames_bad']} refused")
+            if args.command == "trace":
+                print(f"wrote {args.out} ({len(FIELD_NAMES)} fields a record)")
+    except LinkError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    finally:
+        link.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
