@@ -173,8 +173,13 @@ def bitstream(board, out="build/bitstream", baud=115200, params=None, report=pri
     saved = dict(os.environ)
     os.environ.update(env)
     try:
+        # timing is judged here from the log, so nextpnr may finish without meeting it;
+        # iCE40: router2, as the UP5K is 85% full and nextpnr's first router had not
+        # converged after 47,000 iterations (12,000 arcs still overused)
+        opts = "--timing-allow-fail" + (" --router router2 --seed 1" if family == "ice40"
+                                        else "")
         platform.build(top, name="top", build_dir=folder, do_program=False,
-                       nextpnr_opts="--timing-allow-fail")
+                       nextpnr_opts=opts)
     except subprocess.CalledProcessError as e:
         raise RuntimeError(f"the {board} build failed ({e.returncode}); see "
                            f"{os.path.join(folder, 'top.tim')}") from None

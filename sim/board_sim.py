@@ -284,6 +284,21 @@ def run_board(binary, params, board, learner, nc, seed, steps, chunks, report=pr
             status = link.status()
             if status["steps"] != steps:
                 mismatches.append(f"status: {status['steps']} steps, expected {steps}")
+            # the refused CONFIGs changed nothing: after a RESET the run is the configured
+            # one again, from its first step
+            link.reset()
+            again = min(steps, 50)
+            if chip:
+                got, _, _ = link.run(again)
+            else:
+                agent = Learner(params, learner, "fixed", seed, trace=True)
+                world = WorldReference(nc, seed, params.trial_limit, mazes)
+                obs, got = world.observe(), []
+                for _ in range(again):
+                    got.append(link.step(*obs)[1])
+                    obs = world.step(agent.step(*obs))
+                want = agent.records
+            mismatches += [f"after the reset: {t}" for t in _compare(got, want[:again], 0)]
         finally:
             link.close()
     reward = sum(r[FIELD_NAMES.index("reward")] for r in records)
