@@ -29,7 +29,7 @@ import subprocess
 import sys
 import time
 
-from amaranth.hdl import Module, ResetInserter, Signal
+from amaranth.hdl import DomainRenamer, Module, ResetInserter, Signal
 from amaranth.lib import wiring
 from amaranth.lib.cdc import FFSynchronizer
 
@@ -50,6 +50,11 @@ BOARDS = {
     "ulx3s-85f": ("amaranth_boards.ulx3s", "ULX3S_85F_Platform", True,
                   ("button_fire", 0), "ulx3s", "bit"),
 }
+
+#: The board's clock is divided by this for the learner and the link: the iCEBreaker's
+#: 12 MHz by 2 (the core on the UP5K routes at about 11 MHz: 11.24 MHz measured with the
+#: link, so 12 MHz is not met), the ULX3S's 25 MHz not at all.
+CLOCK_DIVIDE = {"icebreaker": 2, "ulx3s-25f": 1, "ulx3s-85f": 1}
 
 #: LED stretch: a refused frame lights its LED this many clocks (about 0.2 s).
 REFUSED_LED_S = 0.2
@@ -93,8 +98,9 @@ class BoardTop(wiring.Component):
         _, _, self.world_on_chip, self.button, _, _ = check_board(board)
         self.board = board
         self.params = params
-        self.divisor = divisor_for(clock_hz, baud)
-        self.clock_hz = clock_hz
+        self.divide = CLOCK_DIVIDE[board]
+        self.clock_hz = clock_hz / self.divide      # the learner's and the link's clock
+        self.divisor = divisor_for(self.clock_hz, baud)
         check_link(params, self.world_on_chip)
         super().__init__({})
 
@@ -102,18 +108,38 @@ class BoardTop(wiring.Component):
         m = Module()
         button = platform.request(*self.button)
         pressed = Signal()
-        m.submodules.button_sync = FFSynchronizer(button.i, pressed)
+        domain = "sync"
+        if self.divide == 2:
+            # a clock at half the board's: a toggle flip-flop onto a global buffer, its
+            # frequency given to nextpnr; reset from the platform's (power-on) reset and
+            # the button, synchronised to it
+            from amaranth.hdl import ClockDomain, ClockSignal, Instance, ResetSignal
+            from amaranth.lib.cdc import ResetSynchronizer
+            domain = "slow"
+            toggle = Signal()
+            m.d.sync += toggle.eq(~toggle)
+            slow_clk = Signal(name="slow_clk")
+            m.submodules.slow_gb = Instance("SB_GB", i_USER_SIGNAL_TO_GLOBAL_BUFFER=toggle,
+                                            o_GLOBAL_BUFFER_OUTPUT=slow_clk)
+            m.domains.slow = ClockDomain("slow")
+            m.d.comb += ClockSignal("slow").eq(slow_clk)
+            platform.add_clock_constraint(slow_clk, self.clock_hz)
+            m.submodules.slow_rst = ResetSynchronizer(ResetSignal("sync") | button.i,
+                                                      domain="slow")
+            m.submodules.button_sync = FFSynchronizer(button.i, pressed, o_domain="slow")
+        else:
+            m.submodules.button_sync = FFSynchronizer(button.i, pressed)
         link = HostLink(self.params, self.world_on_chip, self.divisor)
-        m.submodules.link = ResetInserter(pressed)(link)
+        m.submodules.link = DomainRenamer(domain)(ResetInserter(pressed)(link))
         uart = platform.request("uart", 0)
         m.d.comb += [link.rx.eq(uart.rx.i), uart.tx.o.eq(link.tx)]
 
         stretch = int(self.clock_hz * REFUSED_LED_S)
         lit = Signal(range(stretch + 1))
         with m.If(link.refused):
-            m.d.sync += lit.eq(stretch)
+            m.d[domain] += lit.eq(stretch)
         with m.Elif(lit != 0):
-            m.d.sync += lit.eq(lit - 1)
+            m.d[domain] += lit.eq(lit - 1)
         n_rps = Signal(3)
         m.d.comb += n_rps.eq(link.n_rps if len(link.n_rps) <= 3 else
                              (link.n_rps > 7).replicate(3) | link.n_rps[:3])
@@ -134,12 +160,14 @@ class BoardTop(wiring.Component):
         return m
 
 
-def timing(log_text, clock_mhz):
-    """nextpnr's figures for the board's clock from its log: ``fmax_mhz``, ``met``,
-    ``margin_mhz`` and ``slack_ns`` (positive: met); resources used."""
+def timing(log_text, clock_mhz, clock_name=None):
+    """nextpnr's figures for the learner's clock from its log (the clock whose name holds
+    ``clock_name``, by default any): ``fmax_mhz``, ``met``, ``margin_mhz`` and ``slack_ns``
+    (positive: met); resources used."""
     fmax = None
     for mo in re.finditer(r"Max frequency for clock\s+'([^']+)':\s+([\d.]+) MHz", log_text):
-        fmax = float(mo.group(2))       # the last report (after routing) counts
+        if clock_name is None or clock_name in mo.group(1):
+            fmax = float(mo.group(2))   # the last report (after routing) counts
     out = {"clock_mhz": clock_mhz, "fmax_mhz": fmax}
     if fmax is not None:
         out.update(met=fmax >= clock_mhz, margin_mhz=round(fmax - clock_mhz, 2),
@@ -151,8 +179,10 @@ def timing(log_text, clock_mhz):
     return out
 
 
-def bitstream(board, out="build/bitstream", baud=115200, params=None, report=print):
-    """Build ``board``'s bitstream into ``out/board``; returns its timing dict."""
+def bitstream(board, out="build/bitstream", baud=115200, params=None, report=print,
+              report_only=False):
+    """Build ``board``'s bitstream into ``out/board``; returns its timing dict. With
+    ``report_only``, only read the timing of the build already in that folder."""
     from eda.fpga_tools import amaranth_tool_env
     from model.output import manifest, write_atomic
     params = Params() if params is None else params
@@ -174,28 +204,34 @@ def bitstream(board, out="build/bitstream", baud=115200, params=None, report=pri
     os.environ.update(env)
     try:
         # timing is judged here from the log, so nextpnr may finish without meeting it;
-        # iCE40: router2, as the UP5K is 85% full and nextpnr's first router had not
-        # converged after 47,000 iterations (12,000 arcs still overused)
-        opts = "--timing-allow-fail" + (" --router router2 --seed 1" if family == "ice40"
-                                        else "")
-        platform.build(top, name="top", build_dir=folder, do_program=False,
-                       nextpnr_opts=opts)
+        # router2: nextpnr's first router had not converged on either board (the UP5K 85%
+        # full: 12,000 arcs still overused after 47,000 iterations; the ECP5-25F's closed
+        # loop: 28,600 after 121,000), router2 routes both in minutes
+        opts = "--timing-allow-fail --router router2 --seed 1"
+        if not report_only:
+            platform.build(top, name="top", build_dir=folder, do_program=False,
+                           nextpnr_opts=opts)
+        elif not os.path.isfile(os.path.join(folder, "top.tim")):
+            raise ParamError(f"{folder}: no build to report on")
     except subprocess.CalledProcessError as e:
         raise RuntimeError(f"the {board} build failed ({e.returncode}); see "
                            f"{os.path.join(folder, 'top.tim')}") from None
     finally:
         os.environ.clear()
         os.environ.update(saved)
-    wall = time.monotonic() - t0
+    wall = None if report_only else time.monotonic() - t0
     with open(os.path.join(folder, "top.tim"), encoding="utf-8", errors="replace") as f:
-        t = timing(f.read(), clock_hz / 1e6)
+        t = timing(f.read(), top.clock_hz / 1e6, "slow_clk" if top.divide > 1 else None)
     suffix = BOARDS[board][5]
     t.update(board=board, device=f"{platform.device} {platform.package}",
+             board_clock_mhz=clock_hz / 1e6, clock_divide=top.divide,
              world_on_chip=top.world_on_chip, baud=baud, divisor=top.divisor,
-             bitstream=os.path.join(folder, f"top.{suffix}"), build_s=round(wall, 1),
+             bitstream=os.path.join(folder, f"top.{suffix}"),
+             build_s=None if wall is None else round(wall, 1),
              manifest=manifest(params, board=board))
     write_atomic(os.path.join(folder, "timing.json"), json.dumps(t, indent=2))
-    report(f"{board}: {t['bitstream']} ({wall:.0f} s); clock {t['clock_mhz']:g} MHz, "
+    took = "reported" if wall is None else f"{wall:.0f} s"
+    report(f"{board}: {t['bitstream']} ({took}); clock {t['clock_mhz']:g} MHz, "
            f"Fmax {t['fmax_mhz']} MHz, margin {t.get('margin_mhz')} MHz "
            f"({'met' if t.get('met') else 'NOT met'})")
     if not t.get("met"):
@@ -224,14 +260,17 @@ def main(argv=None):
         s.add_argument("--board", required=True, help=", ".join(BOARDS))
         s.add_argument("--out", default="build/bitstream", metavar="DIR")
     b.add_argument("--baud", type=int, default=115200, help="UART rate (default 115200)")
+    b.add_argument("--report-only", action="store_true",
+                   help="read the timing of the build already in the folder, build nothing")
     p.add_argument("--dry-run", action="store_true", help="print the command, run nothing")
     args = ap.parse_args(argv)
     try:
         check_board(args.board)
         if args.what == "bitstream":
             platform = platform_for(args.board)
-            divisor_for(platform.default_clk_frequency, args.baud)
-            bitstream(args.board, args.out, args.baud, report=lambda s: print(s, flush=True))
+            divisor_for(platform.default_clk_frequency / CLOCK_DIVIDE[args.board], args.baud)
+            bitstream(args.board, args.out, args.baud, report=lambda s: print(s, flush=True),
+                      report_only=args.report_only)
             return 0
         cmd = program_command(args.board, args.out)
     except ParamError as e:
