@@ -502,7 +502,7 @@ def test_synth_takes_the_grid_and_the_closed_loop_s_mazes_from_the_file(small_lo
     out = str(small_loop.parent / "synth")
     assert synth.main(["--mazes", str(small_loop), "--target", "gates", "--out", out]) == 0
     (args, kwargs), = calls
-    assert args[1:3] == (("core", "closed_loop"), ("gates",))
+    assert args[1:3] == (("core", "closed_loop", "multi_loop"), ("gates",))
     params = args[3]
     assert (params.rows, params.cols) == (2, 3)
     assert [m.name for m in kwargs["mazes"]] == ["a", "b", "c"]
