@@ -19,7 +19,7 @@ import sys
 
 from hdl.controller import LEARNER_CODES
 from hdl.world import WorldReference, world_seed_state
-from model.__main__ import Parser, positive
+from model.cli import Parser, positive
 from model.lfsr import seed_state
 from model.output import OutputError, check_writable, write_atomic
 from model.params import LEARNERS, Params, ParamError
