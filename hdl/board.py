@@ -20,11 +20,9 @@ bitstream (``--dry-run``: print the command only). Bad input (an unknown board, 
 clock cannot make) is one ``error:`` line and exit code 2.
 """
 
-import argparse
 import json
 import os
 import re
-import shutil
 import subprocess
 import sys
 import time
@@ -251,7 +249,7 @@ def program_command(board, out="build/bitstream"):
 
 
 def main(argv=None):
-    from model.__main__ import Parser
+    from model.cli import Parser
     ap = Parser(prog="python -m hdl.board", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="what", required=True)
     b = sub.add_parser("bitstream", help="build a board's bitstream")

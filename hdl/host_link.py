@@ -28,7 +28,7 @@ from model.world import check_mazes
 
 from . import link_format as lf
 from .controller import LEARNER_CODES
-from .core import LearnerCore, check_params, trace_layout
+from .core import LearnerCore, check_params
 from .uart import UartRx, UartTx, check_divisor
 from .world import NC_BITS, MazeWorld, world_seed_state
 
@@ -210,11 +210,6 @@ class FrameReceiver(wiring.Component):
                         emit(1, lf.Nak.TRUNCATED, cmd)
                         m.next = "HUNT"
         return m
-
-
-def Mux(sel, a, b):
-    from amaranth.hdl import Mux
-    return Mux(sel, a, b)
 
 
 class Brain(wiring.Component):

@@ -52,7 +52,7 @@ import subprocess
 import sys
 import time
 
-from model.__main__ import Parser, positive
+from model.cli import Parser, positive
 from model.maze import MazeError
 from model.output import OutputError, check_writable, manifest, write_atomic
 from model.params import Params, ParamError

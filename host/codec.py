@@ -7,8 +7,7 @@ The framing itself (codes, lengths, the CRC) is :mod:`hdl.link_format`'s.
 
 import struct
 
-from hdl.link_format import (CRC_INIT, MAX_PAYLOAD, NAK, REQUEST_LEN, SYNC, TRACE, Cmd, Nak,
-                             crc16, crc16_update)
+from hdl.link_format import CRC_INIT, MAX_PAYLOAD, REQUEST_LEN, SYNC, Nak, crc16, crc16_update
 
 __all__ = ["FrameError", "encode", "Decoder", "ReferenceReceiver", "u32", "u16",
            "config_payload", "run_payload", "step_payload"]

@@ -11,7 +11,7 @@ import time
 
 from . import experiments
 from .maze import MazeError, load_mazes
-from .cli import Parser, nc_list, positive, reading_list  # noqa: F401 (hdl, sim use them)
+from .cli import Parser, nc_list, positive, reading_list
 from .params import READINGS, Params, ParamError
 from .run import ALL_LEARNERS, run
 from .output import OutputError, check_writable, manifest, write_atomic

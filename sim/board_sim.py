@@ -48,8 +48,8 @@ from hdl.controller import LEARNER_CODES
 from hdl.host_link import HostLink, check_link
 from hdl.world import WorldReference, world_seed_state
 from host.codec import config_payload, encode
-from host.link import Link, LinkError, Refused, open_port
-from model.__main__ import Parser, positive
+from host.link import Link, LinkError, open_port
+from model.cli import Parser, positive
 from model.learner import Learner
 from model.lfsr import seed_state
 from model.maze import MazeError

@@ -44,7 +44,7 @@ from hdl.core import LEARNER_CODES, step_burst_cycles
 from hdl.multi_loop import DEPTH, START_CLOCKS, MultiLoop, burst_rounds
 from hdl.synth_harness import check_design
 from hdl.world import NC_BITS, world_seed_state
-from model.__main__ import Parser, positive
+from model.cli import Parser, positive
 from model.lfsr import seed_state
 from model.maze import MazeError
 from model.output import OutputError, check_writable, write_atomic
@@ -197,7 +197,7 @@ def build(params, mazes=None, root="build/fastpath", flags=VERILATOR_FLAGS,
     if multi:
         defines += [f"+define+LEARNERS={learners}",
                     f"+define+LEARNER_BITS={(learners - 1).bit_length()}",
-                    f"-CFLAGS", f"-DLEARNERS={learners}"]
+                    "-CFLAGS", f"-DLEARNERS={learners}"]
     env = verilator_env()
     tool = verilator_bin(env)
     if tool is None:

@@ -43,7 +43,7 @@ import time
 from pathlib import Path
 
 from hdl.synth_harness import check_design
-from model.__main__ import Parser, positive
+from model.cli import Parser, positive
 from model.experiments import FIG4_NC, ci95
 from model.maze import MazeError
 from model.output import OutputError, atomic_file, check_writable, manifest, write_atomic

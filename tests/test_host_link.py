@@ -8,7 +8,7 @@ import pytest
 from amaranth.sim import Simulator
 
 from hdl import link_format as lf
-from hdl.host_link import FrameReceiver, HostLink, check_link
+from hdl.host_link import FrameReceiver, HostLink
 from host.codec import Decoder, FrameError, ReferenceReceiver, encode
 from model.params import Params, ParamError
 
