@@ -13,7 +13,7 @@ from amaranth.hdl import Module, Mux, Signal, signed
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-from .update import UpdateDatapath, _range_shape, const_mul, csd_terms
+from .update import UpdateDatapath, _range_shape, carry_save, const_mul, csd_terms
 
 __all__ = ["TdConstant", "TdFinish", "constant_shape"]
 
@@ -95,16 +95,8 @@ class TdFinish(wiring.Component):
             shifted = self.max_next << i
             m.d.comb += op.eq(Mux(self.end, 0, shifted if digit > 0 else ~shifted))
             ops.append(op.as_unsigned())
-        n = 0
-        while len(ops) > 2:
-            x, y, z = ops[:3]
-            s_n = Signal(width, name=f"csa{n}_sum")
-            c_n = Signal(width, name=f"csa{n}_carry")
-            m.d.comb += [s_n.eq(x ^ y ^ z), c_n.eq(((x & y) | (x & z) | (y & z)) << 1)]
-            ops = ops[3:] + [s_n, c_n]
-            n += 1
         full = Signal(width)
-        m.d.comb += full.eq(sum(ops))
+        m.d.comb += full.eq(sum(carry_save(m, ops, width)))
         total = Signal(_range_shape(*bounds["total"]))
         m.d.comb += total.eq(full.as_signed() >> shift)
         if len(total) <= w:

@@ -5,7 +5,7 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 from amaranth.utils import bits_for
 
-__all__ = ["UpdateDatapath", "const_mul", "csd_terms"]
+__all__ = ["UpdateDatapath", "const_mul", "csd_terms", "carry_save"]
 
 
 def _range_shape(low, high):
@@ -126,16 +126,8 @@ class UpdateDatapath(wiring.Component):
             m.d.comb += op.eq(Mux(self.end, 0, shifted if digit > 0 else ~shifted))
             ops.append(op)
         ops = [op.as_unsigned() for op in ops]
-        n = 0
-        while len(ops) > 2:
-            x, y, z = ops[:3]
-            s_n = Signal(width, name=f"csa{n}_sum")
-            c_n = Signal(width, name=f"csa{n}_carry")
-            m.d.comb += [s_n.eq(x ^ y ^ z), c_n.eq(((x & y) | (x & z) | (y & z)) << 1)]
-            ops = ops[3:] + [s_n, c_n]
-            n += 1
         full = Signal(width)
-        m.d.comb += full.eq(sum(ops))
+        m.d.comb += full.eq(sum(carry_save(m, ops, width)))
         total = exact("total", full.as_signed() >> shift, *bounds["total"])
         m.d.comb += self.unclamped.eq(total)
         # Saturation: the bits from the sign bit up agree unless the value is out of range.
@@ -147,6 +139,21 @@ class UpdateDatapath(wiring.Component):
             m.d.comb += [fits.eq(top.all() | ~top.any()),
                          self.q_new.eq(Mux(fits, total[:w], Mux(total[-1], lo, hi)))]
         return m
+
+
+def carry_save(m, ops, width):
+    """Reduce ``ops`` (unsigned, ``width`` bits, the sum taken mod ``2**width``) to two
+    operands of the same sum with 3:2 carry-save adders (signals ``csa<n>_sum`` and
+    ``csa<n>_carry``), added to ``m``'s combinational domain; returns the two."""
+    n = 0
+    while len(ops) > 2:
+        x, y, z = ops[:3]
+        s_n = Signal(width, name=f"csa{n}_sum")
+        c_n = Signal(width, name=f"csa{n}_carry")
+        m.d.comb += [s_n.eq(x ^ y ^ z), c_n.eq(((x & y) | (x & z) | (y & z)) << 1)]
+        ops = ops[3:] + [s_n, c_n]
+        n += 1
+    return ops
 
 
 def _span(k, width):

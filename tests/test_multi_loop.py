@@ -8,26 +8,14 @@ from amaranth.sim import Simulator
 
 from hdl.core import LEARNER_CODES
 from hdl.multi_loop import DEPTH, START_CLOCKS, MultiLoop, learner_rounds
-from hdl.world import WorldReference, world_seed_state
-from model.learner import Learner
+from hdl.world import world_seed_state
 from model.lfsr import seed_state
 from model.params import ParamError, Params
 from model.trace import FIELD_NAMES, Event, TraceRecord
 from step_reference import SMALL, SMALL_MAZES
+from test_hdl_closed_loop import golden
 
 BUSY = Params(trial_limit=30, success_run=2, rp_slots=2)
-
-
-def golden(params, kind, nc, seed, steps, mazes=None):
-    """The model's records of a closed-loop run (the maze the one active at the step)."""
-    agent = Learner(params, kind, "fixed", seed, trace=True)
-    world = WorldReference(nc, seed, params.trial_limit, mazes)
-    obs = world.observe()
-    active = []
-    for _ in range(steps):
-        active.append(world.maze)
-        obs = world.step(agent.step(*obs))
-    return [TraceRecord(r[0], mz, *r[2:]) for r, mz in zip(agent.records, active)], agent
 
 
 def run_multi(params, runs, steps, mazes=None, learners=None, idle=()):
