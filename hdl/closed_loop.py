@@ -22,12 +22,23 @@ from model.world import check_mazes
 from .core import LearnerCore, step_burst_cycles
 from .world import NC_BITS, MazeWorld
 
-__all__ = ["ClosedLoop", "loop_trace_layout", "START_CYCLES", "loop_cycles"]
+__all__ = ["ClosedLoop", "loop_trace_layout", "loop_mazes", "START_CYCLES", "loop_cycles"]
 
 #: Clocks from reset to the first step's record, but for the Q-table's clear (one row per
 #: clock; the world starts meanwhile): the core reads the first observation's row and takes
 #: its figures, decides, and the record leaves the trace buffer on the next clock.
 START_CYCLES = 4
+
+
+def loop_mazes(mazes, params):
+    """The mazes a hardware world of ``params``'s grid takes (default the six), checked
+    (:func:`model.world.check_mazes`) and at most :data:`model.trace.MAX_MAZES`, as many as
+    the trace's maze field names; a :class:`~model.params.ParamError` says why not."""
+    mazes = check_mazes(mazes, params)
+    if len(mazes) > MAX_MAZES:
+        raise ParamError(f"mazes: {len(mazes)} mazes, but the trace's maze field names at "
+                         f"most {MAX_MAZES}")
+    return mazes
 
 
 def loop_cycles(params, events):
@@ -75,10 +86,7 @@ class ClosedLoop(wiring.Component):
     def __init__(self, params, nc, mazes=None):
         self.params = params
         try:
-            self.mazes = check_mazes(mazes, params)
-            if len(self.mazes) > MAX_MAZES:
-                raise ParamError(f"mazes: {len(self.mazes)} mazes, but the trace's maze field "
-                                 f"names at most {MAX_MAZES}")
+            self.mazes = loop_mazes(mazes, params)
         except ParamError:
             self._MustUse__silence = True   # refused: not an unused design
             raise

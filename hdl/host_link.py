@@ -23,11 +23,11 @@ from amaranth.lib.wiring import In, Out
 from model.lfsr import WIDTH as LFSR_WIDTH
 from model.lfsr import seed_state
 from model.params import ParamError
-from model.trace import MAZE_BITS, MAX_MAZES
-from model.world import check_mazes
+from model.trace import MAZE_BITS
 
 from . import link_format as lf
 from .controller import LEARNER_CODES
+from .closed_loop import loop_mazes
 from .core import LearnerCore, check_params
 from .uart import UartRx, UartTx, check_divisor
 from .world import NC_BITS, MazeWorld, world_seed_state
@@ -61,10 +61,7 @@ def check_link(params, world_on_chip, mazes=None):
             raise ParamError(f"{lf.Cmd.NAMES[cmd]}: its answer would be longer than a "
                              f"frame's 255 bytes")
     if world_on_chip:
-        mazes = check_mazes(mazes, params)
-        if len(mazes) > MAX_MAZES:
-            raise ParamError(f"mazes: {len(mazes)} mazes, but the trace's maze field names "
-                             f"at most {MAX_MAZES}")
+        mazes = loop_mazes(mazes, params)
     return mazes
 
 

@@ -32,11 +32,10 @@ from amaranth.lib import data, memory, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from model.params import ParamError
-from model.trace import MAX_MAZES, Event
-from model.world import check_mazes
+from model.trace import Event
 
 from .argmax import max_select, pairwise_ge
-from .closed_loop import loop_trace_layout
+from .closed_loop import loop_mazes, loop_trace_layout
 from .core import check_params
 from .multi_context import (Choice, Phase, TrialEnd, config_layout, context_layout,
                             lfsr_value, moves_table, rate_next)
@@ -117,10 +116,7 @@ class MultiLoop(wiring.Component):
                                  f"(the pipeline's depth) to 1024")
             if params.n_states < 3:
                 raise ParamError(f"n_states={params.n_states}: the loop needs at least 3")
-            self.mazes = check_mazes(mazes, params)
-            if len(self.mazes) > MAX_MAZES:
-                raise ParamError(f"mazes: {len(self.mazes)} mazes, but the trace's maze field "
-                                 f"names at most {MAX_MAZES}")
+            self.mazes = loop_mazes(mazes, params)
         except ParamError:
             self._MustUse__silence = True   # refused: not an unused design
             raise
