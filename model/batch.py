@@ -387,7 +387,9 @@ class LearnerBatch:
             | (Event.PPC * correct) | (Event.LOAD * load)
 
     def _load_next(self, runs):
-        """Load each run's next newer RP into its Q-table (:meth:`Learner._load_next`)."""
+        """Load each run's next newer RP into its Q-table and clear R
+        (:meth:`Learner._load_next`); the caller, :meth:`_detection`, has set their mode
+        to TRY."""
         cursor = (self.cursor[runs] + 1) % self.n_rps[runs]
         self.cursor[runs] = cursor
         self.tries[runs] += 1
@@ -400,7 +402,6 @@ class LearnerBatch:
         self.window[runs] = 0
         self.filled[runs] = 0
         self.r_count[runs] = 0
-        self.mode[runs] = TRY
 
     def _correct(self, runs):
         """Partial policy correction (:meth:`Learner._correct`) on each run."""
