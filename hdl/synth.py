@@ -20,7 +20,8 @@ mazes, or those of ``--mazes FILE``, whose grid both designs then take). Targets
 P x L learners). Each entry gives ``learners``, ``fmax_mhz`` and ``steps_per_s``, the
 aggregate: Fmax x steps per clock per learner (over the Fig. 3 run, bursts counted:
 :func:`hdl.synth_report.steps_per_clock`) x learners. With ``--seeds N`` each target is
-placed with seeds 1 to N and its entry is the median seed's, with ``fmax_mhz_median``,
+placed with seeds 1 to N (side by side, ``--jobs`` tasks at once) and its entry is the
+median seed's, with ``fmax_mhz_median``,
 ``steps_per_s_median`` and every seed's Fmax.
 
 The FPGA targets place :class:`CoreHarness`, :class:`LoopHarness` or :class:`MultiHarness`, wrappers that fit the
@@ -129,12 +130,9 @@ def _does_not_fit(path):
     return f"no {mo.group(1)} left" if mo else None
 
 
-def _job(out, design, targets, params, nc, mazes, report, learners=None, seeds=1,
-         per_clock=None, lanes=None):
-    """Synthesize ``design`` once for the family of ``targets`` and place it for each, with
-    placement seeds 1 to ``seeds`` (the entry the median seed's, with the medians:
-    :func:`hdl.synth_report.add_seeds`)."""
-    count = design_learners(design, learners, lanes)
+def _synthesize(out, design, targets, params, nc, mazes, report, learners=None, lanes=None):
+    """Synthesize ``design`` once for the family of ``targets``: ``(folder, stat, options,
+    seconds)``, or the targets' error entries if synthesis failed."""
     family, options, _, _ = TARGETS[targets[0]]
     _, name, _ = DESIGNS[design]
     folder = os.path.join(out, design, family)
@@ -161,37 +159,38 @@ def _job(out, design, targets, params, nc, mazes, report, learners=None, seeds=1
     synth_s = time.monotonic() - t0
     if family != "gates":
         report(f"{design:<11} {family:<11} synthesized ({synth_s:.0f} s)")
-    entries = []
-    for target in targets:
-        t1 = time.monotonic()
-        placed = []
-        for seed in range(1, (1 if family == "gates" else seeds) + 1):
-            entry = _place(folder, design, target, stat, seed, count, per_clock)
-            entry["synth_seconds"] = round(synth_s, 1)
-            entry["pnr_seconds"] = round(time.monotonic() - t1, 1)
-            placed.append(entry)
-            if seeds > 1 and entry.get("fmax_mhz"):
-                report(f"{design:<11} {target:<11} seed {seed}: Fmax "
-                       f"{entry['fmax_mhz']:.1f} MHz ({time.monotonic() - t1:.0f} s)")
-            if "fmax_mhz" not in entry or entry.get("fmax_mhz") is None:
-                break           # it failed or does not fit: other seeds would too
-        entry = add_seeds(placed)
-        entry["pnr_seconds"] = round(time.monotonic() - t1, 1)
-        if options:
-            entry["synth_options"] = options
-        if "does_not_fit" in entry:
-            what = f"does not fit: {entry['does_not_fit']}"
-        elif "error" in entry:
-            what = f"failed: {entry['error']}"
-        else:
-            fmax = entry.get("fmax_mhz")
-            what = (f"{entry.get('luts', entry.get('cells'))} "
-                    f"{'LUTs' if 'luts' in entry else 'cells'}, {entry['ffs']} FFs, "
-                    f"{entry['brams']} BRAMs" + (f", Fmax {fmax:.1f} MHz" if fmax else ""))
-        report(f"{design:<11} {target:<11} {what} "
-               f"({time.monotonic() - (t0 if family == 'gates' else t1):.0f} s)")
-        entries.append(entry)
-    return entries
+    return folder, stat, options, synth_s
+
+
+def _placed(design, target, placed, options, synth_s, report):
+    """The entry of ``design`` on ``target`` from its seeds' entries (in seed order; the
+    median seed's, with the medians: :func:`hdl.synth_report.add_seeds`), reported."""
+    entry = add_seeds(placed)
+    entry["synth_seconds"] = round(synth_s, 1)
+    entry["pnr_seconds"] = round(sum(e.get("pnr_seconds", 0) for e in placed), 1)
+    if options:
+        entry["synth_options"] = options
+    if "does_not_fit" in entry:
+        what = f"does not fit: {entry['does_not_fit']}"
+    elif "error" in entry:
+        what = f"failed: {entry['error']}"
+    else:
+        fmax = entry.get("fmax_mhz")
+        what = (f"{entry.get('luts', entry.get('cells'))} "
+                f"{'LUTs' if 'luts' in entry else 'cells'}, {entry['ffs']} FFs, "
+                f"{entry['brams']} BRAMs" + (f", Fmax {fmax:.1f} MHz" if fmax else ""))
+    seconds = synth_s if TARGETS[target][0] == "gates" else entry["pnr_seconds"]
+    report(f"{design:<11} {target:<11} {what} ({seconds:.0f} s"
+           f"{' of placement' if len(placed) > 1 else ''})")
+    return entry
+
+
+def _target_folder(folder, target):
+    """``folder/target`` with the family's netlist in it (the tools see their folder only;
+    copied once, before the target's placements run side by side)."""
+    sub = os.path.join(folder, target)
+    os.makedirs(sub, exist_ok=True)
+    shutil.copy(os.path.join(folder, "top.json"), sub)
 
 
 def _place(folder, design, target, stat, seed, learners, per_clock):
@@ -200,12 +199,11 @@ def _place(folder, design, target, stat, seed, learners, per_clock):
     try:
         if family == "gates":
             return summarize(design, target, stat, learners=learners)
-        sub = os.path.join(folder, target)   # the tools see their folder only
-        os.makedirs(sub, exist_ok=True)
-        shutil.copy(os.path.join(folder, "top.json"), sub)
+        sub = os.path.join(folder, target)   # holds top.json: see _target_folder
+        t0 = time.monotonic()
         pnr, log_text = _nextpnr(sub, family, TARGETS[target][2], "top.json", seed)
         entry = summarize(design, target, stat, pnr, log_text, learners, per_clock)
-        entry["seed"] = seed
+        entry.update(seed=seed, pnr_seconds=round(time.monotonic() - t0, 1))
         return entry
     except Exception as e:
         unfit = _does_not_fit(os.path.join(folder, target, _seed_name("pnr.out", seed)))
@@ -243,11 +241,38 @@ def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), param
                 groups.append((design, chosen))
     groups.sort(key=lambda g: order[TARGETS[g[1][0]][0]])
     t0 = time.monotonic()
+    flat = {}
+    # one pool for every task: each group's synthesis, then each of its targets' placement
+    # seeds, side by side (a placement uses one core)
     with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
-        done = list(pool.map(lambda g: _job(out, g[0], g[1], params, nc, mazes, report,
-                                            learners, seeds, per_clock[g[0]], lanes),
-                             groups))
-    flat = {(e["design"], e["target"]): e for es in done for e in es}
+        synths = {pool.submit(_synthesize, out, d, ts, params, nc, mazes, report, learners,
+                              lanes): (d, ts) for d, ts in groups}
+        placing = []
+        for done in concurrent.futures.as_completed(synths):
+            design, chosen = synths[done]
+            made = done.result()
+            if isinstance(made, list):          # synthesis failed: its error entries
+                flat.update(((e["design"], e["target"]), e) for e in made)
+                continue
+            folder, stat, options, synth_s = made
+            count = design_learners(design, learners, lanes)
+            for target in chosen:
+                n = 1 if TARGETS[target][0] == "gates" else seeds
+                if TARGETS[target][0] != "gates":
+                    _target_folder(folder, target)
+                futures = [pool.submit(_place, folder, design, target, stat, seed, count,
+                                       per_clock[design]) for seed in range(1, n + 1)]
+                placing.append((design, target, futures, options, synth_s))
+        seed_of = {f: (d, t, k) for d, t, fs, _, _ in placing for k, f in enumerate(fs, 1)}
+        for done in concurrent.futures.as_completed(seed_of):
+            design, target, seed = seed_of[done]
+            entry = done.result()
+            if seeds > 1 and entry.get("fmax_mhz"):
+                report(f"{design:<11} {target:<11} seed {seed}: Fmax "
+                       f"{entry['fmax_mhz']:.1f} MHz ({entry['pnr_seconds']:.0f} s)")
+    for design, target, futures, options, synth_s in placing:
+        flat[(design, target)] = _placed(design, target, [f.result() for f in futures],
+                                         options, synth_s, report)
     entries = [flat[(d, t)] for d in designs for t in targets if (d, t) in flat]
     wall = round(time.monotonic() - t0, 1)
     os.makedirs(out, exist_ok=True)
@@ -301,8 +326,8 @@ def main(argv=None):
                     help="placement seeds 1 to SEEDS per target; the summary gives the "
                          "medians (default: 1)")
     ap.add_argument("--jobs", type=positive, default=2,
-                    help="jobs at once, each one design's synthesis for a family and its "
-                         "targets' place and route (default: 2)")
+                    help="tasks at once, each a design's synthesis for a family or one "
+                         "placement (a target and a seed) (default: 2)")
     args = ap.parse_args(argv)
     designs = tuple(dict.fromkeys(args.design or DESIGNS))
     targets = tuple(dict.fromkeys(args.target or TARGETS))
