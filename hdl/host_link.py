@@ -1,316 +1,38 @@
 """The host link's gateware: frames in over a UART, commands run on the learner, responses
 out. The framing is :mod:`hdl.link_format`'s; ``docs/board.md`` documents it.
 
-Three components:
-
-- :class:`FrameReceiver`: bytes to checked frames or refusals, the gateware of
-  :class:`host.codec.ReferenceReceiver` (``tests/test_host_link.py`` holds the two equal on
-  every kind of bad frame);
-- :class:`Brain`: what the link drives, the learner core with the hardware maze world on
-  the chip (the closed loop, look-ahead core) or without it (the world on the host);
-- :class:`HostLink`: the UART, the receiver, the command engine and the response sender
-  around a :class:`Brain`; its ports are a UART's two pins and the LEDs' status, so the
-  board tops (:mod:`hdl.board`) and the simulated board (:mod:`sim.board_sim`) are thin.
+:class:`HostLink` holds the UART, the frame receiver (:mod:`hdl.frame_receiver`), the
+command engine and the response sender around a :class:`~hdl.brain.Brain` (the learner
+the link drives); its ports are a UART's two pins and the LEDs' status, so the board tops
+(:mod:`hdl.board`) and the simulated board (:mod:`sim.board_sim`) are thin.
 
 A refused frame changes nothing: the engine acts on a frame only once it is whole and its
 CRC, code, length and values have passed; a refusal only sends a NAK and counts it.
 """
 
 from amaranth.hdl import Cat, Const, Module, Mux, ResetInserter, Signal
-from amaranth.lib import data, fifo, stream, wiring
+from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from model.lfsr import WIDTH as LFSR_WIDTH
 from model.lfsr import seed_state
 from model.params import ParamError
-from model.trace import MAZE_BITS
 
 from . import link_format as lf
+from .brain import Brain, check_link
 from .controller import LEARNER_CODES
-from .closed_loop import loop_mazes
-from .core import LearnerCore, check_params
+from .frame_receiver import FrameReceiver, crc_step, event_layout
 from .uart import UartRx, UartTx, check_divisor
-from .world import NC_BITS, MazeWorld, world_seed_state
+from .world import world_seed_state
 
+# FrameReceiver, Brain, event_layout and check_link live in their own modules; they are
+# re-exported here, where the board tops, the simulated board and the tests import them.
 __all__ = ["event_layout", "FrameReceiver", "Brain", "HostLink", "DEFAULT_CONFIG",
            "check_link"]
 
 #: The configuration after power-up: the RP system, the run seed 0, Nc = 1000.
 DEFAULT_CONFIG = {"learner": LEARNER_CODES["rp"], "seed": seed_state(0),
                   "world_seed": world_seed_state(0), "nc": 1000}
-
-
-def event_layout():
-    """What the receiver hands the engine: a frame to run (``nak`` 0) or a refusal
-    (``nak`` 1, with its :class:`~hdl.link_format.Nak` reason), the command code met, the
-    payload's length and bytes."""
-    return data.StructLayout({"nak": 1, "reason": 8, "cmd": 8, "length": 8,
-                              "payload": data.ArrayLayout(8, lf.MAX_PAYLOAD)})
-
-
-def check_link(params, world_on_chip, mazes=None):
-    """Refuse, with a :class:`ParamError` naming it, what the link cannot carry: a state
-    wider than a byte, a response longer than a frame's length byte; and the core's and
-    the world's own checks."""
-    check_params(params)
-    if params.state_bits > lf.MAX_STATE_BITS:
-        raise ParamError(f"state_bits={params.state_bits}: the link's state byte holds at "
-                         f"most {lf.MAX_STATE_BITS} bits (a 16x16 grid)")
-    for cmd in lf.REQUEST_LEN:
-        if lf.response_len(cmd, params, world_on_chip) > 0xFF:
-            raise ParamError(f"{lf.Cmd.NAMES[cmd]}: its answer would be longer than a "
-                             f"frame's 255 bytes")
-    if world_on_chip:
-        mazes = loop_mazes(mazes, params)
-    return mazes
-
-
-def crc_step(m, crc, byte, name):
-    """The CRC register after ``byte`` (:func:`hdl.link_format.crc16_update`): eight steps
-    of the bit-serial update, each a signal of its own (so the expression stays small)."""
-    value = Signal(16, name=f"{name}_in")
-    m.d.comb += value.eq(crc ^ (byte << 8))
-    for i in range(8):
-        nxt = Signal(16, name=f"{name}_{i}")
-        m.d.comb += nxt.eq((value << 1)[:16] ^ (value[15].replicate(16) & lf.CRC_POLY))
-        value = nxt
-    return value
-
-
-class FrameReceiver(wiring.Component):
-    """Bytes to checked frames (see :class:`host.codec.ReferenceReceiver`, its reference).
-
-    Parameters
-    ----------
-    timeout : int
-        Clocks of quiet line after which a frame under way is refused as truncated, and
-        discarded bytes are refused once (a few byte times; on a board, milliseconds).
-
-    Attributes
-    ----------
-    data : In(stream.Signature(8))
-        Received bytes (always ready).
-    framing_error : In(1)
-        A byte with a bad stop bit was met (one clock).
-    event : Out(stream.Signature(event_layout()))
-        One per frame: run it, or refuse it. While an event waits for the engine, bytes
-        that arrive are discarded and refused (``BUSY``) once it is taken and the line is
-        quiet.
-    """
-
-    def __init__(self, timeout):
-        if not isinstance(timeout, int) or timeout < 2:
-            self._MustUse__silence = True
-            raise ParamError(f"timeout={timeout!r}: must be an integer of at least 2 clocks")
-        self.timeout = timeout
-        super().__init__({"data": In(stream.Signature(8)), "framing_error": In(1),
-                          "event": Out(stream.Signature(event_layout()))})
-
-    def elaborate(self, platform):
-        m = Module()
-        ev = self.event.payload
-        quiet = Signal(range(self.timeout + 1))
-        got = Signal()
-        byte = self.data.payload
-        m.d.comb += [self.data.ready.eq(1), got.eq(self.data.valid)]
-        activity = got | self.framing_error
-        with m.If(activity):
-            m.d.sync += quiet.eq(0)
-        with m.Elif(quiet != self.timeout):
-            m.d.sync += quiet.eq(quiet + 1)
-        idle = (quiet == self.timeout) & ~activity
-
-        crc = Signal(16)
-        rx_crc = Signal(8)
-        count = Signal(range(lf.MAX_PAYLOAD + 1))
-        reason = Signal(8)
-        cmd = Signal(8)
-        length = Signal(8)
-        payload = Signal(data.ArrayLayout(8, lf.MAX_PAYLOAD))
-
-        # one byte into the CRC register: eight steps of the bit-serial update, unrolled
-        crc_in = crc_step(m, crc, byte, "rx_crc")
-
-        def emit(nak, why, code):
-            m.d.sync += [self.event.valid.eq(1), ev.nak.eq(nak), ev.reason.eq(why),
-                         ev.cmd.eq(code), ev.length.eq(length), ev.payload.eq(payload)]
-
-        with m.If(self.event.valid & self.event.ready):
-            m.d.sync += self.event.valid.eq(0)
-        pending = self.event.valid
-
-        with m.FSM():
-            with m.State("HUNT"):
-                with m.If(self.framing_error):
-                    m.d.sync += reason.eq(lf.Nak.FRAMING)
-                    m.next = "DISCARD"
-                with m.Elif(got & pending):
-                    m.d.sync += reason.eq(lf.Nak.BUSY)
-                    m.next = "DISCARD"
-                with m.Elif(got & (byte == lf.SYNC)):
-                    m.d.sync += [crc.eq(lf.CRC_INIT), count.eq(0), cmd.eq(0), length.eq(0)]
-                    m.next = "CMD"
-                with m.Elif(got):
-                    m.d.sync += reason.eq(lf.Nak.NOISE)
-                    m.next = "DISCARD"
-            with m.State("DISCARD"):
-                with m.If(idle & ~pending):
-                    emit(1, reason, Mux(reason == lf.Nak.LENGTH, cmd, 0))
-                    m.next = "HUNT"
-            for name in ("CMD", "LEN", "PAYLOAD", "CRC_HI", "CRC_LO"):
-                with m.State(name):
-                    with m.If(self.framing_error):
-                        m.d.sync += reason.eq(lf.Nak.FRAMING)
-                        m.next = "DISCARD"
-                    with m.Elif(got):
-                        if name == "CMD":
-                            m.d.sync += [cmd.eq(byte), crc.eq(crc_in)]
-                            m.next = "LEN"
-                        elif name == "LEN":
-                            with m.If(byte > lf.MAX_PAYLOAD):
-                                m.d.sync += reason.eq(lf.Nak.LENGTH)
-                                m.next = "DISCARD"
-                            with m.Else():
-                                m.d.sync += [length.eq(byte), crc.eq(crc_in)]
-                                with m.If(byte == 0):
-                                    m.next = "CRC_HI"
-                                with m.Else():
-                                    m.next = "PAYLOAD"
-                        elif name == "PAYLOAD":
-                            with m.Switch(count):
-                                for i in range(lf.MAX_PAYLOAD):
-                                    with m.Case(i):
-                                        m.d.sync += payload[i].eq(byte)
-                            m.d.sync += [crc.eq(crc_in), count.eq(count + 1)]
-                            with m.If(count + 1 == length):
-                                m.next = "CRC_HI"
-                        elif name == "CRC_HI":
-                            m.d.sync += rx_crc.eq(byte)
-                            m.next = "CRC_LO"
-                        else:
-                            known = Signal()
-                            good_len = Signal()
-                            with m.Switch(cmd):
-                                for code, n in lf.REQUEST_LEN.items():
-                                    with m.Case(code):
-                                        m.d.comb += [known.eq(1), good_len.eq(length == n)]
-                            with m.If(Cat(byte, rx_crc) != crc):
-                                emit(1, lf.Nak.CRC, cmd)
-                            with m.Elif(~known):
-                                emit(1, lf.Nak.UNKNOWN, cmd)
-                            with m.Elif(~good_len):
-                                emit(1, lf.Nak.LENGTH, cmd)
-                            with m.Else():
-                                emit(0, 0, cmd)
-                            m.next = "HUNT"
-                    with m.Elif(idle):
-                        emit(1, lf.Nak.TRUNCATED, cmd)
-                        m.next = "HUNT"
-        return m
-
-
-class Brain(wiring.Component):
-    """The learner the link drives.
-
-    Parameters
-    ----------
-    params : model.params.Params
-    world_on_chip : bool
-        True: the look-ahead core and :class:`hdl.world.MazeWorld` (Nc an input), the
-        closed loop of :class:`hdl.closed_loop.ClosedLoop`, whose actions go to the world
-        only while ``allow`` is high. False: the plain core; observations come from
-        ``obs``.
-    mazes : sequence of Maze, optional
-        The world's (default: the project's six).
-
-    Attributes
-    ----------
-    obs : In(stream.Signature(obs_layout))
-        World on the host only: observations.
-    action : Out(stream.Signature(2))
-        World on the host only: actions.
-    allow : In(1)
-        World on the chip only: the world takes actions (steps run) while it is high.
-    stepped : Out(1)
-        World on the chip only: the world took an action (a step committed) this clock.
-    trace : Out(stream.Signature(record))
-        One record per step, the ``maze`` field only with the world on the chip
-        (:func:`hdl.link_format.trace_fields`); it may wait (the core then stalls).
-    learner, seed, world_seed, nc : In
-        The run's configuration, held from the reset on.
-    mode, cursor, n_rps, error, error_code, q_rb_addr, q_rb_data, rp_rb_addr, rp_rb_data
-        The core's.
-    """
-
-    def __init__(self, params, world_on_chip, mazes=None):
-        try:
-            self.mazes = check_link(params, world_on_chip, mazes)
-        except ParamError:
-            self._MustUse__silence = True
-            raise
-        self.params = params
-        self.world_on_chip = world_on_chip
-        sb = params.state_bits
-        bits = lf.trace_bits(params, world_on_chip)
-        members = {
-            "trace": Out(stream.Signature(bits)),
-            "learner": In(2), "seed": In(LFSR_WIDTH),
-            "mode": Out(2), "cursor": Out(params.rp_index_bits),
-            "n_rps": Out(params.rp_count_bits), "error": Out(1), "error_code": Out(2),
-            "q_rb_addr": In(sb), "q_rb_data": Out(4 * params.q_width),
-            "rp_rb_addr": In(sb), "rp_rb_data": Out(2 * params.rp_slots),
-        }
-        if world_on_chip:
-            members.update({"allow": In(1), "stepped": Out(1), "world_seed": In(LFSR_WIDTH),
-                            "nc": In(NC_BITS)})
-        else:
-            members.update({"obs": In(stream.Signature(sb + 2)),
-                            "action": Out(stream.Signature(2))})
-        super().__init__(members)
-
-    def elaborate(self, platform):
-        m = Module()
-        p = self.params
-        m.submodules.core = core = LearnerCore(p, lookahead=self.world_on_chip)
-        m.d.comb += [
-            core.learner.eq(self.learner), core.seed.eq(self.seed),
-            core.q_rb_addr.eq(self.q_rb_addr), core.rp_rb_addr.eq(self.rp_rb_addr),
-            self.q_rb_data.eq(core.q_rb_data.as_value()),
-            self.rp_rb_data.eq(core.rp_rb_data.as_value()),
-            self.mode.eq(core.mode), self.cursor.eq(core.cursor), self.n_rps.eq(core.n_rps),
-            self.error.eq(core.error), self.error_code.eq(core.error_code),
-            self.trace.valid.eq(core.trace.valid), core.trace.ready.eq(self.trace.ready),
-        ]
-        record = core.trace.payload.as_value()
-        if not self.world_on_chip:
-            m.d.comb += [
-                core.obs.valid.eq(self.obs.valid), core.obs.payload.eq(self.obs.payload),
-                self.obs.ready.eq(core.obs.ready),
-                self.action.valid.eq(core.action.valid),
-                self.action.payload.eq(core.action.payload),
-                core.action.ready.eq(self.action.ready),
-                self.trace.payload.eq(record),
-            ]
-            return m
-        m.submodules.world = world = MazeWorld(p, None, self.mazes)
-        # the maze of each step, beside the core's record buffer (as deep): pushed when the
-        # step commits, taken with its record
-        m.submodules.mazes = mazes = fifo.SyncFIFO(width=MAZE_BITS, depth=2)
-        go = Signal()
-        m.d.comb += [
-            world.seed.eq(self.world_seed), world.nc.eq(self.nc),
-            core.preview.eq(world.preview), core.preview_end.eq(world.preview_end),
-            world.action.valid.eq(core.action.valid & self.allow),
-            world.action.payload.eq(core.action.payload),
-            core.action.ready.eq(world.action.ready & self.allow),
-            go.eq(core.action.valid & core.action.ready),
-            core.obs.valid.eq(world.obs.valid), self.stepped.eq(go),
-            core.obs.payload.eq(world.obs.payload), world.obs.ready.eq(core.obs.ready),
-            mazes.w_en.eq(go), mazes.w_data.eq(world.maze),
-            mazes.r_en.eq(core.trace.valid & self.trace.ready),
-            self.trace.payload.eq(Cat(record[:32], mazes.r_data[:MAZE_BITS], record[32:])),
-        ]
-        return m
 
 
 class HostLink(wiring.Component):
