@@ -207,6 +207,11 @@ def bitstream(board, out="build/bitstream", baud=115200, params=None, report=pri
         # loop: 28,600 after 121,000), router2 routes both in minutes
         opts = "--timing-allow-fail --router router2 --seed 1"
         if not report_only:
+            # a failed build must not leave the last one's bitstream and timing behind
+            for stale in ("timing.json", "top.tim", "top.config", "top.svf", "top.asc",
+                          f"top.{BOARDS[board][5]}"):
+                if os.path.exists(os.path.join(folder, stale)):
+                    os.remove(os.path.join(folder, stale))
             platform.build(top, name="top", build_dir=folder, do_program=False,
                            nextpnr_opts=opts)
         elif not os.path.isfile(os.path.join(folder, "top.tim")):

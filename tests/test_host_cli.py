@@ -2,7 +2,7 @@
 (a port that cannot be opened, an output that cannot be written), python -m hdl.board
 (an unknown board, a baud the clock cannot make, programming without a bitstream or without
 a board: the openFPGALoader command checked by a dry run), python -m sim.board_sim; and the
-board tops' LED map and timing reader."""
+board tops' LED map and timing reader, and a failed build leaving no stale bitstream."""
 
 import subprocess
 import sys
@@ -84,3 +84,37 @@ def test_timing_reader():
     assert t["fmax_mhz"] == 13.25 and t["met"] and t["margin_mhz"] == 1.25
     assert t["resources"]["ICESTORM_LC"] == [4518, 5280]
     assert not board.timing(log.replace("13.25", "11.50"), 12.0)["met"]
+
+
+def test_a_failed_build_leaves_no_stale_bitstream(tmp_path, monkeypatch):
+    """make bitstream over an older build: the old bitstream and timing go first, so a
+    build that fails leaves neither behind, and one that routes writes its own timing."""
+    import eda.fpga_tools
+
+    class Platform:
+        default_clk_frequency = 25e6
+        device, package = "LFE5U-25F", "CABGA381"
+        fail = True
+
+        def build(self, top, name, build_dir, do_program, nextpnr_opts):
+            assert not any((tmp_path / "ulx3s-25f" / f).exists()
+                           for f in ("top.bit", "top.tim", "timing.json"))
+            if self.fail:
+                raise subprocess.CalledProcessError(1, "nextpnr-ecp5")
+            (tmp_path / "ulx3s-25f" / "top.tim").write_text(
+                "Info: Max frequency for clock '$glbnet$clk': 31.50 MHz (PASS at 25.00 MHz)\n")
+            (tmp_path / "ulx3s-25f" / "top.bit").write_bytes(b"\xff")
+
+    platform = Platform()
+    monkeypatch.setattr(board, "platform_for", lambda name: platform)
+    monkeypatch.setattr(eda.fpga_tools, "amaranth_tool_env", lambda family: {})
+    folder = tmp_path / "ulx3s-25f"
+    folder.mkdir()
+    for f in ("top.bit", "top.tim", "timing.json"):
+        (folder / f).write_text("an older build's")
+    with pytest.raises(RuntimeError, match="the ulx3s-25f build failed"):
+        board.bitstream("ulx3s-25f", out=str(tmp_path), report=lambda s: None)
+    assert not any((folder / f).exists() for f in ("top.bit", "top.tim", "timing.json"))
+    platform.fail = False
+    t = board.bitstream("ulx3s-25f", out=str(tmp_path), report=lambda s: None)
+    assert t["fmax_mhz"] == 31.5 and t["met"] and (folder / "timing.json").exists()
