@@ -7,11 +7,13 @@ same sequence of mazes.
 """
 
 import random
+from typing import NamedTuple
 
-from .maze import Maze, MazeError, default_mazes, load_mazes
+from .maze import Maze, MazeError, default_mazes, parse_mazes, read_text
 from .params import Params, ParamError
 
-__all__ = ["World", "check_mazes", "grid_overrides", "world_params"]
+__all__ = ["World", "WorldSettings", "check_mazes", "grid_overrides", "world_params",
+           "world_settings"]
 
 
 def grid_overrides(overrides, mazes, source):
@@ -33,22 +35,50 @@ def grid_overrides(overrides, mazes, source):
     return {**overrides, "rows": rows, "cols": cols}
 
 
-def world_params(assignments=(), maze_file=None, world=True):
+class WorldSettings(NamedTuple):
+    """A command line's world (:func:`world_settings`).
+
+    Attributes
+    ----------
+    overrides : dict
+        The ``--set`` overrides, with the maze file's ``rows`` and ``cols``.
+    params : Params
+        ``Params()`` with ``overrides``.
+    mazes : tuple of Maze or None
+        The maze file's mazes; None for the six.
+    maze_text : str or None
+        The maze file's text; None without a file.
+    """
+
+    overrides: dict
+    params: Params
+    mazes: tuple
+    maze_text: str
+
+
+def world_settings(assignments=(), maze_file=None, world=True):
     """The parameters and mazes of a command line: its ``--set NAME=VALUE``
     ``assignments`` and, with ``maze_file`` (``--mazes``), that file's mazes, whose grid the
     parameters take (:func:`grid_overrides`). With ``world`` (the command builds a world),
     the mazes are checked against the parameters' grid (:func:`check_mazes`; without a file
-    they are the six 5x5 mazes). Returns ``(params, mazes)``, ``mazes`` None for the six;
-    raises :class:`ParamError` or :class:`~model.maze.MazeError` naming the problem."""
+    they are the six 5x5 mazes). Returns a :class:`WorldSettings`; raises
+    :class:`ParamError` or :class:`~model.maze.MazeError` naming the problem."""
     sets = dict(Params.parse_assignment(a) for a in assignments)
-    mazes = None
+    mazes = text = None
     if maze_file:
-        mazes = load_mazes(maze_file)
+        text = read_text(maze_file)
+        mazes = parse_mazes(text, source=str(maze_file))
         sets = grid_overrides(sets, mazes, maze_file)
     params = Params().replace(**sets)
     if world:
         check_mazes(mazes, params)
-    return params, mazes
+    return WorldSettings(sets, params, mazes, text)
+
+
+def world_params(assignments=(), maze_file=None, world=True):
+    """:func:`world_settings`' ``(params, mazes)``, ``mazes`` None for the six."""
+    s = world_settings(assignments, maze_file, world)
+    return s.params, s.mazes
 
 
 def check_mazes(mazes, params=None):

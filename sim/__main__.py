@@ -10,10 +10,9 @@ import os
 import sys
 
 from model.cli import Parser
-from model.maze import parse_mazes, read_text
-from model.params import LEARNERS, Params, ParamError
+from model.params import LEARNERS, ParamError
 from model.output import check_writable
-from model.world import check_mazes, grid_overrides
+from model.world import world_settings
 
 from .config import SIMULATORS, CosimConfig
 from .plot import plot_cosim
@@ -133,18 +132,12 @@ def _config(ap, args):
             raise ParamError(str(e) if str(args.config) in str(e)
                              else f"{args.config}: {e}") from None
         return dataclasses.replace(cfg, out_dir=args.out)
-    overrides = dict(Params.parse_assignment(a) for a in args.set)
-    mazes = None
-    if args.mazes:
-        mazes = read_text(args.mazes)
-        overrides = grid_overrides(overrides, parse_mazes(mazes, args.mazes), args.mazes)
-    else:
-        check_mazes(None, Params().replace(**overrides))   # the six are 5x5
+    world = world_settings(args.set, args.mazes)
     cfg = CosimConfig(learner=args.learner, nc=args.nc, seed=args.seed, steps=args.steps,
-                      stalls=args.stalls, out_dir=args.out, params=overrides,
+                      stalls=args.stalls, out_dir=args.out, params=world.overrides,
                       corrupt_step=args.corrupt_step, action_receiver=args.action_receiver,
                       trace_receiver=args.trace_receiver, bad_state_at=args.bad_state_at,
-                      mazes=mazes)
+                      mazes=world.maze_text)
     for name in ("corrupt_step", "bad_state_at"):
         v = getattr(args, name)
         if v is not None and not 0 <= v < args.steps:
