@@ -97,6 +97,7 @@ def test_a_failed_build_leaves_no_stale_bitstream(tmp_path, monkeypatch):
         fail = True
 
         def build(self, top, name, build_dir, do_program, nextpnr_opts):
+            assert top.clock_hz == 25e6
             assert not any((tmp_path / "ulx3s-25f" / f).exists()
                            for f in ("top.bit", "top.tim", "timing.json"))
             if self.fail:
@@ -105,8 +106,14 @@ def test_a_failed_build_leaves_no_stale_bitstream(tmp_path, monkeypatch):
                 "Info: Max frequency for clock '$glbnet$clk': 31.50 MHz (PASS at 25.00 MHz)\n")
             (tmp_path / "ulx3s-25f" / "top.bit").write_bytes(b"\xff")
 
+    class Top:                  # the board top's figures, without its elaboration
+        def __init__(self, name, params, baud, clock_hz):
+            self.clock_hz, self.divide, self.world_on_chip = clock_hz, 1, True
+            self.divisor = board.divisor_for(clock_hz, baud)
+
     platform = Platform()
     monkeypatch.setattr(board, "platform_for", lambda name: platform)
+    monkeypatch.setattr(board, "BoardTop", Top)
     monkeypatch.setattr(eda.fpga_tools, "amaranth_tool_env", lambda family: {})
     folder = tmp_path / "ulx3s-25f"
     folder.mkdir()
