@@ -161,11 +161,7 @@ def _fig3(args, files):
                 f"seed {args.seed}, {args.steps} steps, {args.mode})"):
         data = experiments.fig3(args.nc, args.seed, args.steps, args.mode, p,
                                 mazes=_mazes(args))
-    with _Phase("fig3: plot and data"):
-        _write_json(os.path.join(args.out, "fig3.json"), data, p, args, quiet=True)
-        plot_fig3(data, os.path.join(args.out, "fig3.png"))
-    files += ["fig3.png", "fig3.json"]
-    return data
+    return _write_figure("fig3", plot_fig3, data, p, args, files)
 
 
 def _fig4(args, files):
@@ -175,10 +171,15 @@ def _fig4(args, files):
     check_writable(args.out, folder=True)
     data = experiments.fig4(seeds=args.seeds, steps=args.steps, mode=args.mode, params=p,
                             workers=args.workers, mazes=_mazes(args), progress="fig4")
-    with _Phase("fig4: plot and data"):
-        _write_json(os.path.join(args.out, "fig4.json"), data, p, args, quiet=True)
-        plot_fig4(data, os.path.join(args.out, "fig4.png"))
-    files += ["fig4.png", "fig4.json"]
+    return _write_figure("fig4", plot_fig4, data, p, args, files)
+
+
+def _write_figure(name, plot, data, p, args, files):
+    """``name``.json and ``name``.png in ``args.out``, added to ``files``; returns ``data``."""
+    with _Phase(f"{name}: plot and data"):
+        _write_json(os.path.join(args.out, f"{name}.json"), data, p, args, quiet=True)
+        plot(data, os.path.join(args.out, f"{name}.png"))
+    files += [f"{name}.png", f"{name}.json"]
     return data
 
 
