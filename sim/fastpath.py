@@ -8,7 +8,7 @@ One build serves every run of a parameter set and maze set: the learner, both se
 given at run time. The closed loop sits behind ``sim/native/loop_top.v``, which registers
 its inputs (reset included) so that Verilator evaluates the logic once per clock, not
 once per ``eval()``. Builds are kept under ``build/fastpath/build-KEY``, KEY a hash of the
-Verilog, the wrapper, the C++ sources (the main and the generated layout header) and the
+Verilog, the wrapper, the C++ sources (main, run_io.h, generated layout header) and the
 Verilator flags and make variables, and reused; a build is made in a folder of its own and
 renamed into place, so two processes that build the same key at once do not see half a
 build. Verilator's runtime objects are compiled once and kept beside the builds.
@@ -60,6 +60,8 @@ __all__ = ["MAIN", "WRAPPER", "TOP", "VERILATOR_FLAGS", "MAKE_VARS", "QUICK_MAKE
 
 NATIVE = Path(__file__).with_name("native")
 MAIN = NATIVE / "loop_main.cpp"
+#: the mains' run lines and trace files, included by both
+RUN_IO = NATIVE / "run_io.h"
 WRAPPER = NATIVE / "loop_top.v"
 TOP = "closed_loop"
 BINARY = "loop_sim"
@@ -192,6 +194,7 @@ def build(params, mazes=None, root="build/fastpath", flags=VERILATOR_FLAGS,
     main_src, wrapper_src = (MULTI_MAIN, MULTI_WRAPPER) if multi else (MAIN, WRAPPER)
     top_name, binary_name = (MULTI_TOP, MULTI_BINARY) if multi else (TOP, BINARY)
     main = main_src.read_text()
+    run_io = RUN_IO.read_text()
     wrapper = wrapper_src.read_text()
     defines = [f"+define+TRACE_BITS={loop_trace_layout(params).size}"]
     if multi:
@@ -203,8 +206,8 @@ def build(params, mazes=None, root="build/fastpath", flags=VERILATOR_FLAGS,
     if tool is None:
         raise RuntimeError("verilator is not on the PATH of eda.verilator.verilator_env()")
     width = loop_trace_layout(params).size
-    key = _key(text, header, main, wrapper, json.dumps([list(flags), list(make_vars)]),
-               str(width), *defines)
+    key = _key(text, header, main, run_io, wrapper,
+               json.dumps([list(flags), list(make_vars)]), str(width), *defines)
     folder = Path(root, f"build-{key}").resolve()
     binary = folder / binary_name
     done = (folder, binary, key, 0.0, params, mazes, design, learners)
@@ -223,6 +226,7 @@ def build(params, mazes=None, root="build/fastpath", flags=VERILATOR_FLAGS,
         (tmp / f"{top_name}.v").write_text(text)
         (tmp / "loop_layout.h").write_text(header)
         (tmp / main_src.name).write_text(main)
+        (tmp / RUN_IO.name).write_text(run_io)
         (tmp / wrapper_src.name).write_text(wrapper)
         jobs = jobs or os.cpu_count() or 1
         obj = tmp / "obj"

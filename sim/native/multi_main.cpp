@@ -1,13 +1,13 @@
 // The native fast path's main for the multi-learner loop (hdl.multi_loop.MultiLoop behind
 // multi_top.v's input registers): the runs are taken LEARNERS at a time, one a learner
 // slot, each slot configured and all started together; each run's trace records are
-// written to a file of its own, in loop_main.cpp's format (the same run lines, the same
-// trace file, the same report line per run).
+// written to a file of its own. The run lines and trace files are loop_main.cpp's
+// (run_io.h); the report line adds the run's slot and LEARNERS.
 //
 // Usage: multi_sim [RUNS]     (RUNS: a file, or standard input when absent or "-")
 //
 // RUNS: one run a line, "learner seed_state world_seed_state nc steps path" (see
-// loop_main.cpp). The slots a last group leaves empty get learner code 3, which the loop
+// run_io.h). The slots a last group leaves empty get learner code 3, which the loop
 // refuses (it takes no step there).
 //
 // For each run one line of JSON on standard output, in the order of the runs:
@@ -18,52 +18,20 @@
 //    "ok"|"stalled"}
 // Exit status: 0, or 1 if a run stalled, 2 on bad input (with a message on stderr).
 
+#include <algorithm>
 #include <chrono>
 #include <cinttypes>
-#include <ctime>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <memory>
-#include <string>
 #include <vector>
 
 #include "verilated.h"
 #include "Vmulti_top.h"
-#include "loop_layout.h"   // LAYOUT_JSON, RECORD_WORDS, TRACE_VALID(top), copy_record
-
-static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
-              "the trace file's words are little-endian, written as the host holds them");
+#include "loop_layout.h"   // RECORD_WORDS, TRACE_VALID(top), copy_record
+#include "run_io.h"        // Run, open_runs, next_run, cpu_seconds, open_trace, close_trace
 
 static const uint64_t TIMEOUT = 4096 * LEARNERS;   // clocks without any record: stopped
-
-struct Run {
-    unsigned learner;
-    uint32_t seed, world_seed, nc;
-    uint64_t steps;
-    std::string path;
-};
-
-static bool parse_line(const char* line, Run& run) {
-    char path[4096];
-    unsigned long long seed, world_seed, nc, steps;
-    unsigned learner;
-    if (std::sscanf(line, "%u %llu %llu %llu %llu %4095s", &learner, &seed, &world_seed, &nc,
-                    &steps, path) != 6)
-        return false;
-    if (learner > 3 || seed >> 31 || world_seed >> 31 || nc < 1 || nc > 0xFFFFFFFFull)
-        return false;
-    run = Run{learner, (uint32_t)seed, (uint32_t)world_seed, (uint32_t)nc,
-              (uint64_t)steps, path};
-    return true;
-}
-
-static double cpu_seconds() {
-    timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 static void tick(Vmulti_top* top) {
     top->clk = 0;
@@ -138,35 +106,14 @@ static void simulate(Vmulti_top* top, const std::vector<Run>& runs, std::vector<
 }
 
 int main(int argc, char** argv) {
-    FILE* in = stdin;
-    if (argc > 2) {
-        std::fprintf(stderr, "usage: %s [RUNS]\n", argv[0]);
-        return 2;
-    }
-    if (argc == 2 && std::strcmp(argv[1], "-") != 0) {
-        in = std::fopen(argv[1], "r");
-        if (!in) {
-            std::fprintf(stderr, "%s: cannot open %s\n", argv[0], argv[1]);
-            return 2;
-        }
-    }
+    FILE* in = open_runs(argc, argv);
+    if (!in) return 2;
     std::vector<Run> all;
-    char line[8192];
     unsigned lineno = 0;
-    while (std::fgets(line, sizeof line, in)) {
-        ++lineno;
-        const char* p = line;
-        while (*p == ' ' || *p == '\t') ++p;
-        if (*p == '\n' || *p == '\0' || *p == '#') continue;
-        Run run;
-        if (!parse_line(p, run)) {
-            std::fprintf(stderr, "%s: line %u: expected 'learner seed_state "
-                         "world_seed_state nc steps path' (learner 0..3, seeds below 2**31, "
-                         "nc 1..2**32-1): %s", argv[0], lineno, line);
-            return 2;
-        }
-        all.push_back(run);
-    }
+    Run one;
+    int got;
+    while ((got = next_run(in, argv[0], lineno, one)) > 0) all.push_back(one);
+    if (got < 0) return 2;
     auto context = std::make_unique<VerilatedContext>();
     auto top = std::make_unique<Vmulti_top>(context.get());
     int status = 0;
@@ -183,23 +130,10 @@ int main(int argc, char** argv) {
         double cpu = (cpu_seconds() - c0) / group.size();
         for (size_t i = 0; i < group.size(); ++i) {
             const Run& run = group[i];
-            FILE* out = std::fopen(run.path.c_str(), "wb");
-            if (!out) {
-                std::fprintf(stderr, "%s: cannot write %s\n", argv[0], run.path.c_str());
-                return 2;
-            }
-            std::fprintf(out, "{\"format\": \"rp-loop-trace\", \"version\": 1, "
-                         "\"word_bits\": 32, \"record_words\": %d, \"layout\": %s, "
-                         "\"learner\": %u, \"seed_state\": %" PRIu32 ", "
-                         "\"world_seed_state\": %" PRIu32 ", \"nc\": %" PRIu32 ", "
-                         "\"steps\": %" PRIu64 "}\n",
-                         RECORD_WORDS, LAYOUT_JSON, run.learner, run.seed, run.world_seed,
-                         run.nc, run.steps);
+            FILE* out = open_trace(argv[0], run);
+            if (!out) return 2;
             std::fwrite(records[i].data(), sizeof(uint32_t), records[i].size(), out);
-            if (std::fclose(out) != 0) {
-                std::fprintf(stderr, "%s: cannot write %s\n", argv[0], run.path.c_str());
-                return 2;
-            }
+            if (!close_trace(argv[0], out, run)) return 2;
             bool ok = res[i].steps == run.steps;
             if (!ok) status = 1;
             std::printf("{\"path\": \"%s\", \"steps\": %" PRIu64 ", \"slot\": %zu, "
