@@ -162,3 +162,19 @@ def test_multi_loop_sweep_runs_on_the_slots(multi_native, tmp_path):
     assert build.folder == multi_native.folder and build.design == "multi_loop"
     checks = [c for b in batches for c in b["checks"]]
     assert len(checks) == 6 and all(c["mismatch"] is None for c in checks)
+
+
+def test_multi_loop_group_ends_when_a_slot_stalls(multi_native, tmp_path):
+    # slot 0 refused (learner code 3: it takes no step), slot 1 runs to its end and keeps
+    # stepping: the group still ends, slot 0 stalled and slot 1's run bit-exact
+    import subprocess
+    run = fastpath.Run("rp", 5, 9, 300, str(tmp_path / "ok.trace"))
+    refused = "3" + fastpath.Run("q", 5, 8, 50, str(tmp_path / "refused.trace")).line()[1:]
+    proc = subprocess.run([str(multi_native.binary)], input=refused + run.line(),
+                          capture_output=True, text=True, timeout=300)
+    reports = [json.loads(line) for line in proc.stdout.splitlines()]
+    assert proc.returncode == 1
+    assert [(r["slot"], r["status"], r["steps"]) for r in reports] == [
+        (0, "stalled", 0), (1, "ok", 300)]
+    want, _ = golden_records(SMALL, run.learner, run.nc, run.seed, run.steps, MAZES)
+    assert fastpath.check(SMALL, run, reports[1], MAZES, want=want)["mismatch"] is None

@@ -31,7 +31,9 @@
 #include "loop_layout.h"   // RECORD_WORDS, TRACE_VALID(top), copy_record
 #include "run_io.h"        // Run, open_runs, next_run, cpu_seconds, open_trace, close_trace
 
-static const uint64_t TIMEOUT = 4096 * LEARNERS;   // clocks without any record: stopped
+// clocks without a record that a run still wants: the group is stopped (a slot whose run
+// is done goes on stepping, so its records do not count)
+static const uint64_t TIMEOUT = 4096 * LEARNERS;
 
 static void tick(Vmulti_top* top) {
     top->clk = 0;
@@ -82,23 +84,21 @@ static void simulate(Vmulti_top* top, const std::vector<Run>& runs, std::vector<
     }
     size_t left = 0;
     for (size_t i = 0; i < n; ++i) left += runs[i].steps > 0;
-    uint64_t clock = 0, idle = 0;
+    uint64_t clock = 0, wanted = 0;     // wanted: the clock of the last record kept
     uint32_t words[RECORD_WORDS];
     while (left) {
         top->clk = 0;
         top->eval();
         if (TRACE_VALID(top)) {
-            idle = 0;
             unsigned slot = top->trace_learner;
             if (slot < n && res[slot].steps < runs[slot].steps) {
                 copy_record(top, words);
                 records[slot].insert(records[slot].end(), words, words + RECORD_WORDS);
-                res[slot].clocks = clock;
+                res[slot].clocks = wanted = clock;
                 if (++res[slot].steps == runs[slot].steps) --left;
             }
-        } else if (++idle > TIMEOUT) {
-            break;
         }
+        if (clock - wanted > TIMEOUT) break;
         top->clk = 1;
         top->eval();
         ++clock;
