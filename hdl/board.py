@@ -197,6 +197,7 @@ def bitstream(board, out="build/bitstream", baud=115200, params=None, report=pri
             pass
     folder = os.path.abspath(os.path.join(out, board))
     os.makedirs(folder, exist_ok=True)
+    made = manifest(params, board=board)    # the commit the build starts from
     t0 = time.monotonic()
     saved = dict(os.environ)
     os.environ.update(env)
@@ -231,7 +232,7 @@ def bitstream(board, out="build/bitstream", baud=115200, params=None, report=pri
              world_on_chip=top.world_on_chip, baud=baud, divisor=top.divisor,
              bitstream=os.path.join(folder, f"top.{suffix}"),
              build_s=None if wall is None else round(wall, 1),
-             manifest=manifest(params, board=board))
+             manifest=made)
     write_atomic(os.path.join(folder, "timing.json"), json.dumps(t, indent=2))
     took = "reported" if wall is None else f"{wall:.0f} s"
     report(f"{board}: {t['bitstream']} ({took}); clock {t['clock_mhz']:g} MHz, "
