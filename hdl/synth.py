@@ -240,6 +240,7 @@ def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), param
             if chosen:
                 groups.append((design, chosen))
     groups.sort(key=lambda g: order[TARGETS[g[1][0]][0]])
+    made = manifest(params, mazes=maze_file)     # the commit the run starts from
     t0 = time.monotonic()
     flat = {}
     # one pool for every task: each group's synthesis, then each of its targets' placement
@@ -292,7 +293,7 @@ def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), param
         "params": params.to_dict(), "nc": nc, "mazes": record,
         "freq_constraint_mhz": FREQ_MHZ, "wall_seconds": wall, "jobs": jobs,
         "seeds": seeds, "load_after": os.getloadavg(),
-        "entries": entries, "manifest": manifest(params, mazes=maze_file)}, indent=2))
+        "entries": entries, "manifest": made}, indent=2))
     write_atomic(os.path.join(out, "summary.md"),
                  summary_markdown(entries) + f"\nWall time {wall:.0f} s with {jobs} jobs, "
                  f"{seeds} placement seed{'s' if seeds > 1 else ''}; load average after "
