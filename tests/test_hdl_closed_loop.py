@@ -192,7 +192,7 @@ def test_placement_out_of_cells_is_a_result(tmp_path):
     out = tmp_path / "pnr.out"
     out.write_text("Warning: No PCF file specified\nERROR: Unable to place cell 'x_LC', no BELs "
                    "remaining to implement cell type 'ICESTORM_LC'\n1 warning, 1 error\n")
-    assert synth._does_not_fit(str(out)) == "no ICESTORM_LC left"
+    assert synth.does_not_fit(str(out)) == "no ICESTORM_LC left"
     out.write_text("ERROR: something else\n")
-    assert synth._does_not_fit(str(out)) is None
-    assert synth._does_not_fit(str(tmp_path / "missing")) is None
+    assert synth.does_not_fit(str(out)) is None
+    assert synth.does_not_fit(str(tmp_path / "missing")) is None
