@@ -31,7 +31,8 @@ Nextpnr's Fmax for ``clk`` counts register-to-register paths only, so the wrappe
 do not enter it, and the wrapper adds no flip-flops: the FF and memory counts are the design's,
 the LUT counts include the fold's few XOR LUTs.
 
-Output: ``<out>/<design>/<family>/`` (Verilog, yosys script, log and census),
+Output: ``<out>/<design>/<family>/`` (Verilog, yosys script, log and census; the
+multi-learner loop's ``<design>`` says its size, ``multi_loop-16x2``),
 ``<out>/<design>/<family>/<target>/`` (nextpnr's log and report), ``<out>/summary.json`` and
 ``<out>/summary.md`` (written at once; the summary carries a manifest: parameters, maze
 file, command, version, commit, tools). The iCE40 targets share one synthesis, the ECP5
@@ -59,7 +60,8 @@ from model.output import OutputError, check_writable, manifest, write_atomic
 from model.params import Params, ParamError
 from model.world import world_params
 
-from .synth_harness import DESIGNS, check_design, design_learners, design_verilog
+from .synth_harness import (DESIGNS, check_design, design_folder, design_learners,
+                            design_verilog)
 from .synth_tools import (FREQ_MHZ, does_not_fit, done_record, nextpnr, seed_name, yosys,
                           synthesis_key)
 from .synth_report import (TARGETS, add_seeds, parse_yosys_stat,
@@ -72,7 +74,7 @@ def _synthesize(out, design, targets, params, nc, mazes, report, learners=None, 
     seconds)``, or the targets' error entries if synthesis failed."""
     family, options, _, _ = TARGETS[targets[0]]
     _, name, _ = DESIGNS[design]
-    folder = os.path.join(out, design, family)
+    folder = os.path.join(out, design_folder(design, learners, lanes), family)
     os.makedirs(folder, exist_ok=True)
     t0 = time.monotonic()
     try:

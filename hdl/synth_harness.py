@@ -20,7 +20,7 @@ from model.lfsr import seed_state
 from .core import LearnerCore, check_params
 
 __all__ = ["fold", "CoreHarness", "LoopHarness", "MultiHarness", "DESIGNS", "check_design",
-           "design_learners", "design_verilog"]
+           "design_folder", "design_learners", "design_verilog"]
 
 
 def fold(value, width):
@@ -202,6 +202,15 @@ def design_learners(design, learners=None, lanes=None):
         return 1
     from .multi_loop import DEPTH
     return (DEPTH if learners is None else learners) * (1 if lanes is None else lanes)
+
+
+def design_folder(design, learners=None, lanes=None):
+    """The folder name of ``design``'s build: the multi-learner loop's says its learners a
+    lane and its lanes (``multi_loop-16x2``), so builds of other sizes do not share one."""
+    if design != "multi_loop":
+        return design
+    from .multi_loop import DEPTH
+    return f"{design}-{DEPTH if learners is None else learners}x{1 if lanes is None else lanes}"
 
 
 def check_design(design, params, nc=1000, mazes=None, learners=None, lanes=None):

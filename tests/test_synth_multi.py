@@ -7,7 +7,7 @@ import pytest
 from hdl import synth, synth_tools
 from hdl.closed_loop import loop_cycles
 from hdl.multi_loop import DEPTH, learner_rounds
-from hdl.synth_harness import design_learners, design_verilog
+from hdl.synth_harness import design_folder, design_learners, design_verilog
 from hdl.synth_report import add_seeds, steps_per_clock, summarize, summary_markdown
 from model.params import Params
 from step_reference import SMALL, SMALL_MAZES
@@ -55,6 +55,10 @@ def test_learners_of_each_design():
     assert design_learners("closed_loop") == 1
     assert design_learners("multi_loop") == DEPTH
     assert design_learners("multi_loop", 16, 3) == 48
+    # builds of other sizes keep folders of their own
+    assert design_folder("closed_loop", 16, 3) == "closed_loop"
+    assert design_folder("multi_loop") == f"multi_loop-{DEPTH}x1"
+    assert design_folder("multi_loop", 16, 4) == "multi_loop-16x4"
     text = design_verilog("multi_loop", SMALL, harness=False, mazes=SMALL_MAZES,
                           learners=DEPTH, lanes=2)
     assert text.count("module ") > 4
