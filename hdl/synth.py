@@ -145,17 +145,18 @@ def _target_folder(folder, target):
     shutil.copy(os.path.join(folder, "top.json"), sub)
 
 
-def _place(folder, design, target, stat, seed, learners, per_clock):
-    """One target's entry: the census alone (``gates``), or placed with ``seed``."""
+def _place(folder, design, target, stat, seed, learners, per_clock, router=None):
+    """One target's entry: the census alone (``gates``), or placed with ``seed`` (and
+    nextpnr's ``router``, by default its own default)."""
     family = TARGETS[target][0]
     try:
         if family == "gates":
             return summarize(design, target, stat, learners=learners)
         sub = os.path.join(folder, target)   # holds top.json: see _target_folder
-        pnr, log_text, seconds, reused = nextpnr(sub, family, TARGETS[target][2],
-                                                  "top.json", seed)
+        options = TARGETS[target][2] + (["--router", router] if router else [])
+        pnr, log_text, seconds, reused = nextpnr(sub, family, options, "top.json", seed)
         entry = summarize(design, target, stat, pnr, log_text, learners, per_clock)
-        entry.update(seed=seed, pnr_seconds=round(seconds, 1))
+        entry.update(seed=seed, pnr_seconds=round(seconds, 1), router=router or "router1")
         if reused:
             entry["reused"] = True
         return entry
@@ -177,7 +178,7 @@ def _maze_record(mazes):
 
 def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), params=None,
         nc=1000, jobs=2, report=print, mazes=None, maze_file=None, learners=None, seeds=1,
-        lanes=None):
+        lanes=None, router=None):
     """Synthesize and place every design for every target (the closed loop's world of
     ``mazes``, default the six, read from ``maze_file``; the multi-learner loop with
     ``learners`` a lane and ``lanes``) with placement seeds 1 to ``seeds``, write the summary, return its
@@ -216,7 +217,8 @@ def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), param
                 if TARGETS[target][0] != "gates":
                     _target_folder(folder, target)
                 futures = [pool.submit(_place, folder, design, target, stat, seed, count,
-                                       per_clock[design]) for seed in range(1, n + 1)]
+                                       per_clock[design], router)
+                           for seed in range(1, n + 1)]
                 placing.append((design, target, futures, options, synth_s))
         seed_of = {f: (d, t, k) for d, t, fs, _, _ in placing for k, f in enumerate(fs, 1)}
         for done in concurrent.futures.as_completed(seed_of):
@@ -247,11 +249,12 @@ def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), param
     write_atomic(path, json.dumps({
         "params": params.to_dict(), "nc": nc, "mazes": record,
         "freq_constraint_mhz": FREQ_MHZ, "wall_seconds": wall, "jobs": jobs,
-        "seeds": seeds, "load_after": os.getloadavg(),
+        "seeds": seeds, "router": router or "router1", "load_after": os.getloadavg(),
         "entries": entries, "manifest": made}, indent=2))
     write_atomic(os.path.join(out, "summary.md"),
                  summary_markdown(entries) + f"\nWall time {wall:.0f} s with {jobs} jobs, "
-                 f"{seeds} placement seed{'s' if seeds > 1 else ''}; load average after "
+                 f"{seeds} placement seed{'s' if seeds > 1 else ''}, nextpnr's "
+                 f"{router or 'router1'}; load average after "
                  f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}.\n")
     report(f"wrote {os.path.join(out, 'summary.json')} and summary.md ({wall:.0f} s)")
     return entries
@@ -281,6 +284,9 @@ def main(argv=None):
     ap.add_argument("--seeds", type=positive, default=1,
                     help="placement seeds 1 to SEEDS per target; the summary gives the "
                          "medians (default: 1)")
+    ap.add_argument("--router", choices=("router1", "router2"), default=None,
+                    help="nextpnr's router (default: nextpnr's own, router1; router2 routes "
+                         "congested designs much sooner; each entry says which)")
     ap.add_argument("--jobs", type=positive, default=2,
                     help="tasks at once, each a design's synthesis for a family or one "
                          "placement (a target and a seed) (default: 2)")
@@ -298,7 +304,8 @@ def main(argv=None):
         return 2
     entries = run(args.out, designs, targets, params, args.nc, args.jobs,
                   report=lambda s: print(s, flush=True), mazes=mazes, maze_file=args.mazes,
-                  learners=args.learners, seeds=args.seeds, lanes=args.lanes)
+                  learners=args.learners, seeds=args.seeds, lanes=args.lanes,
+                  router=args.router)
     return 1 if any("error" in e for e in entries) else 0
 
 
