@@ -82,7 +82,7 @@ def _synthesize(out, design, targets, params, nc, mazes, report, learners=None, 
                                  learners=learners, lanes=lanes)
         with open(os.path.join(folder, "design.v"), "w", encoding="utf-8") as f:
             f.write(verilog)
-        key = synthesis_key(verilog, family, options)
+        key = synthesis_key(verilog, family, options, name)
         done = done_record(os.path.join(folder, "synth.done"), key)
         outputs = ["stat.json"] + ([] if family == "gates" else ["top.json"])
         if done and all(os.path.isfile(os.path.join(folder, f)) for f in outputs):
