@@ -253,8 +253,7 @@ def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), param
         "entries": entries, "manifest": made}, indent=2))
     write_atomic(os.path.join(out, "summary.md"),
                  summary_markdown(entries) + f"\nWall time {wall:.0f} s with {jobs} jobs, "
-                 f"{seeds} placement seed{'s' if seeds > 1 else ''}, nextpnr's "
-                 f"{router or 'router1'}; load average after "
+                 f"{seeds} placement seed{'s' if seeds > 1 else ''}; load average after "
                  f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}.\n")
     report(f"wrote {os.path.join(out, 'summary.json')} and summary.md ({wall:.0f} s)")
     return entries

@@ -265,5 +265,6 @@ def summary_markdown(entries):
                          f"({fmax:.1f} MHz x {e.get('steps_per_clock', STEPS_PER_CYCLE):.4g} "
                          f"x {e.get('learners', 1)}; {seeds} seed{'s' if seeds > 1 else ''}"
                          + (f": {', '.join(f'{f:.1f}' for f in e['fmax_mhz_seeds'])} MHz"
-                            if seeds > 1 else "") + ")")
+                            if seeds > 1 else "")
+                         + (f"; nextpnr's {e['router']}" if "router" in e else "") + ")")
     return "\n".join(lines) + "\n"
