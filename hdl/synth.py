@@ -206,11 +206,11 @@ def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), param
         placing = []
         for done in concurrent.futures.as_completed(synths):
             design, chosen = synths[done]
-            made = done.result()
-            if isinstance(made, list):          # synthesis failed: its error entries
-                flat.update(((e["design"], e["target"]), e) for e in made)
+            result = done.result()
+            if isinstance(result, list):        # synthesis failed: its error entries
+                flat.update(((e["design"], e["target"]), e) for e in result)
                 continue
-            folder, stat, options, synth_s = made
+            folder, stat, options, synth_s = result
             count = design_learners(design, learners, lanes)
             for target in chosen:
                 n = 1 if TARGETS[target][0] == "gates" else seeds

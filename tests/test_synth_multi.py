@@ -149,6 +149,8 @@ def test_placement_seeds_run_side_by_side_and_give_the_medians(tmp_path, monkeyp
         summary = json.load(f)
     assert [e["target"] for e in summary["entries"]] == ["ecp5-25f-6", "ecp5-85f-6",
                                                          "ice40-up5k"]
+    assert summary["manifest"]["params"] == Params().to_dict()      # what made it
+    assert {"commit", "command", "tools"} <= set(summary["manifest"])
 
 
 def test_a_run_reads_back_what_the_same_inputs_made(tmp_path, monkeypatch):
