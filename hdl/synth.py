@@ -62,8 +62,8 @@ from model.world import world_params
 
 from .synth_harness import (DESIGNS, check_design, design_folder, design_learners,
                             design_verilog)
-from .synth_tools import (FREQ_MHZ, does_not_fit, done_record, nextpnr, seed_name, yosys,
-                          synthesis_key)
+from .synth_tools import (FREQ_MHZ, does_not_fit, done_record, nextpnr, seed_name,
+                          synthesis_key, write_done, yosys)
 from .synth_report import (TARGETS, add_seeds, parse_yosys_stat,
                            steps_per_clock, summarize, summary_markdown)
 
@@ -107,8 +107,8 @@ def _synthesize(out, design, targets, params, nc, mazes, report, learners=None, 
         return [{"design": design, "target": t, "device": TARGETS[t][3], "error": str(e)}
                 for t in targets]
     synth_s = time.monotonic() - t0
-    write_atomic(os.path.join(folder, "synth.done"), json.dumps(
-        {"key": key, "options": options, "seconds": round(synth_s, 1)}))
+    write_done(os.path.join(folder, "synth.done"), key, options=options,
+               seconds=round(synth_s, 1))
     if family != "gates":
         report(f"{design:<11} {family:<11} synthesized ({synth_s:.0f} s)")
     return folder, stat, options, synth_s

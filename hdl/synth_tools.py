@@ -1,7 +1,7 @@
 """Running the synthesis flow's tools (YoWASP Yosys and nextpnr from PyPI, each in the
 folder of its inputs and outputs) for :mod:`hdl.synth`, and reading back what an earlier run
-made from the same inputs: a synthesis is keyed on its Verilog, family, options and Yosys's
-version (``synth.done``), a placement on its netlist, nextpnr's arguments and version
+made from the same inputs: a synthesis is keyed on its Verilog, Yosys's script and version
+(``synth.done``), a placement on its netlist, nextpnr's arguments and version
 (``pnr.done``, ``pnr-seedN.done``)."""
 
 import hashlib
@@ -107,20 +107,19 @@ def placement_key(folder, family, options, netlist, seed):
                    _version(f"yowasp-nextpnr-{family}"))
 
 
-def record_placement(folder, family, options, netlist, seed, seconds):
-    """Mark seed ``seed``'s report and log in ``folder`` as made from ``netlist`` with
-    these arguments, in ``seconds``: a later run with the same reads them back."""
-    write_atomic(os.path.join(folder, seed_name("pnr.done", seed)), json.dumps(
-        {"key": placement_key(folder, family, options, netlist, seed),
-         "seconds": round(seconds, 1)}))
+def write_done(path, key, **fields):
+    """The record of a run with ``key`` (and ``fields``, its seconds say) at ``path``, which
+    :func:`done_record` reads back."""
+    write_atomic(path, json.dumps({"key": key, **fields}))
 
 
 def nextpnr(folder, family, options, netlist, seed=1):
     """nextpnr's report and log for ``seed`` and the placement's seconds; a placement made
     before from the same netlist, arguments and nextpnr is read back (``reused``)."""
     report_json, log = seed_name("report.json", seed), seed_name("pnr.log", seed)
-    done = done_record(os.path.join(folder, seed_name("pnr.done", seed)),
-                 placement_key(folder, family, options, netlist, seed))
+    record = os.path.join(folder, seed_name("pnr.done", seed))
+    key = placement_key(folder, family, options, netlist, seed)
+    done = done_record(record, key)
     reused = done is not None and all(os.path.isfile(os.path.join(folder, f))
                                       for f in (report_json, log))
     if reused:
@@ -130,7 +129,7 @@ def nextpnr(folder, family, options, netlist, seed=1):
         _run([_tool(f"yowasp-nextpnr-{family}"), *_nextpnr_args(options, netlist, seed)],
              folder, seed_name("pnr.out", seed))
         seconds = time.monotonic() - t0
-        record_placement(folder, family, options, netlist, seed, seconds)
+        write_done(record, key, seconds=round(seconds, 1))
     with open(os.path.join(folder, report_json), encoding="utf-8") as f:
         pnr = parse_nextpnr_report(f.read(), family)
     with open(os.path.join(folder, log), encoding="utf-8") as f:
