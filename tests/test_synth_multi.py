@@ -2,6 +2,10 @@
 learner from the golden Fig. 3 run, the aggregate steps/s, the medians over placement
 seeds, the summary table, and bad options refused."""
 
+import json
+import os
+import threading
+
 import pytest
 
 from hdl import synth, synth_tools
@@ -87,13 +91,10 @@ class FakeTools:
     side by side. Counts the runs."""
 
     def __init__(self, fmax, pair=None):
-        import threading
         self.fmax, self.pair, self.runs = fmax, pair, []
         self.barrier = threading.Barrier(2, timeout=10)
 
     def __call__(self, cmd, cwd, log):
-        import json
-        import os
         tool = os.path.basename(cmd[0])
         self.runs.append((tool, os.path.basename(cwd)))
         if "yosys" in tool:
@@ -127,7 +128,6 @@ FMAX = {("ecp5-25f-6", 1): 90.0, ("ecp5-25f-6", 2): 110.0, ("ecp5-25f-6", 3): 10
 def test_placement_seeds_run_side_by_side_and_give_the_medians(tmp_path, monkeypatch):
     """Every target's seeds placed once each, side by side in the pool, the entry the
     median seed's, a failed synthesis reported for its own targets only."""
-    import json
     tools = FakeTools(FMAX, pair="ecp5-25f-6")
     monkeypatch.setattr(synth, "design_verilog", lambda *a, **k: "module top; endmodule\n")
     monkeypatch.setattr(synth_tools, "_run", tools)
