@@ -187,7 +187,8 @@ def bitstream(board, out="build/bitstream", baud=115200, params=None, report=pri
     platform = platform_for(board)
     clock_hz = platform.default_clk_frequency
     top = BoardTop(board, params, baud, clock_hz)
-    family = "ice40" if BOARDS[board][5] == "bin" else "ecp5"
+    suffix = BOARDS[board][5]       # the bitstream's: bin (iCE40) or bit (ECP5)
+    family = "ice40" if suffix == "bin" else "ecp5"
     env = amaranth_tool_env(family)
     if family == "ecp5":        # the ULX3S platform asks for it even to build
         from eda.fpga_tools import MissingTool, openfpgaloader
@@ -210,7 +211,7 @@ def bitstream(board, out="build/bitstream", baud=115200, params=None, report=pri
         if not report_only:
             # a failed build must not leave the last one's bitstream and timing behind
             for stale in ("timing.json", "top.tim", "top.config", "top.svf", "top.asc",
-                          f"top.{BOARDS[board][5]}"):
+                          f"top.{suffix}"):
                 if os.path.exists(os.path.join(folder, stale)):
                     os.remove(os.path.join(folder, stale))
             platform.build(top, name="top", build_dir=folder, do_program=False,
@@ -226,7 +227,6 @@ def bitstream(board, out="build/bitstream", baud=115200, params=None, report=pri
     wall = None if report_only else time.monotonic() - t0
     with open(os.path.join(folder, "top.tim"), encoding="utf-8", errors="replace") as f:
         t = timing(f.read(), top.clock_hz / 1e6, "slow_clk" if top.divide > 1 else None)
-    suffix = BOARDS[board][5]
     t.update(board=board, device=f"{platform.device} {platform.package}",
              board_clock_mhz=clock_hz / 1e6, clock_divide=top.divide,
              world_on_chip=top.world_on_chip, baud=baud, divisor=top.divisor,
