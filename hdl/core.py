@@ -27,8 +27,8 @@ from .argmax import Argmax
 from .controller import LEARNER_CODES, Controller
 from .correlator import Correlator
 from .decision import Decision
-from .interface import (TRACE_DEPTH, ErrorCode, burst_cycles, obs_layout, step_burst_cycles,
-                        trace_layout)
+from .interface import (TRACE_DEPTH, ErrorCode, burst_cycles, obs_layout, outside_grid,
+                        step_burst_cycles, trace_layout)
 from .lfsr import Lfsr
 from .qtable import QTable, row_layout
 from .rate_counter import RateCounter
@@ -337,7 +337,7 @@ class LearnerCore(wiring.Component):
         bad_state = Signal()
         m.d.comb += [self.error.eq(error_code != ErrorCode.NONE),
                      self.error_code.eq(error_code),
-                     bad_state.eq(self.obs.valid & (self.obs.payload.state >= n))]
+                     bad_state.eq(self.obs.valid & outside_grid(self.obs.payload.state, n))]
         with m.If(~self.error & bad_state):
             m.d.sync += error_code.eq(ErrorCode.STATE)
 

@@ -7,8 +7,8 @@ from amaranth.lib import data, enum
 
 from model.trace import FIELDS, Event
 
-__all__ = ["ErrorCode", "TRACE_DEPTH", "obs_layout", "trace_layout", "burst_cycles",
-           "step_burst_cycles"]
+__all__ = ["ErrorCode", "TRACE_DEPTH", "obs_layout", "outside_grid", "trace_layout",
+           "burst_cycles", "step_burst_cycles"]
 
 #: Records the trace stream holds while its receiver is not ready; two let the core commit
 #: a step on every clock with no valid depending on a ready.
@@ -28,6 +28,20 @@ class ErrorCode(enum.Enum, shape=2):
 def obs_layout(params):
     """An observation: the robot's cell, the reward, whether the trial ended."""
     return data.StructLayout({"state": unsigned(params.state_bits), "reward": 1, "end": 1})
+
+
+def outside_grid(state, n):
+    """``state >= n`` (:data:`ErrorCode.STATE`'s test), as ANDs and ORs of the state's bits
+    from the top down: a compare with a constant that maps to a few LUTs, where ``>=``
+    becomes a carry chain on ECP5 (the observation arrives late in the closed loop)."""
+    if n <= 0:
+        return 1
+    if n >= 1 << len(state):
+        return 0
+    result = 1              # the bits below the lowest: equal is not outside
+    for i in range(len(state)):
+        result = (state[i] & result) if n >> i & 1 else (state[i] | result)
+    return result
 
 
 def trace_layout(params):
