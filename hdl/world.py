@@ -285,16 +285,13 @@ class MazeWorld(wiring.Component):
         held = Signal()                   # an observation waits for its consumer
         held_reward = Signal()
         held_end = Signal()
-        # The outcome of each action from the registers above: for each action ``last``
-        # might have been, the outcomes of the four actions after it, in registers (all
-        # sixteen, so that no synthesis tool shares their logic behind the action taken).
-        last = Signal(2)                  # the action taken last
-        outs = [[(Signal(sb, name=f"outcome{x}{a}_state"), Signal(name=f"outcome{x}{a}_goal"),
-                  Signal(name=f"outcome{x}{a}_end")) for a in range(4)] for x in range(4)]
-        preview = []
-        for a in range(4):
-            sel = Array(Cat(*outs[x][a]) for x in range(4))[last]
-            preview.append((sel[:sb], sel[sb], sel[sb + 1]))
+        # The outcome of each action, in registers: after a step, the outcomes of the four
+        # actions after it. Each action's outcomes are computed from the registers (four
+        # move-table reads), and the action taken picks one set as an AND-OR, not a
+        # multiplexer, so that no synthesis tool shares the four reads as one behind the
+        # action (which would put the action in front of the read).
+        preview = [(Signal(sb, name=f"preview{a}_state"), Signal(name=f"preview{a}_goal"),
+                    Signal(name=f"preview{a}_end")) for a in range(4)]
         m.d.comb += self.maze.eq(maze)
         m.d.comb += [self.preview[a].eq(preview[a][0]) for a in range(4)]
         m.d.comb += [self.preview_end[a].eq(preview[a][2]) for a in range(4)]
@@ -319,12 +316,25 @@ class MazeWorld(wiring.Component):
             self.action.ready.eq(running & ~held),
             take.eq(self.action.valid & self.action.ready),
             self.obs.valid.eq(running & (held | self.action.valid)),
-            self.obs.payload.eq(Mux(held, Cat(state, held_reward, held_end),
-                                    Cat(s_next, goal, end))),
+            # the held observation, or the action's pick (the action, the late input,
+            # picks last)
+            self.obs.payload.eq(Array(Mux(held, Cat(state, held_reward, held_end),
+                                          Cat(*preview[a])) for a in range(4))[action]),
         ]
 
-        def load(x, outcomes):
-            return [Cat(*reg).eq(Cat(*out)) for reg, out in zip(outs[x], outcomes)]
+        def load(outcomes):
+            return [Cat(*reg).eq(Cat(*out)) for reg, out in zip(preview, outcomes)]
+
+        def picked(sets, action):
+            """The outcomes of ``sets[action]``, as an AND-OR over the four sets."""
+            width = sb + 2
+            result = []
+            for a in range(4):
+                word = 0
+                for x in range(4):
+                    word = word | (Cat(*sets[x][a]) & (action == x).replicate(width))
+                result.append(word)
+            return result
 
         with m.Switch(init):
             with m.Case(0):
@@ -337,7 +347,7 @@ class MazeWorld(wiring.Component):
                 m.d.comb += lfsr.draw.eq(1)
                 # the first observation (start, 0, 0) is held until it is taken
                 m.d.sync += [next_maze.eq(drawn), init.eq(3), held.eq(1)]
-                m.d.sync += [load(x, first) for x in range(4)]
+                m.d.sync += load(first)
 
         with m.If(take):
             m.d.sync += [
@@ -346,8 +356,8 @@ class MazeWorld(wiring.Component):
                 phase.eq(phase_after),
                 held.eq(~self.obs.ready), held_reward.eq(goal), held_end.eq(end),
             ]
-            m.d.sync += last.eq(action)
-            m.d.sync += [load(x, after[x]) for x in range(4)]
+            m.d.sync += [Cat(*reg).eq(word)
+                         for reg, word in zip(preview, picked(after, action))]
             with m.If(switch):
                 m.d.comb += lfsr.draw.eq(1)
                 m.d.sync += [maze.eq(next_maze), next_maze.eq(drawn)]
