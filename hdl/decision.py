@@ -27,11 +27,13 @@ class Decision(wiring.Component):
     ``select_action`` on it and ``chosen_q`` its entry of the action
     (``tests/test_hdl_decision.py``).
 
-    With the figures in registers, the path is the TD step (one per set, from the
-    registers), one compare with ``m3`` per set and the pick; the tie choices come from the
-    masks and the draw alone. ``v_ge`` and ``ge_v`` compare ``q_new`` with ``target_row``,
-    the row it is written to, for :class:`hdl.row_stats.RowStats` of the rows that read it
-    on this clock; they too are made per set and picked.
+    With the figures in registers, the path is the pick of the set's maximum, one TD step,
+    one compare with ``m3``, and the choice among candidates made from the registers alone
+    (the tie choices come from the masks and the draw). ``v_ge`` and ``ge_v`` compare
+    ``q_new`` with ``target_row``, the row it is written to, for
+    :class:`hdl.row_stats.RowStats` of the rows that read it on this clock. (A TD step and
+    its compares per set, picked after, was tried: four times the adders and compares in
+    the loop, and the longer wires cost more than the pick saved.)
 
     Attributes
     ----------
@@ -73,27 +75,24 @@ class Decision(wiring.Component):
         m = Module()
         pa, draw = self.prev_action, self.draw
         lo, hi = -(1 << (p.q_width - 1)), (1 << (p.q_width - 1)) - 1
-        tds = []
-        raw = []
-        for x in range(4):
-            m.submodules[f"update{x}"] = upd = UpdateDatapath(p)
-            m.d.comb += [upd.q.eq(self.prev_q), upd.reward.eq(self.reward),
-                         upd.max_next.eq(self.bootstraps[x]), upd.end.eq(0)]
-            tds.append(upd.q_new)
-            raw.append(upd.unclamped)
-        m.d.comb += self.q_new.eq(Array(tds)[pa])
+        # one TD step, from the observed row's maximum (the set prev_action picks)
+        m.submodules.update = upd = UpdateDatapath(p)
+        m.d.comb += [upd.q.eq(self.prev_q), upd.reward.eq(self.reward),
+                     upd.max_next.eq(self.bootstraps[pa]), upd.end.eq(0)]
+        m.d.comb += self.q_new.eq(upd.q_new)
+        raw = upd.unclamped
 
         # comparisons with q_new, made on the value before its clamp
-        def td_ge(x, y):            # TD result x >= y
-            return (y == lo) | (raw[x] >= y)
+        def td_ge(y):               # TD result >= y
+            return (y == lo) | (raw >= y)
 
-        def ge_td(y, x):            # y >= TD result x
-            return (y == hi) | (y >= raw[x])
+        def ge_td(y):               # y >= TD result
+            return (y == hi) | (y >= raw)
 
         target = [self.target_row[k] for k in range(4)]
         m.d.comb += [
-            self.v_ge.eq(Array(Cat(*(td_ge(x, y) for y in target)) for x in range(4))[pa]),
-            self.ge_v.eq(Array(Cat(*(ge_td(y, x) for y in target)) for x in range(4))[pa]),
+            self.v_ge.eq(Cat(*(td_ge(y) for y in target))),
+            self.ge_v.eq(Cat(*(ge_td(y) for y in target))),
         ]
         f = self.sets[pa]
         row = [Signal(signed(p.q_width), name=f"row{i}") for i in range(4)]
@@ -105,14 +104,10 @@ class Decision(wiring.Component):
         m.d.comb += [row_max.eq(f.row_max), m3.eq(f.m3), max_mask.eq(f.max_mask),
                      below_mask.eq(f.below_mask)]
         q_new = self.q_new
-        # each set's TD result against its m3, then the pick
+        # the TD result against m3
         above = Signal()
         equal = Signal()
-        m3s = [self.sets[x].m3 for x in range(4)]
-        m.d.comb += [
-            above.eq(Array(~ge_td(m3s[x], x) for x in range(4))[pa]),
-            equal.eq(Array(td_ge(x, m3s[x]) & ge_td(m3s[x], x) for x in range(4))[pa]),
-        ]
+        m.d.comb += [above.eq(~ge_td(m3)), equal.eq(td_ge(m3) & ge_td(m3))]
         offset = draw[2:4]
         pick_max = first_from(m, max_mask, offset, "pick_max")
         pick_below = first_from(m, below_mask, offset, "pick_below")
@@ -120,16 +115,24 @@ class Decision(wiring.Component):
         explore = Signal()
         m.d.comb += explore.eq(draw[4:] < p.epsilon_count)
         rand = draw[:2]
-        with m.If(explore):
-            m.d.comb += [self.action.eq(rand),
-                         self.chosen_q.eq(Mux(self.hit & (rand == pa), q_new,
-                                              Array(row)[rand]))]
-        with m.Elif(~self.hit):
-            m.d.comb += [self.action.eq(pick_max), self.chosen_q.eq(row_max)]
-        with m.Elif(above):
-            m.d.comb += [self.action.eq(pa), self.chosen_q.eq(q_new)]
-        with m.Elif(equal):
-            m.d.comb += [self.action.eq(pick_equal), self.chosen_q.eq(m3)]
-        with m.Else():
-            m.d.comb += [self.action.eq(pick_below), self.chosen_q.eq(m3)]
+        # The choice as the model makes it: exploring, ``rand``; else, with no TD write on
+        # this row, its greedy action; else by the TD value against m3: above, the written
+        # entry; equal, a tie; below, the others'. Only ``above`` and ``equal`` are late (the
+        # TD value's compares), so they pick last, among candidates made from registers.
+        early = Signal()            # the choice does not wait for the TD value
+        early_action = Signal(2)
+        m.d.comb += [early.eq(explore | ~self.hit),
+                     early_action.eq(Mux(explore, rand, pick_max))]
+        cands = [Signal(2, name=f"action_if_{what}") for what in ("above", "equal", "below")]
+        m.d.comb += [c.eq(Mux(early, early_action, x))
+                     for c, x in zip(cands, (pa, pick_equal, pick_below))]
+        m.d.comb += self.action.eq(Mux(above, cands[0], Mux(equal, cands[1], cands[2])))
+        # chosen_q: the TD value where the choice is the written entry, else from registers
+        takes_new = Signal()
+        other_q = Signal(signed(p.q_width))
+        m.d.comb += [
+            takes_new.eq(Mux(explore, self.hit & (rand == pa), self.hit & above)),
+            other_q.eq(Mux(explore, Array(row)[rand], Mux(~self.hit, row_max, m3))),
+            self.chosen_q.eq(Mux(takes_new, q_new, other_q)),
+        ]
         return m
