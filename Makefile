@@ -98,13 +98,15 @@ regress: $(STAMP)
 # [SEEDS=n]: placement seeds 1 to n, the summary's medians; [DESIGN=...] [TARGET=...]: only
 # those (each may list several); [LEARNERS=P] [LANES=L]: the multi-learner loop's learners
 # a lane and its lanes; [JOBS=n]: tasks at once (a synthesis or one seed's placement; 2);
-# [ROUTER=router2]: nextpnr's other router
+# [ROUTER=router2]: nextpnr's other router; [TIMING_WEIGHT=n]: the weight nextpnr's placer
+# gives timing (its default 10)
 synth: $(STAMP)
 	PYTHONWARNINGS=ignore $(PY) -m pip install -q -e '.[synth]'
 	$(PY) -m hdl.synth --out build/synth $(if $(MAZES),--mazes $(MAZES)) \
 	    $(if $(SEEDS),--seeds $(SEEDS)) $(if $(LEARNERS),--learners $(LEARNERS)) \
 	    $(if $(LANES),--lanes $(LANES)) $(if $(JOBS),--jobs $(JOBS)) \
 	    $(if $(ROUTER),--router $(ROUTER)) \
+	    $(if $(TIMING_WEIGHT),--timing-weight $(TIMING_WEIGHT)) \
 	    $(foreach d,$(DESIGN),--design $(d)) $(foreach t,$(TARGET),--target $(t))
 
 # The whole Fig. 4 sweep on the closed loop's generated Verilog (Verilator and a C++ main),

@@ -62,8 +62,8 @@ from model.world import world_params
 
 from .synth_harness import (DESIGNS, check_design, design_folder, design_learners,
                             design_verilog)
-from .synth_tools import (FREQ_MHZ, does_not_fit, done_record, nextpnr, seed_name,
-                          synthesis_key, write_done, yosys)
+from .synth_tools import (DEFAULT_TIMING_WEIGHT, FREQ_MHZ, does_not_fit, done_record,
+                          nextpnr, seed_name, synthesis_key, write_done, yosys)
 from .synth_report import (TARGETS, add_seeds, parse_yosys_stat,
                            steps_per_clock, summarize, summary_markdown)
 
@@ -145,18 +145,22 @@ def _target_folder(folder, target):
     shutil.copy(os.path.join(folder, "top.json"), sub)
 
 
-def _place(folder, design, target, stat, seed, learners, per_clock, router=None):
+def _place(folder, design, target, stat, seed, learners, per_clock, router=None,
+           timing_weight=None):
     """One target's entry: the census alone (``gates``), or placed with ``seed`` (and
-    nextpnr's ``router``, by default its own default)."""
+    nextpnr's ``router`` and placer ``timing_weight``, by default its own defaults)."""
     family = TARGETS[target][0]
     try:
         if family == "gates":
             return summarize(design, target, stat, learners=learners)
         sub = os.path.join(folder, target)   # holds top.json: see _target_folder
-        options = TARGETS[target][2] + (["--router", router] if router else [])
+        options = (TARGETS[target][2] + (["--router", router] if router else [])
+                   + (["--placer-heap-timingweight", str(timing_weight)]
+                      if timing_weight else []))
         pnr, log_text, seconds, reused = nextpnr(sub, family, options, "top.json", seed)
         entry = summarize(design, target, stat, pnr, log_text, learners, per_clock)
-        entry.update(seed=seed, pnr_seconds=round(seconds, 1), router=router or "router1")
+        entry.update(seed=seed, pnr_seconds=round(seconds, 1), router=router or "router1",
+                     timing_weight=timing_weight or DEFAULT_TIMING_WEIGHT)
         if reused:
             entry["reused"] = True
         return entry
@@ -178,11 +182,12 @@ def _maze_record(mazes):
 
 def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), params=None,
         nc=1000, jobs=2, report=print, mazes=None, maze_file=None, learners=None, seeds=1,
-        lanes=None, router=None):
+        lanes=None, router=None, timing_weight=None):
     """Synthesize and place every design for every target (the closed loop's world of
     ``mazes``, default the six, read from ``maze_file``; the multi-learner loop with
-    ``learners`` a lane and ``lanes``) with placement seeds 1 to ``seeds``, write the summary, return its
-    entries (in the order of ``designs`` and ``targets``)."""
+    ``learners`` a lane and ``lanes``) with placement seeds 1 to ``seeds`` (nextpnr's
+    ``router`` and placer ``timing_weight``, by default its own), write the summary, return
+    its entries (in the order of ``designs`` and ``targets``)."""
     params = Params() if params is None else params
     # steps per clock per learner: a lane's P learners share its clocks
     per_clock = {d: steps_per_clock(d, params, mazes, design_learners(d, learners))
@@ -217,7 +222,7 @@ def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), param
                 if TARGETS[target][0] != "gates":
                     _target_folder(folder, target)
                 futures = [pool.submit(_place, folder, design, target, stat, seed, count,
-                                       per_clock[design], router)
+                                       per_clock[design], router, timing_weight)
                            for seed in range(1, n + 1)]
                 placing.append((design, target, futures, options, synth_s))
         seed_of = {f: (d, t, k) for d, t, fs, _, _ in placing for k, f in enumerate(fs, 1)}
@@ -249,7 +254,8 @@ def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), param
     write_atomic(path, json.dumps({
         "params": params.to_dict(), "nc": nc, "mazes": record,
         "freq_constraint_mhz": FREQ_MHZ, "wall_seconds": wall, "jobs": jobs,
-        "seeds": seeds, "router": router or "router1", "load_after": os.getloadavg(),
+        "seeds": seeds, "router": router or "router1",
+        "timing_weight": timing_weight or DEFAULT_TIMING_WEIGHT, "load_after": os.getloadavg(),
         "entries": entries, "manifest": made}, indent=2))
     write_atomic(os.path.join(out, "summary.md"),
                  summary_markdown(entries) + f"\nWall time {wall:.0f} s with {jobs} jobs, "
@@ -286,6 +292,9 @@ def main(argv=None):
     ap.add_argument("--router", choices=("router1", "router2"), default=None,
                     help="nextpnr's router (default: nextpnr's own, router1; router2 routes "
                          "congested designs much sooner; each entry says which)")
+    ap.add_argument("--timing-weight", type=positive, default=None,
+                    help="the weight nextpnr's placer gives timing (default: nextpnr's own, "
+                         f"{DEFAULT_TIMING_WEIGHT}; each entry says which)")
     ap.add_argument("--jobs", type=positive, default=2,
                     help="tasks at once, each a design's synthesis for a family or one "
                          "placement (a target and a seed) (default: 2)")
@@ -304,7 +313,7 @@ def main(argv=None):
     entries = run(args.out, designs, targets, params, args.nc, args.jobs,
                   report=lambda s: print(s, flush=True), mazes=mazes, maze_file=args.mazes,
                   learners=args.learners, seeds=args.seeds, lanes=args.lanes,
-                  router=args.router)
+                  router=args.router, timing_weight=args.timing_weight)
     return 1 if any("error" in e for e in entries) else 0
 
 

@@ -266,5 +266,7 @@ def summary_markdown(entries):
                          f"x {e.get('learners', 1)}; {seeds} seed{'s' if seeds > 1 else ''}"
                          + (f": {', '.join(f'{f:.1f}' for f in e['fmax_mhz_seeds'])} MHz"
                             if seeds > 1 else "")
-                         + (f"; nextpnr's {e['router']}" if "router" in e else "") + ")")
+                         + (f"; nextpnr's {e['router']}" if "router" in e else "")
+                         + (f", placer timing weight {e['timing_weight']}"
+                            if "timing_weight" in e else "") + ")")
     return "\n".join(lines) + "\n"

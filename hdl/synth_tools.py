@@ -21,6 +21,9 @@ from .synth_report import parse_nextpnr_report, parse_yosys_stat
 #: Clock constraint given to nextpnr, MHz. Fmax is what the router achieved, not this.
 FREQ_MHZ = 50
 
+#: nextpnr's own weight of timing in its placer (``--placer-heap-timingweight``).
+DEFAULT_TIMING_WEIGHT = 10
+
 GATES = "AND,NAND,OR,NOR,XOR,XNOR,ANDNOT,ORNOT,MUX"
 
 
