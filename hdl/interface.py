@@ -32,7 +32,7 @@ def obs_layout(params):
 
 def outside_grid(state, n):
     """``state >= n`` (:data:`ErrorCode.STATE`'s test), as ANDs and ORs of the state's bits
-    from the top down: a compare with a constant that maps to a few LUTs, where ``>=``
+    from the lowest up: a compare with a constant that maps to a few LUTs, where ``>=``
     becomes a carry chain on ECP5 (the observation arrives late in the closed loop)."""
     if n <= 0:
         return 1
