@@ -287,9 +287,9 @@ class MazeWorld(wiring.Component):
         held_end = Signal()
         # The outcome of each action, in registers: after a step, the outcomes of the four
         # actions after it. Each action's outcomes are computed from the registers (four
-        # move-table reads), and the action taken picks one set as an AND-OR, not a
-        # multiplexer, so that no synthesis tool shares the four reads as one behind the
-        # action (which would put the action in front of the read).
+        # move-table reads), and the action taken picks one set as an AND-OR: behind a
+        # multiplexer on the action, Yosys's share pass may merge the four reads into one
+        # and put the action in front of the read (as it does the core's row reads).
         preview = [(Signal(sb, name=f"preview{a}_state"), Signal(name=f"preview{a}_goal"),
                     Signal(name=f"preview{a}_end")) for a in range(4)]
         m.d.comb += self.maze.eq(maze)
