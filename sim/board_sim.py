@@ -57,7 +57,7 @@ from model.output import OutputError, check_writable, manifest, write_atomic
 from model.params import LEARNERS, Params, ParamError
 from model.trace import FIELD_NAMES
 
-from .fastpath import QUICK_MAKE_VARS, VERILATOR_FLAGS, _key
+from .native_build import QUICK_MAKE_VARS, VERILATOR_FLAGS, _key
 from .tracefile import golden_records
 
 __all__ = ["DIVISOR", "BOARDS", "board_verilog", "build", "SimBoard", "bad_frames",
