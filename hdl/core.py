@@ -24,6 +24,7 @@ from model.params import READINGS, ParamError
 from model.trace import CORE_FIELDS, Event
 
 from .argmax import Argmax
+from .burst import burst_states
 from .controller import LEARNER_CODES, Controller
 from .correlator import Correlator
 from .decision import Decision
@@ -412,67 +413,11 @@ class LearnerCore(wiring.Component):
                     with m.Else():
                         m.next = "CORRELATE"
 
-            # Scans: the read of state `scan` is issued on clock `scan`, its data used on
-            # the next clock, for state `scan - 1`.
-            last = Signal(range(n + 1))
-            m.d.comb += last.eq(scan - 1)
-            with m.State("LOAD"):
-                m.d.comb += [rpm.rd_addr.eq(scan), rpm.rd_en.eq(scan < n)]
-                with m.If(scan != 0):
-                    m.d.comb += [qt.wr_addr.eq(last), qt.wr_en.eq(0b1111)]
-                    lane = rpm.rd_data[cursor]
-                    m.d.comb += [qt.wr_data[a].eq(Mux(lane == a, self._load_value(), 0))
-                                 for a in range(p.n_actions)]
-                m.d.sync += scan.eq(scan + 1)
-                with m.If(scan == n):
-                    m.next = "RESUME"
-
-            with m.State("PPC"):
-                m.d.comb += [scan_addr.eq(scan), qt.rd_en.eq(scan < n)]
-                with m.If((scan != 0) & visits.over.bit_select(last, 1)):
-                    m.d.comb += [qt.wr_addr.eq(last),
-                                 qt.wr_en.eq(Const(1, 4) << row_stats.greedy)]
-                    m.d.comb += [qt.wr_data[a].eq(0) for a in range(p.n_actions)]
-                m.d.sync += scan.eq(scan + 1)
-                with m.If(scan == n):
-                    m.next = "RESUME"
-
-            with m.State("CORRELATE"):
-                m.d.comb += [scan_addr.eq(scan), qt.rd_en.eq(scan < n), rpm.rd_addr.eq(scan),
-                             rpm.rd_en.eq(scan < n), corr.n_rps.eq(n_rps),
-                             corr.pi.eq(row_stats.greedy),
-                             corr.rps.eq(rpm.rd_data),
-                             corr.valid.eq((scan != 0) & (scan <= n)),
-                             corr.start.eq(scan == 1)]
-                m.d.sync += scan.eq(scan + 1)
-                with m.If(scan == n + 1):
-                    m.d.sync += scan.eq(0)
-                    with m.If(corr.all_below):
-                        m.next = "ADD"
-                    with m.Else():
-                        m.d.sync += t_events.eq(t_events | Event.ELIMINATE)
-                        m.next = "RESUME"
-
-            with m.State("ADD"):
-                m.d.comb += [scan_addr.eq(scan), qt.rd_en.eq(scan < n)]
-                with m.If(scan != 0):
-                    m.d.comb += [rpm.wr_addr.eq(last), rpm.wr_slot.eq(ctl.write_slot),
-                                 rpm.wr_action.eq(row_stats.greedy), rpm.wr_en.eq(1)]
-                m.d.sync += scan.eq(scan + 1)
-                with m.If(scan == n):
-                    m.d.comb += ctl.added.eq(1)
-                    m.d.sync += t_events.eq(t_events | Event.ADD)
-                    m.next = "RESUME"
-
-            with m.State("RESUME"):
-                # Read the observed state's row again, as the burst left it.
-                m.d.comb += [scan_addr.eq(s_state), qt.rd_en.eq(1)]
-                m.next = "REFILL" if self.lookahead else "RUN"
-
-            if self.lookahead:
-                with m.State("REFILL"):
-                    m.d.sync += take_refill
-                    m.next = "RUN"
+            # The bursts' states, and the re-read of the observed row after them.
+            burst_states(m, p, scan=scan, scan_addr=scan_addr, qt=qt, rpm=rpm, corr=corr,
+                         ctl=ctl, greedy=row_stats.greedy, over=visits.over, cursor=cursor,
+                         n_rps=n_rps, t_events=t_events, s_state=s_state,
+                         take_refill=take_refill if self.lookahead else None)
 
         if self.lookahead:
             m.d.comb += qt.rd_addr.eq(scan_addr)
@@ -492,6 +437,3 @@ class LearnerCore(wiring.Component):
             s_reward=s_reward, s_end=s_end, s_first=s_first, s_done=s_done, s_bad=s_bad,
             t_events=t_events, **ahead_regs)
         return m
-
-    def _load_value(self):
-        return Const(self.params.fixed_q_load(), signed(self.params.q_width))
