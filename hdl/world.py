@@ -322,11 +322,12 @@ class MazeWorld(wiring.Component):
                                           Cat(*preview[a])) for a in range(4))[action]),
         ]
 
-        def load(outcomes):
-            return [Cat(*reg).eq(Cat(*out)) for reg, out in zip(preview, outcomes)]
+        def load(words):
+            """The preview registers from one ``Cat(state, goal, end)`` word per action."""
+            return [Cat(*reg).eq(word) for reg, word in zip(preview, words)]
 
         def picked(sets, action):
-            """The outcomes of ``sets[action]``, as an AND-OR over the four sets."""
+            """The words of ``sets[action]``, as an AND-OR over the four sets."""
             width = sb + 2
             result = []
             for a in range(4):
@@ -347,7 +348,7 @@ class MazeWorld(wiring.Component):
                 m.d.comb += lfsr.draw.eq(1)
                 # the first observation (start, 0, 0) is held until it is taken
                 m.d.sync += [next_maze.eq(drawn), init.eq(3), held.eq(1)]
-                m.d.sync += load(first)
+                m.d.sync += load(Cat(*out) for out in first)
 
         with m.If(take):
             m.d.sync += [
@@ -356,8 +357,7 @@ class MazeWorld(wiring.Component):
                 phase.eq(phase_after),
                 held.eq(~self.obs.ready), held_reward.eq(goal), held_end.eq(end),
             ]
-            m.d.sync += [Cat(*reg).eq(word)
-                         for reg, word in zip(preview, picked(after, action))]
+            m.d.sync += load(picked(after, action))
             with m.If(switch):
                 m.d.comb += lfsr.draw.eq(1)
                 m.d.sync += [maze.eq(next_maze), next_maze.eq(drawn)]
