@@ -7,7 +7,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
 .PHONY: help test test-long figures bench sim verilog synth clean rtl-fig4 formal regress
-.PHONY: bitstream program board-sim
+.PHONY: bitstream program board-sim asic
 .DEFAULT_GOAL := help
 
 help:
@@ -27,6 +27,8 @@ help:
 	@echo "make bitstream BOARD=icebreaker|ulx3s-25f|ulx3s-85f  a board's bitstream (BAUD=)"
 	@echo "make program   BOARD=...  load it with openFPGALoader (DRY_RUN=1: print the command)"
 	@echo "make board-sim the board link under Verilator, checked against the model (STEPS=)"
+	@echo "make asic      the LSI flow to a routed OSU 0.18 um layout (DESIGN=core-small|core|"
+	@echo "               closed-loop|lfsr CLOCK_NS=n STEPS=n; build/asic; docs/lsi.md)"
 	@echo "make clean     remove build/"
 	@echo "Each target sets up .venv on first use."
 
@@ -144,3 +146,14 @@ program: $(STAMP)
 
 board-sim: $(STAMP)
 	$(PY) -m sim.board_sim --out build/board-sim $(if $(STEPS),--steps $(STEPS))
+
+# The LSI flow (docs/lsi.md): make asic [DESIGN=core-small|core|closed-loop|lfsr]
+# [CLOCK_NS=n] [STEPS=n] [SET="NAME=VALUE ..."] [FAST=f] [PLACE_SEED=s] [DENSITY=d]:
+# build/asic/DESIGN/ and build/asic/summary.json. Installs Debian's qflow,
+# qflow-tech-osu018 and opensta first when they are missing (as root; else it says how).
+asic: $(STAMP)
+	PYTHONWARNINGS=ignore $(PY) -m pip install -q -e '.[asic]'
+	$(PY) -m flow.asic --out build/asic --design $(or $(DESIGN),core-small) \
+	    $(if $(CLOCK_NS),--clock-ns $(CLOCK_NS)) $(if $(STEPS),--steps $(STEPS)) \
+	    $(foreach a,$(SET),--set $(a)) $(if $(FAST),--fast $(FAST)) \
+	    $(if $(PLACE_SEED),--seed $(PLACE_SEED)) $(if $(DENSITY),--density $(DENSITY))

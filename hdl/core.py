@@ -292,7 +292,9 @@ class LearnerCore(wiring.Component):
         accept = Signal()
         room = Signal()
         m.d.comb += [
-            self.action.payload.eq(action),
+            # 0 while no action is offered: the row it is picked from may be unknown then
+            # (during the clear), and no output is ever undefined
+            self.action.payload.eq(Mux(self.action.valid, action, 0)),
             self.action.valid.eq(offer & room & ~in_reset),
             commit.eq(self.action.valid & self.action.ready),
             apply.eq(td & (commit | burst)),

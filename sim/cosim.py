@@ -166,7 +166,8 @@ async def run(dut, cfg, debug, window=None):
     last_step_cycle = 0
     mismatch = error = crash = None
     falling = FallingEdge(dut.clk)
-    settle = Timer(1, unit="ns")
+    settle = Timer(debug.get("settle_ps", 1000), unit="ps")
+    settle_always = debug.get("settle_always", False)     # a netlist with delays
     start = time.perf_counter()
     try:
         while done + checker.steps < cfg.steps:
@@ -216,7 +217,7 @@ async def run(dut, cfg, debug, window=None):
             now = (action_rx.ready(), trace_rx.ready())
             # obs.ready depends on action.ready and, for a bad state, on the payload: after
             # writing either, let the core's logic settle before reading it
-            wait = now[0] != readies[0]
+            wait = now[0] != readies[0] or settle_always
             if now != readies:
                 action_ready.value, trace_ready.value = readies = now
             # `== 1`: before the first clocks after power-up some outputs are still X.
@@ -306,7 +307,7 @@ async def six_maze_run(dut):
     """The core against the golden model, for each configuration given."""
     configs = CosimConfig.from_env()
     debug = json.loads(os.environ.get(DEBUG_ENV, "{}"))
-    Clock(dut.clk, 10, unit="ns").start()
+    Clock(dut.clk, debug.get("clock_ps", 10_000), unit="ps").start()
     failures = []
     window = Window.from_env(dut)       # the first configuration's run, when waves are on
     for i, cfg in enumerate(configs):

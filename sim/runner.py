@@ -199,7 +199,8 @@ def cosimulate(cfg, simulator=None, waves=False, root="build/sim", quiet=True, s
 
 
 def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quiet=True,
-                    strip=False, log_dir=None, wave_steps=None, waves_all=False):
+                    strip=False, log_dir=None, wave_steps=None, waves_all=False,
+                    prebuilt=None):
     """Run ``configs``, which share their parameters, one after another in one simulation
     of one build (each from a reset; each writes to its own ``out_dir``); return their
     summaries, as :func:`cosimulate`. The simulator's log goes to ``log_dir`` (by default
@@ -209,13 +210,22 @@ def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quie
     gets ``waves.fst`` (the wrapper's level: the ports and the trace record's fields, or
     with ``waves_all`` every net) and ``waves.gtkw`` (:func:`sim.waves.save_file`);
     ``wave_steps``, ``(first, last)``, dumps only those steps of the first configuration's
-    run (:class:`sim.waves.Window`)."""
+    run (:class:`sim.waves.Window`).
+
+    ``prebuilt``, what :func:`build` returns, runs that build instead of the generated
+    Verilog's (a gate-level netlist, :func:`sim.gate_level.build`; its ``gate_dump`` dumps
+    the ``wave_steps`` window as VCD, which stays in the log folder)."""
     simulator = simulator or default_simulator()
     params = configs[0].make_params()
     if any(c.make_params() != params for c in configs):
         raise ParamError("configs run on one build must share their parameters")
-    waves = bool(waves or wave_steps or waves_all)
-    runner, build_dir, build_s, debug = build(simulator, params, root, waves, strip, waves_all)
+    if prebuilt is not None:
+        runner, build_dir, build_s, debug = prebuilt
+        waves = waves_all = False
+    else:
+        waves = bool(waves or wave_steps or waves_all)
+        runner, build_dir, build_s, debug = build(simulator, params, root, waves, strip,
+                                                  waves_all)
     configs = [dataclasses.replace(c, out_dir=str(Path(c.out_dir).resolve()))
                for c in configs]
     paths = []
@@ -230,7 +240,7 @@ def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quie
     out.mkdir(parents=True, exist_ok=True)
     env = {**CosimConfig.to_env(configs), DEBUG_ENV: json.dumps(debug),
            "RP_COSIM_SIMULATOR": simulator}
-    if waves:
+    if waves or (prebuilt is not None and debug.get("gate_dump")):
         env[wavefiles.WINDOW_ENV] = json.dumps(wave_steps and list(wave_steps))
     Path(out, wavefiles.DUMP_FILE).unlink(missing_ok=True)
     try:

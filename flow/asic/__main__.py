@@ -1,0 +1,76 @@
+"""``python -m flow.asic [--design core-small|core|closed-loop|lfsr] [--clock-ns N]
+[--set NAME=VALUE] [--steps N] [--fast F] [--seed S] [--density D] [--out build/asic]``:
+the LSI flow of a design (see :mod:`flow.asic.run` and docs/lsi.md), its summary in
+``OUT/DESIGN/summary.json``, and every design's in ``OUT/summary.json`` and
+``OUT/summary.md``."""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from model.output import OutputError, check_writable, write_atomic
+from model.params import ParamError
+
+from .designs import DESIGNS, design_params
+from .project import PlaceOptions
+from .run import run
+from .summary import merge_summary, summary_markdown
+from .tools import FlowError
+
+
+def _positive(kind):
+    def parse(text):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if value <= 0:
+            raise argparse.ArgumentTypeError(f"{text!r} must be positive")
+        return value
+    return parse
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m flow.asic", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--design", default="core-small", choices=list(DESIGNS))
+    ap.add_argument("--out", default="build/asic")
+    ap.add_argument("--clock-ns", type=_positive(float), default=None,
+                    help="run the routed gate-level simulation and the power at this "
+                         "period (default: the shortest the routed timing meets)")
+    ap.add_argument("--set", action="append", metavar="NAME=VALUE", default=[],
+                    help="override a parameter of the design (repeatable)")
+    ap.add_argument("--steps", type=_positive(int), default=20_000,
+                    help="steps of the gate-level runs (the Fig. 3 run's 20,000)")
+    ap.add_argument("--fast", type=_positive(int), default=8,
+                    help="graywolf's effort divided by this (1: its default, hours)")
+    ap.add_argument("--seed", type=int, default=12345, help="graywolf's random seed")
+    ap.add_argument("--density", type=float, default=None,
+                    help="the cells' share of the rows before placement (qflow's "
+                         "initial_density; default: graywolf's own)")
+    args = ap.parse_args(argv)
+    try:
+        design_params(args.design, args.set)
+        if args.density is not None and not 0.1 <= args.density <= 1.0:
+            raise ParamError(f"--density {args.density}: must be from 0.1 to 1")
+        check_writable(args.out, folder=True)
+        place = PlaceOptions(fast=args.fast, seed=args.seed, density=args.density)
+        entry = run(args.design, args.out, clock_ns=args.clock_ns, assignments=args.set,
+                    place=place, steps=args.steps,
+                    progress=lambda text: print(text, flush=True))
+    except (ParamError, FlowError, OutputError, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    everything = merge_summary(Path(args.out, "summary.json"), entry)
+    write_atomic(str(Path(args.out, "summary.json")), json.dumps(everything, indent=1) + "\n")
+    write_atomic(str(Path(args.out, "summary.md")), summary_markdown(everything))
+    print(summary_markdown({"designs": {args.design: entry}}), end="")
+    print(f"wrote {Path(args.out, 'summary.json')} and summary.md")
+    failed = entry.get("gls", {}).get("failed") or not entry.get("lvs_match", True) \
+        or entry.get("drc_errors")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

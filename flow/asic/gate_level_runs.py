@@ -1,0 +1,141 @@
+"""The LSI flow's gate-level simulations against the golden model, and the power and energy
+per learning step from the routed run's own switching activity.
+
+Two runs of the Fig. 3 run, each with the cosimulation's testbench (:mod:`sim.cosim`:
+every trace record checked against the golden model, every output checked for X on every
+clock after the reset): the synthesized netlist without delays, and the routed netlist with
+the routed delays (the SDF OpenSTA wrote) at the clock period of the timing. The routed run
+dumps the nets of a window of steps as VCD; their toggles and time high, given to OpenSTA
+pin by pin, are the activity of ``report_power``.
+"""
+
+import hashlib
+import json
+import time
+from pathlib import Path
+
+from model.output import write_atomic
+from sim import gate_level
+from sim.config import CosimConfig
+from sim.runner import cosimulate_many
+
+from .activity import activity_tcl, liberty_outputs, net_drivers, toggle_counts, wire_loads
+from .timing import parse_power, run_sta, sta_script
+from .tools import CELL_MODELS, LIBERTY, FlowError
+
+__all__ = ["gate_level_run", "simulate_and_power", "energy_per_step"]
+
+FIG3 = {"learner": "rp", "nc": 1000, "seed": 0}
+
+
+def _file_sha(path):
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest() if path else None
+
+
+def gate_level_run(folder, name, params, netlist, steps, sdf=None, clock_ps=10_000,
+                   window=None, progress=print):
+    """One gate-level run of the Fig. 3 run (``steps`` steps) on ``netlist``, with the
+    delays of ``sdf`` at ``clock_ps``, dumping ``window`` (first and last step) as VCD.
+    Returns the testbench's summary; a run made before from the same inputs is read back
+    (``gls/NAME/result.json``)."""
+    out = Path(folder, "gls", name)
+    key = hashlib.sha256(json.dumps([_file_sha(netlist), _file_sha(sdf), clock_ps, steps,
+                                     window, params.to_dict()]).encode()).hexdigest()
+    done = out / "result.json"
+    if done.exists():
+        kept = json.loads(done.read_text())
+        if kept.get("key") == key and (window is None or (out / gate_level.DUMP_FILE).exists()):
+            return kept["summary"]
+    progress(f"  gate-level run, {name} netlist: {steps:,} steps under Icarus "
+             f"(about {steps // 60 // 60 + 1} to {steps // 20 // 60 + 1} minutes) ...")
+    prebuilt = gate_level.build(netlist, CELL_MODELS, Path(folder, "gls"), sdf=sdf,
+                                clock_ps=clock_ps, dump=window is not None)
+    cfg = CosimConfig(**FIG3, steps=steps, params=params.to_dict(), out_dir=str(out),
+                      x_check=True)
+    summary = cosimulate_many([cfg], "icarus", prebuilt=prebuilt, log_dir=str(out),
+                              wave_steps=window)[0]
+    summary.pop("manifest", None)
+    write_atomic(str(done), json.dumps({"key": key, "summary": summary}, indent=1) + "\n")
+    return summary
+
+
+def energy_per_step(power_mw, period_ns, clocks, steps):
+    """nJ per learning step: power x period x clocks per step."""
+    return power_mw * period_ns * clocks / steps * 1e-3
+
+
+def _gls_entry(summary):
+    return {k: summary.get(k) for k in ("steps", "mismatches", "first_mismatch", "error",
+                                        "testbench_error", "cycles", "wall_s",
+                                        "steps_per_s")}
+
+
+def simulate_and_power(folder, params, top, ports, constraints, synth_netlist,
+                       routed_netlist, routed_sdf, sdf_in, period_ns, steps, window,
+                       seconds, progress=print):
+    """Both gate-level runs and the power; returns the summary's ``gls`` entry and its
+    power, energy and speed entries."""
+    clock_ps = int(round(period_ns * 1000 / 10)) * 10    # the cells' time step is 10 ps
+    t = time.perf_counter()
+    plain = gate_level_run(folder, "synthesized", params, synth_netlist, steps,
+                           progress=progress)
+    seconds["gls_synthesized"] = time.perf_counter() - t
+    t = time.perf_counter()
+    routed = gate_level_run(folder, "routed", params, routed_netlist, steps, sdf=routed_sdf,
+                            clock_ps=clock_ps, window=window, progress=progress)
+    seconds["gls_routed"] = time.perf_counter() - t
+    gls = {"synthesized": {**_gls_entry(plain), "delays": "none (zero-delay)"},
+           "routed": {**_gls_entry(routed), "delays": "SDF of the routed layout",
+                      "clock_ns": clock_ps / 1000}}
+    bad = [n for n, s in (("synthesized", plain), ("routed", routed))
+           if s["mismatches"] or s["testbench_error"] or s["steps"] != steps]
+    if bad:
+        # the summary still says what happened; the flow's caller reports it
+        gls["failed"] = bad
+
+    t = time.perf_counter()
+    bits, span_ps = toggle_counts(Path(folder, "gls", "routed", gate_level.DUMP_FILE))
+    clocks = span_ps / clock_ps if span_ps else 0
+    if not clocks:
+        raise FlowError("the routed run's dump holds no clocks")
+    text = Path(routed_netlist).read_text()
+    drivers = net_drivers(text, liberty_outputs(LIBERTY.read_text()))
+    inputs = [n for n, (d, w, _) in ports.items() if d == "input"]
+    input_bits = [f"{n}[{i}]" if ports[n][1] > 1 else n for n in inputs
+                  for i in range(ports[n][1])]
+    tcl, counts = activity_tcl(bits, clocks, drivers, input_bits)
+    # the routed wires' capacitance on their nets (OpenSTA has the delays from the SDF,
+    # not the wires' loads, which the switching power needs)
+    net_of = {pin: net for net, pin in drivers.items()}
+    loads = wire_loads(Path(folder, f"{top}.rc").read_text())
+    tcl += "".join(f"set_load {c:.6g} [get_nets {{{net_of[pin]}}}]\n"
+                   for pin, c in sorted(loads.items()) if pin in net_of)
+    counts["nets_with_wire_load"] = sum(1 for pin in loads if pin in net_of)
+    Path(folder, "activity.tcl").write_text(tcl)
+    script = sta_script(Path(routed_netlist).name, top, ports, constraints, sdf_in=sdf_in,
+                        search=(period_ns, period_ns), activity="activity.tcl",
+                        reports="power")
+    run_sta(folder, script, "power")
+    groups = parse_power(Path(folder, "power_power.txt").read_text())
+    seconds["power"] = time.perf_counter() - t
+    total = groups["total"]
+    window_steps = window[1] - window[0] + 1
+    steps_per_clock = plain["steps"] / plain["cycles"] if plain.get("cycles") else None
+    power = {
+        "power_mw": {k: round(total[k], 4) for k in ("internal", "switching", "leakage",
+                                                    "total")},
+        "power_by_group_mw": {g: round(v["total"], 4) for g, v in groups.items()},
+        "activity_source": (f"toggle counts of every net in the routed gate-level run "
+                            f"(SDF delays, glitches included), steps {window[0]} to "
+                            f"{window[1]} of the Fig. 3 run ({clocks:.0f} clocks), given to "
+                            f"OpenSTA pin by pin; {counts['nets_defaulted']} driven nets "
+                            f"not in the dump left at OpenSTA's default"),
+        "activity_nets": counts,
+        "power_clock_ns": clock_ps / 1000,
+        "nj_per_step": round(energy_per_step(total["total"], clock_ps / 1000, clocks,
+                                             window_steps), 4),
+        "steps_per_clock": round(steps_per_clock, 4) if steps_per_clock else None,
+    }
+    if steps_per_clock:
+        power["steps_per_s"] = round(steps_per_clock * 1e12 / clock_ps)
+    return gls, power

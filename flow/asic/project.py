@@ -1,0 +1,125 @@
+"""The qflow project of one design, and its stages.
+
+qflow keeps a project in one folder (``source/`` the Verilog, the netlists, the placement
+and the layout beside it, ``log/`` its logs). Each stage here is one qflow process
+(``qflow -T osu018 PROCESS TOP``, run in the folder) with the options of
+``project_vars.sh`` and graywolf's ``TOP.par``, and leaves a done record,
+``STAGE.done``: the stage's key (a hash of the previous stage's key, its own options and
+the tools' versions; the first stage's of the Verilog itself) and its time. A stage whose
+record holds the key it would have is not run again, so ``make asic`` after a change of the
+router's options starts at the router, and after no change at all reads everything back.
+"""
+
+import hashlib
+import json
+import os
+import re
+import subprocess
+import time
+from pathlib import Path
+
+from model.output import write_atomic
+
+from .tools import TECH, FlowError
+
+__all__ = ["STAGES", "PlaceOptions", "write_project", "stage_key", "run_stage", "read_done"]
+
+#: The qflow processes the flow runs, in order (static timing is OpenSTA's, run by
+#: :mod:`flow.asic.timing`, between place and route and after route).
+STAGES = ("synthesize", "place", "route", "migrate", "drc", "lvs", "gdsii")
+
+
+class PlaceOptions:
+    """graywolf's effort and seed, and the cells' initial density.
+
+    Parameters
+    ----------
+    fast : int
+        ``TWSC*fast`` in the ``.par``: graywolf's moves per temperature divided by this
+        (1 is its default effort; 8 anneals 20,000 cells in about a quarter of an hour
+        here, where the default takes hours).
+    seed : int
+        ``*random.seed``: placements vary with it.
+    density : float or None
+        qflow's ``initial_density``: fill cells added before placement so that the cells
+        take this fraction of the rows (more room for the router), or None for none.
+    """
+
+    def __init__(self, fast=8, seed=12345, density=None):
+        self.fast, self.seed, self.density = int(fast), int(seed), density
+
+    def as_dict(self):
+        return {"fast": self.fast, "seed": self.seed, "density": self.density}
+
+
+def _par_text(template, options):
+    """graywolf's parameter file: the technology's, with the seed and the effort set."""
+    lines = [ln for ln in template.splitlines() if not ln.startswith("TWSC*fast")]
+    text = "\n".join(lines) + "\n"
+    text = re.sub(r"^\*random\.seed\s*:.*$", f"*random.seed\t      : {options.seed}", text,
+                  flags=re.MULTILINE)
+    if options.fast > 1:
+        text += f"TWSC*fast : {options.fast}\n"
+    return text
+
+
+def write_project(folder, top, verilog, place, route_options=""):
+    """The project's inputs in ``folder``: ``source/TOP.v``, ``project_vars.sh`` (the
+    placement's density, qrouter's options) and ``TOP.par`` (graywolf's effort and seed).
+    Files whose content is unchanged are left as they are (qflow compares times)."""
+    folder = Path(folder)
+    (folder / "source").mkdir(parents=True, exist_ok=True)
+    (folder / "log").mkdir(exist_ok=True)
+    lines = ["#!/usr/bin/tcsh -f", "# written by flow.asic: the options of this project"]
+    if place.density is not None:
+        lines.append(f"set initial_density = {place.density}")
+    if route_options:
+        lines.append(f'set qrouter_options = "{route_options}"')
+    files = {folder / "source" / f"{top}.v": verilog,
+             folder / "project_vars.sh": "\n".join(lines) + "\n",
+             folder / f"{top}.par": _par_text((TECH / "osu018.par").read_text(), place)}
+    for path, text in files.items():
+        if not path.exists() or path.read_text() != text:
+            write_atomic(str(path), text)
+
+
+def stage_key(previous, stage, options, versions):
+    """A stage's key: what its outputs are made from."""
+    blob = json.dumps([previous, stage, options, versions], sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def read_done(folder, stage):
+    """The stage's done record, or None."""
+    path = Path(folder, f"{stage}.done")
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def run_stage(folder, top, stage, key, progress=print):
+    """Run qflow's ``stage`` in ``folder`` unless its done record holds ``key``. Returns
+    ``(seconds, reused)``: the stage's time (the recorded one when reused). qflow's own
+    output goes to ``log/STAGE.out``; a stage that fails raises :class:`FlowError` naming
+    its log."""
+    done = read_done(folder, stage)
+    if done is not None and done.get("key") == key:
+        return done["seconds"], True
+    Path(folder, f"{stage}.done").unlink(missing_ok=True)
+    progress(f"  {stage} ...")
+    log = Path(folder, "log", f"{stage}.out")
+    t = time.perf_counter()
+    with open(log, "w") as out:
+        # without a display: graywolf then runs without graphics (qflow gives it -n)
+        env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
+        rc = subprocess.run(["qflow", "-T", "osu018", stage, top], cwd=folder, stdout=out,
+                            stderr=subprocess.STDOUT, env=env).returncode
+    seconds = time.perf_counter() - t
+    text = log.read_text(errors="replace")
+    if rc != 0 or "Premature exit" in text or "flow stopped on error" in text:
+        tail = "\n".join(text.splitlines()[-5:])
+        raise FlowError(f"qflow {stage} failed (exit {rc}); see {log}:\n{tail}")
+    write_atomic(str(Path(folder, f"{stage}.done")),
+                 json.dumps({"key": key, "seconds": round(seconds, 1)}) + "\n")
+    return seconds, False

@@ -1,0 +1,166 @@
+"""The whole LSI flow of one design, stage by stage, into ``OUT/DESIGN/`` and
+``OUT/summary.json``.
+
+Stages: the Verilog (plain names), qflow's synthesis (checked whole against Yosys's
+count), placement, static timing before routing, routing, the routed delays (qflow's
+``rc2dly`` from qrouter's RC) and static timing after it (the SDF for the gate-level run
+at the reported period), magic's DRC, netgen's LVS, the GDS, the gate-level simulations
+against the golden model (the synthesized netlist without delays, the routed one with the
+SDF), power from the routed run's switching activity, and the picture of the layout. Every
+tool stage is skipped when its inputs have not changed (:mod:`.project`); the simulations
+and OpenSTA are keyed by their inputs too.
+"""
+
+import hashlib
+import json
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+from model.output import manifest, write_atomic
+
+from . import gate_level_runs, reports
+from .designs import DESIGNS, design_params, design_verilog
+from .project import PlaceOptions, run_stage, stage_key, write_project
+from .timing import Constraints, parse_path, parse_results, register_outputs, run_sta, \
+    sta_script
+from .tools import LIBERTY, FlowError, ensure_packages, tool_versions
+
+__all__ = ["run", "FIG3"]
+
+#: The gate-level run: the Fig. 3 run (the RP system, Nc = 1000, seed 0, 20,000 steps), and
+#: the window of it whose switching activity gives the power.
+FIG3 = {"learner": "rp", "nc": 1000, "seed": 0, "steps": 20_000}
+POWER_WINDOW = (2_000, 3_999)
+
+
+def _sha(text):
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _timing(folder, top, netlist, ports, constraints, name, sdf_in=None, sdf_out=None,
+            activity=None):
+    """OpenSTA on ``netlist``: the period found, the slacks, the critical path."""
+    script = sta_script(netlist, top, ports, constraints, sdf_in=sdf_in, sdf_out=sdf_out,
+                        activity=activity, reports=name)
+    out = run_sta(folder, script, name)
+    if "period_not_met" in out:
+        raise FlowError(f"{name}: no clock period up to 200 ns meets the constraints")
+    found = parse_results(out)
+    path = parse_path(Path(folder, f"{name}_path.txt").read_text(),
+                      register_outputs(Path(folder, netlist).read_text()))
+    found["fmax_mhz"] = round(1000.0 / found["period_ns"], 2)
+    found["critical_path"] = {k: path[k] for k in ("start", "end", "arrival_ns", "levels")}
+    return found
+
+
+def _routed_sdf(folder, top):
+    """qflow's delays of the routed wires and cells (``rc2dly`` on qrouter's RC, as its
+    ``backanno`` stage does), with the bus brackets SDF wants."""
+    rc = Path(folder, f"{top}.rc")
+    if not rc.exists():
+        raise FlowError(f"the router wrote no {rc}")
+    out = Path(folder, f"{top}_routed.sdf")
+    run = subprocess.run(["/usr/lib/qflow/bin/rc2dly", "-r", rc.name, "-l", str(LIBERTY),
+                          "-d", out.name], cwd=folder, capture_output=True, text=True)
+    if run.returncode != 0 or not out.exists():
+        raise FlowError(f"rc2dly failed: {(run.stdout + run.stderr).strip()[-300:]}")
+    out.write_text(out.read_text().replace("<", "[").replace(">", "]"))
+    return out.name
+
+
+def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
+        steps=FIG3["steps"], progress=print):
+    """Run the flow for ``design`` (:data:`flow.asic.designs.DESIGNS`) and return its
+    summary entry (also written to ``OUT/DESIGN/summary.json`` and merged into
+    ``OUT/summary.json``). ``clock_ns`` runs the routed gate-level simulation and the
+    power at that period instead of the one the timing found."""
+    params = design_params(design, assignments)
+    spec = DESIGNS[design]
+    place = place or PlaceOptions()
+    made_by = manifest(params, design=design)
+    ensure_packages(progress)
+    versions = tool_versions()
+    made_by["tools"] = {**made_by.get("tools", {}), **versions}
+    folder = Path(out, design).resolve()
+    folder.mkdir(parents=True, exist_ok=True)
+    top = spec.top
+    constraints = Constraints()
+    seconds, reused = {}, []
+    t0 = time.perf_counter()
+
+    progress(f"{design}: {spec.about}")
+    verilog, ports = design_verilog(design, params)
+    write_project(folder, top, verilog, place)
+    key = stage_key(_sha(verilog), "synthesize", {}, versions)
+    stage_keys = {}
+    for stage in ("synthesize", "place", "route"):
+        if stage != "synthesize":
+            key = stage_key(key, stage, place.as_dict(), versions)
+        stage_keys[stage] = key
+        seconds[stage], was = run_stage(folder, top, stage, key, progress)
+        if was:
+            reused.append(stage)
+        if stage == "synthesize":
+            synth_netlist = folder / "gates_synthesized.v"
+            if not was or not synth_netlist.exists():
+                shutil.copy(folder / f"{top}.rtlnopwr.v", synth_netlist)
+            areas = reports.liberty_areas(LIBERTY.read_text())
+            census = reports.check_netlist(
+                (folder / f"{top}.blif").read_text(), synth_netlist.read_text(),
+                (folder / "log" / "synth.log").read_text(), areas)
+        if stage == "place":
+            t = time.perf_counter()
+            pre = _timing(folder, top, f"{top}.rtlnopwr.v", ports, constraints, "sta_placed")
+            seconds["sta_placed"] = time.perf_counter() - t
+    failures = reports.route_failures((folder / "log" / "route.log").read_text())
+    if failures:
+        raise FlowError(f"qrouter left {failures} nets unrouted (see {folder}/log/route.log)")
+    t = time.perf_counter()
+    sdf_in = _routed_sdf(folder, top)
+    post = _timing(folder, top, f"{top}.rtlnopwr.v", ports, constraints, "sta_routed",
+                   sdf_in=sdf_in, sdf_out="gates_routed.sdf")
+    seconds["sta_routed"] = time.perf_counter() - t
+    for stage in ("migrate", "drc", "lvs", "gdsii"):
+        key = stage_key(key, stage, {}, versions)
+        seconds[stage], was = run_stage(folder, top, stage, key, progress)
+        if was:
+            reused.append(stage)
+    checks = {"drc_errors": reports.drc_errors((folder / "log" / "drc.log").read_text()),
+              "lvs_match": reports.lvs_match((folder / "comp.out").read_text()
+                                             if (folder / "comp.out").exists() else "")}
+    width, height, die = reports.die_area_um2((folder / f"{top}.def").read_text())
+
+    period_ns = clock_ns or post["period_ns"]
+    gls = {}
+    if spec.gate_level:
+        gls, power = gate_level_runs.simulate_and_power(
+            folder, params, top, ports, constraints, synth_netlist,
+            folder / f"{top}.rtlnopwr.v", folder / "gates_routed.sdf", sdf_in, period_ns,
+            steps, POWER_WINDOW, seconds, progress)
+    else:
+        power = None
+    summary = {
+        "design": design, "about": spec.about, "top": top,
+        "cells": census["cells"], "cells_by_kind": census["by_kind"],
+        "flip_flops": census["flip_flops"], "yosys_cells": census["yosys_cells"],
+        "fanout_buffers": census["fanout_buffers"],
+        "area_um2": {"cells": census["area_um2"], "die": die,
+                     "die_wh_um": [width, height],
+                     "utilisation": round(census["area_um2"] / die, 3)},
+        "fmax_mhz": {"routed": post["fmax_mhz"], "placed": pre["fmax_mhz"]},
+        "period_ns": {"routed": post["period_ns"], "placed": pre["period_ns"],
+                      "simulated": period_ns},
+        "hold_slack_ns": post["hold_slack_ns"],
+        "critical_path": {"routed": post["critical_path"], "placed": pre["critical_path"]},
+        "constraints": constraints.as_dict(), "place": place.as_dict(),
+        **checks, "gds": str(folder / f"{top}.gds"), "gds_cells": "abstract",
+        "gls": gls, "seconds": {k: round(v, 1) for k, v in seconds.items()},
+        "reused": reused, "manifest": made_by,
+    }
+    if power is not None:
+        summary.update(power)
+    summary["seconds"]["total"] = round(time.perf_counter() - t0, 1)
+    write_atomic(str(folder / "summary.json"), json.dumps(summary, indent=1) + "\n")
+    return summary
