@@ -46,9 +46,9 @@ def main(argv=None):
     ap.add_argument("--fast", type=_positive(int), default=8,
                     help="graywolf's effort divided by this (1: its default, hours)")
     ap.add_argument("--seed", type=int, default=12345, help="graywolf's random seed")
-    ap.add_argument("--density", type=float, default=None,
+    ap.add_argument("--density", type=float, default=0.6,
                     help="the cells' share of the rows before placement (qflow's "
-                         "initial_density; default: graywolf's own)")
+                         "initial_density; default 0.6)")
     args = ap.parse_args(argv)
     try:
         design_params(args.design, args.set)

@@ -42,10 +42,12 @@ class PlaceOptions:
         ``*random.seed``: placements vary with it.
     density : float or None
         qflow's ``initial_density``: fill cells added before placement so that the cells
-        take this fraction of the rows (more room for the router), or None for none.
+        take this fraction of the rows (room for the router), or None for graywolf's own
+        packing (about 90% of the rows, which qrouter did not finish on a 6,000-cell core
+        in half an hour).
     """
 
-    def __init__(self, fast=8, seed=12345, density=None):
+    def __init__(self, fast=8, seed=12345, density=0.6):
         self.fast, self.seed, self.density = int(fast), int(seed), density
 
     def as_dict(self):

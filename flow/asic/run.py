@@ -7,8 +7,8 @@ count), placement, static timing before routing, routing, the routed delays (qfl
 at the reported period), magic's DRC, netgen's LVS, the GDS, the gate-level simulations
 against the golden model (the synthesized netlist without delays, the routed one with the
 SDF), power from the routed run's switching activity, and the picture of the layout. Every
-tool stage is skipped when its inputs have not changed (:mod:`.project`); the simulations
-and OpenSTA are keyed by their inputs too.
+tool stage is skipped when its inputs have not changed (:mod:`.project`), and so is a
+gate-level run; OpenSTA, a minute at most, runs each time.
 """
 
 import hashlib
@@ -25,9 +25,10 @@ from .designs import DESIGNS, design_params, design_verilog
 from .project import PlaceOptions, run_stage, stage_key, write_project
 from .timing import Constraints, parse_path, parse_results, register_outputs, run_sta, \
     sta_script
+from .layout_png import render
 from .tools import LIBERTY, FlowError, ensure_packages, tool_versions
 
-__all__ = ["run", "FIG3"]
+__all__ = ["run", "synthesize", "memory_estimate", "FIG3"]
 
 #: The gate-level run: the Fig. 3 run (the RP system, Nc = 1000, seed 0, 20,000 steps), and
 #: the window of it whose switching activity gives the power.
@@ -70,6 +71,54 @@ def _routed_sdf(folder, top):
     return out.name
 
 
+#: The SRAM density the memories are compared at: a 6T bit cell of a 0.18 um foundry
+#: process, about 4.4 um^2 (TSMC's 0.18 um 6T cell is 4.4 to 4.7 um^2), at an array
+#: efficiency of 50% (decoders, sense amplifiers, I/O), so 8.8 um^2 a bit. An estimate,
+#: not a macro of this flow.
+SRAM_UM2_PER_BIT = 8.8
+
+
+def memory_estimate(design, params, census):
+    """The memories as flip-flops here against the same bits at :data:`SRAM_UM2_PER_BIT`
+    (the Q-table and the RP memory; their read multiplexers not counted on either side)."""
+    if DESIGNS[design].top not in ("learner_core", "closed_loop"):
+        return None
+    dff_um2 = reports.liberty_areas(LIBERTY.read_text())["DFFPOSX1"]
+    bits = {"q_table": params.n_states * 4 * params.q_width,
+            "rp_memory": params.rp_slots * params.n_states * 2}
+    ff_area = dff_um2 * sum(bits.values())
+    return {"bits": bits, "as_flip_flops_um2": round(ff_area),
+            "as_sram_um2": round(SRAM_UM2_PER_BIT * sum(bits.values())),
+            "sram_density": f"{SRAM_UM2_PER_BIT} um^2 a bit (a 0.18 um 6T cell of about "
+                            f"4.4 um^2 at 50% array efficiency): an estimate for comparison",
+            "share_of_cell_area_as_flip_flops": round(ff_area / census["area_um2"], 3)}
+
+
+def synthesize(folder, design, params, place, versions, seconds, progress=print):
+    """The design's Verilog into ``folder`` and qflow's synthesis of it, checked whole
+    (:func:`flow.asic.reports.check_netlist`). Returns the stage's key, the netlist's
+    census, the synthesized netlist (``gates_synthesized.v``, kept apart: the placement
+    writes its own beside it) and whether the stage was read back."""
+    top = DESIGNS[design].top
+    verilog, ports = design_verilog(design, params)
+    write_project(folder, top, verilog, place)
+    Path(folder, "ports.json").write_text(json.dumps(ports) + "\n")
+    key = stage_key(_sha(verilog), "synthesize", {}, versions)
+    seconds["synthesize"], was = run_stage(folder, top, "synthesize", key, progress)
+    netlist = Path(folder, "gates_synthesized.v")
+    if not was or not netlist.exists():
+        shutil.copy(Path(folder, f"{top}.rtlnopwr.v"), netlist)
+    census = reports.check_netlist(
+        Path(folder, f"{top}.blif").read_text(), netlist.read_text(),
+        Path(folder, "log", "synth.log").read_text(), reports.liberty_areas(LIBERTY.read_text()))
+    return key, census, netlist, was
+
+
+def ports_of(folder, top):
+    """The design's ports as the synthesis stage wrote them (``ports.json``)."""
+    return {k: tuple(v) for k, v in json.loads(Path(folder, "ports.json").read_text()).items()}
+
+
 def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
         steps=FIG3["steps"], progress=print):
     """Run the flow for ``design`` (:data:`flow.asic.designs.DESIGNS`) and return its
@@ -91,29 +140,21 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
     t0 = time.perf_counter()
 
     progress(f"{design}: {spec.about}")
-    verilog, ports = design_verilog(design, params)
-    write_project(folder, top, verilog, place)
-    key = stage_key(_sha(verilog), "synthesize", {}, versions)
-    stage_keys = {}
-    for stage in ("synthesize", "place", "route"):
-        if stage != "synthesize":
-            key = stage_key(key, stage, place.as_dict(), versions)
-        stage_keys[stage] = key
+    key, census, synth_netlist, was = synthesize(folder, design, params, place, versions,
+                                                 seconds, progress)
+    if was:
+        reused.append("synthesize")
+    for stage in ("place", "route"):
+        key = stage_key(key, stage, place.as_dict(), versions)
         seconds[stage], was = run_stage(folder, top, stage, key, progress)
         if was:
             reused.append(stage)
-        if stage == "synthesize":
-            synth_netlist = folder / "gates_synthesized.v"
-            if not was or not synth_netlist.exists():
-                shutil.copy(folder / f"{top}.rtlnopwr.v", synth_netlist)
-            areas = reports.liberty_areas(LIBERTY.read_text())
-            census = reports.check_netlist(
-                (folder / f"{top}.blif").read_text(), synth_netlist.read_text(),
-                (folder / "log" / "synth.log").read_text(), areas)
         if stage == "place":
             t = time.perf_counter()
-            pre = _timing(folder, top, f"{top}.rtlnopwr.v", ports, constraints, "sta_placed")
+            pre = _timing(folder, top, f"{top}.rtlnopwr.v", ports_of(folder, top),
+                          constraints, "sta_placed")
             seconds["sta_placed"] = time.perf_counter() - t
+    ports = ports_of(folder, top)
     failures = reports.route_failures((folder / "log" / "route.log").read_text())
     if failures:
         raise FlowError(f"qrouter left {failures} nets unrouted (see {folder}/log/route.log)")
@@ -131,6 +172,9 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
               "lvs_match": reports.lvs_match((folder / "comp.out").read_text()
                                              if (folder / "comp.out").exists() else "")}
     width, height, die = reports.die_area_um2((folder / f"{top}.def").read_text())
+    t = time.perf_counter()
+    picture = render(folder / f"{top}.gds", folder / "layout.png")
+    seconds["picture"] = time.perf_counter() - t
 
     period_ns = clock_ns or post["period_ns"]
     gls = {}
@@ -155,7 +199,9 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
         "hold_slack_ns": post["hold_slack_ns"],
         "critical_path": {"routed": post["critical_path"], "placed": pre["critical_path"]},
         "constraints": constraints.as_dict(), "place": place.as_dict(),
+        "memory_estimate": memory_estimate(design, params, census),
         **checks, "gds": str(folder / f"{top}.gds"), "gds_cells": "abstract",
+        "layout_png": picture,
         "gls": gls, "seconds": {k: round(v, 1) for k, v in seconds.items()},
         "reused": reused, "manifest": made_by,
     }
