@@ -148,7 +148,8 @@ board-sim: $(STAMP)
 	$(PY) -m sim.board_sim --out build/board-sim $(if $(STEPS),--steps $(STEPS))
 
 # The LSI flow (docs/lsi.md): make asic [DESIGN=core-small|core|closed-loop|lfsr]
-# [CLOCK_NS=n] [STEPS=n] [SET="NAME=VALUE ..."] [FAST=f] [PLACE_SEED=s] [DENSITY=d]:
+# [CLOCK_NS=n] [STEPS=n] [SET="NAME=VALUE ..."] [LAYOUT=0] [FAST=f] [PLACE_SEED=s]
+# [DENSITY=d] (LAYOUT=0: synthesis, its timing, gate-level run and power only):
 # build/asic/DESIGN/ and build/asic/summary.json. Installs Debian's qflow,
 # qflow-tech-osu018 and opensta first when they are missing (as root; else it says how).
 asic: $(STAMP)
@@ -156,4 +157,5 @@ asic: $(STAMP)
 	$(PY) -m flow.asic --out build/asic --design $(or $(DESIGN),core-small) \
 	    $(if $(CLOCK_NS),--clock-ns $(CLOCK_NS)) $(if $(STEPS),--steps $(STEPS)) \
 	    $(foreach a,$(SET),--set $(a)) $(if $(FAST),--fast $(FAST)) \
-	    $(if $(PLACE_SEED),--seed $(PLACE_SEED)) $(if $(DENSITY),--density $(DENSITY))
+	    $(if $(PLACE_SEED),--seed $(PLACE_SEED)) $(if $(DENSITY),--density $(DENSITY)) \
+	    $(if $(filter 0 no false,$(LAYOUT)),--no-layout)

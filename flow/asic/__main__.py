@@ -1,5 +1,6 @@
 """``python -m flow.asic [--design core-small|core|closed-loop|lfsr] [--clock-ns N]
-[--set NAME=VALUE] [--steps N] [--fast F] [--seed S] [--density D] [--out build/asic]``:
+[--set NAME=VALUE] [--steps N] [--no-layout] [--fast F] [--seed S] [--density D]
+[--out build/asic]``:
 the LSI flow of a design (see :mod:`flow.asic.run` and docs/lsi.md), its summary in
 ``OUT/DESIGN/summary.json``, and every design's in ``OUT/summary.json`` and
 ``OUT/summary.md``."""
@@ -46,6 +47,9 @@ def main(argv=None):
     ap.add_argument("--fast", type=_positive(int), default=8,
                     help="graywolf's effort divided by this (1: its default, hours)")
     ap.add_argument("--seed", type=int, default=12345, help="graywolf's random seed")
+    ap.add_argument("--no-layout", dest="layout", action="store_false",
+                    help="stop after the synthesis: its timing, its gate-level run and the "
+                         "power from it (no placement or routing)")
     ap.add_argument("--density", type=float, default=0.6,
                     help="the cells' share of the rows before placement (qflow's "
                          "initial_density; default 0.6)")
@@ -57,12 +61,12 @@ def main(argv=None):
         check_writable(args.out, folder=True)
         place = PlaceOptions(fast=args.fast, seed=args.seed, density=args.density)
         entry = run(args.design, args.out, clock_ns=args.clock_ns, assignments=args.set,
-                    place=place, steps=args.steps,
+                    place=place, steps=args.steps, layout=args.layout,
                     progress=lambda text: print(text, flush=True))
     except (ParamError, FlowError, OutputError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    everything = merge_summary(Path(args.out, "summary.json"), entry)
+    everything = merge_summary(args.out)
     write_atomic(str(Path(args.out, "summary.json")), json.dumps(everything, indent=1) + "\n")
     write_atomic(str(Path(args.out, "summary.md")), summary_markdown(everything))
     print(summary_markdown({"designs": {args.design: entry}}), end="")

@@ -23,7 +23,7 @@ from .activity import activity_tcl, liberty_outputs, net_drivers, toggle_counts,
 from .timing import parse_power, run_sta, sta_script
 from .tools import CELL_MODELS, LIBERTY, FlowError
 
-__all__ = ["gate_level_run", "simulate_and_power", "energy_per_step"]
+__all__ = ["gate_level_run", "simulate", "power", "energy_per_step"]
 
 FIG3 = {"learner": "rp", "nc": 1000, "seed": 0}
 
@@ -70,72 +70,80 @@ def _gls_entry(summary):
                                         "steps_per_s")}
 
 
-def simulate_and_power(folder, params, top, ports, constraints, synth_netlist,
-                       routed_netlist, routed_sdf, sdf_in, period_ns, steps, window,
-                       seconds, progress=print):
-    """Both gate-level runs and the power; returns the summary's ``gls`` entry and its
-    power, energy and speed entries."""
-    clock_ps = int(round(period_ns * 1000 / 10)) * 10    # the cells' time step is 10 ps
+def simulate(folder, params, synth_netlist, routed_netlist, routed_sdf, clock_ps, steps,
+             window, seconds, progress=print):
+    """The gate-level runs: the synthesized netlist without delays, and the routed one
+    with its SDF at ``clock_ps`` (None: no layout, and the synthesized run dumps the
+    window instead). Returns the summary's ``gls`` entry and the runs' summaries."""
     t = time.perf_counter()
     plain = gate_level_run(folder, "synthesized", params, synth_netlist, steps,
-                           progress=progress)
+                           window=None if routed_netlist else window, progress=progress)
     seconds["gls_synthesized"] = time.perf_counter() - t
-    t = time.perf_counter()
-    routed = gate_level_run(folder, "routed", params, routed_netlist, steps, sdf=routed_sdf,
-                            clock_ps=clock_ps, window=window, progress=progress)
-    seconds["gls_routed"] = time.perf_counter() - t
-    gls = {"synthesized": {**_gls_entry(plain), "delays": "none (zero-delay)"},
-           "routed": {**_gls_entry(routed), "delays": "SDF of the routed layout",
-                      "clock_ns": clock_ps / 1000}}
-    bad = [n for n, s in (("synthesized", plain), ("routed", routed))
+    gls = {"synthesized": {**_gls_entry(plain), "delays": "none (zero-delay)"}}
+    runs = {"synthesized": plain}
+    if routed_netlist is not None:
+        t = time.perf_counter()
+        runs["routed"] = gate_level_run(folder, "routed", params, routed_netlist, steps,
+                                        sdf=routed_sdf, clock_ps=clock_ps, window=window,
+                                        progress=progress)
+        seconds["gls_routed"] = time.perf_counter() - t
+        gls["routed"] = {**_gls_entry(runs["routed"]), "delays": "SDF of the routed layout",
+                         "clock_ns": clock_ps / 1000}
+    bad = [n for n, s in runs.items()
            if s["mismatches"] or s["testbench_error"] or s["steps"] != steps]
     if bad:
-        # the summary still says what happened; the flow's caller reports it
-        gls["failed"] = bad
+        gls["failed"] = bad         # the summary says what happened; the caller reports it
+    return gls, runs
 
+
+def power(folder, top, ports, constraints, netlist, dumped, clock_ps, window,
+          steps_per_clock, seconds, sdf_in=None, rc=None):
+    """Power and energy per step from the VCD of run ``dumped`` (``gls/NAME/``) on
+    ``netlist`` at ``clock_ps``: with ``sdf_in`` and ``rc`` (the routed delays and
+    qrouter's RC file) the wires' delays and loads, else the cells' own."""
     t = time.perf_counter()
-    bits, span_ps = toggle_counts(Path(folder, "gls", "routed", gate_level.DUMP_FILE))
+    bits, span_ps = toggle_counts(Path(folder, "gls", dumped, gate_level.DUMP_FILE))
     clocks = span_ps / clock_ps if span_ps else 0
     if not clocks:
-        raise FlowError("the routed run's dump holds no clocks")
-    text = Path(routed_netlist).read_text()
-    drivers = net_drivers(text, liberty_outputs(LIBERTY.read_text()))
+        raise FlowError(f"the {dumped} run's dump holds no clocks")
+    drivers = net_drivers(Path(netlist).read_text(), liberty_outputs(LIBERTY.read_text()))
     inputs = [n for n, (d, w, _) in ports.items() if d == "input"]
     input_bits = [f"{n}[{i}]" if ports[n][1] > 1 else n for n in inputs
                   for i in range(ports[n][1])]
     tcl, counts = activity_tcl(bits, clocks, drivers, input_bits)
-    # the routed wires' capacitance on their nets (OpenSTA has the delays from the SDF,
-    # not the wires' loads, which the switching power needs)
-    net_of = {pin: net for net, pin in drivers.items()}
-    loads = wire_loads(Path(folder, f"{top}.rc").read_text())
-    tcl += "".join(f"set_load {c:.6g} [get_nets {{{net_of[pin]}}}]\n"
-                   for pin, c in sorted(loads.items()) if pin in net_of)
-    counts["nets_with_wire_load"] = sum(1 for pin in loads if pin in net_of)
+    if rc is not None:
+        # the routed wires' capacitance on their nets (OpenSTA has their delays from the
+        # SDF, not their loads, which the switching power needs)
+        net_of = {pin: net for net, pin in drivers.items()}
+        loads = wire_loads(Path(rc).read_text())
+        tcl += "".join(f"set_load {c:.6g} [get_nets {{{net_of[pin]}}}]\n"
+                       for pin, c in sorted(loads.items()) if pin in net_of)
+        counts["nets_with_wire_load"] = sum(1 for pin in loads if pin in net_of)
     Path(folder, "activity.tcl").write_text(tcl)
-    script = sta_script(Path(routed_netlist).name, top, ports, constraints, sdf_in=sdf_in,
+    period_ns = clock_ps / 1000
+    script = sta_script(Path(netlist).name, top, ports, constraints, sdf_in=sdf_in,
                         search=(period_ns, period_ns), activity="activity.tcl",
                         reports="power")
     run_sta(folder, script, "power")
     groups = parse_power(Path(folder, "power_power.txt").read_text())
     seconds["power"] = time.perf_counter() - t
     total = groups["total"]
-    window_steps = window[1] - window[0] + 1
-    steps_per_clock = plain["steps"] / plain["cycles"] if plain.get("cycles") else None
-    power = {
+    source = ("the routed gate-level run (SDF delays, glitches included)" if rc is not None
+              else "the synthesized gate-level run (zero-delay: no glitches; no wires, "
+                   "the design is not routed)")
+    out = {
         "power_mw": {k: round(total[k], 4) for k in ("internal", "switching", "leakage",
                                                     "total")},
         "power_by_group_mw": {g: round(v["total"], 4) for g, v in groups.items()},
-        "activity_source": (f"toggle counts of every net in the routed gate-level run "
-                            f"(SDF delays, glitches included), steps {window[0]} to "
+        "activity_source": (f"toggle counts of every net in {source}, steps {window[0]} to "
                             f"{window[1]} of the Fig. 3 run ({clocks:.0f} clocks), given to "
                             f"OpenSTA pin by pin; {counts['nets_defaulted']} driven nets "
-                            f"not in the dump left at OpenSTA's default"),
+                            f"not in the dump left at OpenSTA's default activity"),
         "activity_nets": counts,
-        "power_clock_ns": clock_ps / 1000,
-        "nj_per_step": round(energy_per_step(total["total"], clock_ps / 1000, clocks,
-                                             window_steps), 4),
-        "steps_per_clock": round(steps_per_clock, 4) if steps_per_clock else None,
+        "power_clock_ns": period_ns,
+        "nj_per_step": round(energy_per_step(total["total"], period_ns, clocks,
+                                             window[1] - window[0] + 1), 4),
+        "steps_per_clock": round(steps_per_clock, 4),
+        "steps_per_s": round(steps_per_clock * 1e12 / clock_ps),
     }
-    if steps_per_clock:
-        power["steps_per_s"] = round(steps_per_clock * 1e12 / clock_ps)
-    return gls, power
+    return out

@@ -13,6 +13,7 @@ gate-level run; OpenSTA, a minute at most, runs each time.
 
 import hashlib
 import json
+import math
 import shutil
 import subprocess
 import time
@@ -119,12 +120,53 @@ def ports_of(folder, top):
     return {k: tuple(v) for k, v in json.loads(Path(folder, "ports.json").read_text()).items()}
 
 
+def _layout(folder, top, key, place, versions, constraints, seconds, reused, progress):
+    """Placement, timing before and after routing, routing, DRC, LVS, the GDS and its
+    picture. Returns the summary's entries of the layout and the routed timing."""
+    for stage in ("place", "route"):
+        key = stage_key(key, stage, place.as_dict(), versions)
+        seconds[stage], was = run_stage(folder, top, stage, key, progress)
+        if was:
+            reused.append(stage)
+        if stage == "place":
+            t = time.perf_counter()
+            pre = _timing(folder, top, f"{top}.rtlnopwr.v", ports_of(folder, top),
+                          constraints, "sta_placed")
+            seconds["sta_placed"] = time.perf_counter() - t
+    failures = reports.route_failures(Path(folder, "log", "route.log").read_text())
+    if failures:
+        raise FlowError(f"qrouter left {failures} nets unrouted (see {folder}/log/route.log)")
+    t = time.perf_counter()
+    sdf_in = _routed_sdf(folder, top)
+    post = _timing(folder, top, f"{top}.rtlnopwr.v", ports_of(folder, top), constraints,
+                   "sta_routed", sdf_in=sdf_in, sdf_out="gates_routed.sdf")
+    seconds["sta_routed"] = time.perf_counter() - t
+    for stage in ("migrate", "drc", "lvs", "gdsii"):
+        key = stage_key(key, stage, {}, versions)
+        seconds[stage], was = run_stage(folder, top, stage, key, progress)
+        if was:
+            reused.append(stage)
+    comp = Path(folder, "comp.out")
+    width, height, die = reports.die_area_um2(Path(folder, f"{top}.def").read_text())
+    t = time.perf_counter()
+    picture = render(Path(folder, f"{top}.gds"), Path(folder, "layout.png"))
+    seconds["picture"] = time.perf_counter() - t
+    entries = {
+        "drc_errors": reports.drc_errors(Path(folder, "log", "drc.log").read_text()),
+        "lvs_match": reports.lvs_match(comp.read_text() if comp.exists() else ""),
+        "die": (width, height, die), "gds": str(Path(folder, f"{top}.gds")),
+        "gds_cells": "abstract", "layout_png": picture, "sdf_in": sdf_in,
+    }
+    return entries, pre, post
+
+
 def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
-        steps=FIG3["steps"], progress=print):
+        steps=FIG3["steps"], layout=True, progress=print):
     """Run the flow for ``design`` (:data:`flow.asic.designs.DESIGNS`) and return its
-    summary entry (also written to ``OUT/DESIGN/summary.json`` and merged into
-    ``OUT/summary.json``). ``clock_ns`` runs the routed gate-level simulation and the
-    power at that period instead of the one the timing found."""
+    summary entry (also written to ``OUT/DESIGN/summary.json``). ``clock_ns`` runs the
+    routed gate-level simulation and the power at that period instead of the one the
+    timing found. Without ``layout`` the flow stops after the synthesis: timing of the
+    synthesized netlist, its gate-level run and the power from it."""
     params = design_params(design, assignments)
     spec = DESIGNS[design]
     place = place or PlaceOptions()
@@ -144,69 +186,59 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
                                                  seconds, progress)
     if was:
         reused.append("synthesize")
-    for stage in ("place", "route"):
-        key = stage_key(key, stage, place.as_dict(), versions)
-        seconds[stage], was = run_stage(folder, top, stage, key, progress)
-        if was:
-            reused.append(stage)
-        if stage == "place":
-            t = time.perf_counter()
-            pre = _timing(folder, top, f"{top}.rtlnopwr.v", ports_of(folder, top),
-                          constraints, "sta_placed")
-            seconds["sta_placed"] = time.perf_counter() - t
     ports = ports_of(folder, top)
-    failures = reports.route_failures((folder / "log" / "route.log").read_text())
-    if failures:
-        raise FlowError(f"qrouter left {failures} nets unrouted (see {folder}/log/route.log)")
-    t = time.perf_counter()
-    sdf_in = _routed_sdf(folder, top)
-    post = _timing(folder, top, f"{top}.rtlnopwr.v", ports, constraints, "sta_routed",
-                   sdf_in=sdf_in, sdf_out="gates_routed.sdf")
-    seconds["sta_routed"] = time.perf_counter() - t
-    for stage in ("migrate", "drc", "lvs", "gdsii"):
-        key = stage_key(key, stage, {}, versions)
-        seconds[stage], was = run_stage(folder, top, stage, key, progress)
-        if was:
-            reused.append(stage)
-    checks = {"drc_errors": reports.drc_errors((folder / "log" / "drc.log").read_text()),
-              "lvs_match": reports.lvs_match((folder / "comp.out").read_text()
-                                             if (folder / "comp.out").exists() else "")}
-    width, height, die = reports.die_area_um2((folder / f"{top}.def").read_text())
-    t = time.perf_counter()
-    picture = render(folder / f"{top}.gds", folder / "layout.png")
-    seconds["picture"] = time.perf_counter() - t
-
-    period_ns = clock_ns or post["period_ns"]
-    gls = {}
-    if spec.gate_level:
-        gls, power = gate_level_runs.simulate_and_power(
-            folder, params, top, ports, constraints, synth_netlist,
-            folder / f"{top}.rtlnopwr.v", folder / "gates_routed.sdf", sdf_in, period_ns,
-            steps, POWER_WINDOW, seconds, progress)
-    else:
-        power = None
     summary = {
-        "design": design, "about": spec.about, "top": top,
+        "design": design, "about": spec.about, "top": top, "layout": layout,
         "cells": census["cells"], "cells_by_kind": census["by_kind"],
         "flip_flops": census["flip_flops"], "yosys_cells": census["yosys_cells"],
         "fanout_buffers": census["fanout_buffers"],
-        "area_um2": {"cells": census["area_um2"], "die": die,
-                     "die_wh_um": [width, height],
-                     "utilisation": round(census["area_um2"] / die, 3)},
-        "fmax_mhz": {"routed": post["fmax_mhz"], "placed": pre["fmax_mhz"]},
-        "period_ns": {"routed": post["period_ns"], "placed": pre["period_ns"],
-                      "simulated": period_ns},
-        "hold_slack_ns": post["hold_slack_ns"],
-        "critical_path": {"routed": post["critical_path"], "placed": pre["critical_path"]},
-        "constraints": constraints.as_dict(), "place": place.as_dict(),
         "memory_estimate": memory_estimate(design, params, census),
-        **checks, "gds": str(folder / f"{top}.gds"), "gds_cells": "abstract",
-        "layout_png": picture,
-        "gls": gls, "seconds": {k: round(v, 1) for k, v in seconds.items()},
-        "reused": reused, "manifest": made_by,
+        "constraints": constraints.as_dict(),
     }
-    if power is not None:
-        summary.update(power)
+    if layout:
+        entries, pre, post = _layout(folder, top, key, place, versions, constraints, seconds,
+                                     reused, progress)
+        width, height, die = entries.pop("die")
+        sdf_in = entries.pop("sdf_in")
+        summary.update({
+            "area_um2": {"cells": census["area_um2"], "die": die, "die_wh_um": [width, height],
+                         "utilisation": round(census["area_um2"] / die, 3)},
+            "fmax_mhz": {"routed": post["fmax_mhz"], "placed": pre["fmax_mhz"]},
+            "period_ns": {"routed": post["period_ns"], "placed": pre["period_ns"]},
+            "hold_slack_ns": post["hold_slack_ns"],
+            "critical_path": {"routed": post["critical_path"],
+                              "placed": pre["critical_path"]},
+            "place": place.as_dict(), **entries})
+        timed = post
+    else:
+        t = time.perf_counter()
+        timed = _timing(folder, top, synth_netlist.name, ports, constraints,
+                        "sta_synthesized")
+        seconds["sta_synthesized"] = time.perf_counter() - t
+        summary.update({
+            "area_um2": {"cells": census["area_um2"]},
+            "fmax_mhz": {"synthesized": timed["fmax_mhz"]},
+            "period_ns": {"synthesized": timed["period_ns"]},
+            "hold_slack_ns": timed["hold_slack_ns"],
+            "critical_path": {"synthesized": timed["critical_path"]}})
+    period_ns = clock_ns or timed["period_ns"]
+    clock_ps = int(math.ceil(period_ns * 100 - 1e-9)) * 10    # the cells' step is 10 ps
+    summary["period_ns"]["simulated"] = clock_ps / 1000
+    if spec.gate_level:
+        routed = Path(folder, f"{top}.rtlnopwr.v") if layout else None
+        gls, runs = gate_level_runs.simulate(
+            folder, params, synth_netlist, routed, Path(folder, "gates_routed.sdf"),
+            clock_ps, steps, POWER_WINDOW, seconds, progress)
+        plain = runs["synthesized"]
+        summary["gls"] = gls
+        summary.update(gate_level_runs.power(
+            folder, top, ports, constraints, routed or synth_netlist,
+            "routed" if layout else "synthesized", clock_ps, POWER_WINDOW,
+            plain["steps"] / plain["cycles"], seconds,
+            sdf_in=sdf_in if layout else None,
+            rc=Path(folder, f"{top}.rc") if layout else None))
+    summary.update({"seconds": {k: round(v, 1) for k, v in seconds.items()},
+                    "reused": reused, "manifest": made_by})
     summary["seconds"]["total"] = round(time.perf_counter() - t0, 1)
     write_atomic(str(folder / "summary.json"), json.dumps(summary, indent=1) + "\n")
     return summary
