@@ -7,7 +7,7 @@ from collections import Counter
 from .tools import FlowError
 
 __all__ = ["liberty_areas", "netlist_census", "yosys_cells", "blif_gates", "die_area_um2",
-           "route_failures", "drc_errors", "lvs_match", "check_netlist"]
+           "wire_length_um", "route_failures", "drc_errors", "lvs_match", "check_netlist"]
 
 
 def liberty_areas(liberty_text):
@@ -64,6 +64,29 @@ def die_area_um2(def_text):
     scale = int(units.group(1))
     x0, y0, x1, y1 = (int(v) / scale for v in die.groups())
     return round(x1 - x0, 2), round(y1 - y0, 2), round((x1 - x0) * (y1 - y0), 1)
+
+
+_POINT = re.compile(r"\(\s*(-?\d+|\*)\s+(-?\d+|\*)\s*(?:-?\d+\s*)?\)")
+
+
+def wire_length_um(def_text):
+    """The routed wires' total length in um: the segments of every ``ROUTED``/``NEW``
+    statement of a DEF's ``NETS`` (``*`` repeats the previous point's coordinate)."""
+    units = re.search(r"UNITS DISTANCE MICRONS (\d+)", def_text)
+    start, end = def_text.find("\nNETS "), def_text.find("\nEND NETS")
+    if units is None or start < 0 or end < 0:
+        raise FlowError("the DEF holds no routed NETS")
+    total = 0
+    for m in re.finditer(r"(?:ROUTED|NEW)\s+\w+(.*)", def_text[start:end]):
+        points = _POINT.findall(m.group(1))
+        x = y = None
+        for px, py in points:
+            nx = x if px == "*" else int(px)
+            ny = y if py == "*" else int(py)
+            if x is not None:
+                total += abs(nx - x) + abs(ny - y)
+            x, y = nx, ny
+    return round(total / int(units.group(1)), 1)
 
 
 def route_failures(route_log):

@@ -147,14 +147,16 @@ def _layout(folder, top, key, place, versions, constraints, seconds, reused, pro
         if was:
             reused.append(stage)
     comp = Path(folder, "comp.out")
-    width, height, die = reports.die_area_um2(Path(folder, f"{top}.def").read_text())
+    routed_def = Path(folder, f"{top}.def").read_text()
+    width, height, die = reports.die_area_um2(routed_def)
     t = time.perf_counter()
     picture = render(Path(folder, f"{top}.gds"), Path(folder, "layout.png"))
     seconds["picture"] = time.perf_counter() - t
     entries = {
         "drc_errors": reports.drc_errors(Path(folder, "log", "drc.log").read_text()),
         "lvs_match": reports.lvs_match(comp.read_text() if comp.exists() else ""),
-        "die": (width, height, die), "gds": str(Path(folder, f"{top}.gds")),
+        "die": (width, height, die), "wire_length_um": reports.wire_length_um(routed_def),
+        "gds": str(Path(folder, f"{top}.gds")),
         "gds_cells": "abstract", "layout_png": picture, "sdf_in": sdf_in,
     }
     return entries, pre, post
