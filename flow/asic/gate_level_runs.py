@@ -96,21 +96,33 @@ def simulate(folder, params, synth_netlist, routed_netlist, routed_sdf, clock_ps
     return gls, runs
 
 
+#: The activity of every net where no simulation gives one (a design no testbench drives):
+#: transitions per clock and duty.
+DEFAULT_ACTIVITY = (0.1, 0.5)
+
+
 def power(folder, top, ports, constraints, netlist, dumped, clock_ps, window,
           steps_per_clock, seconds, sdf_in=None, rc=None):
     """Power and energy per step from the VCD of run ``dumped`` (``gls/NAME/``) on
-    ``netlist`` at ``clock_ps``: with ``sdf_in`` and ``rc`` (the routed delays and
-    qrouter's RC file) the wires' delays and loads, else the cells' own."""
+    ``netlist`` at ``clock_ps``, or with ``dumped`` None from :data:`DEFAULT_ACTIVITY` on
+    every net: with ``sdf_in`` and ``rc`` (the routed delays and qrouter's RC file) the
+    wires' delays and loads, else the cells' own."""
     t = time.perf_counter()
-    bits, span_ps = toggle_counts(Path(folder, "gls", dumped, gate_level.DUMP_FILE))
-    clocks = span_ps / clock_ps if span_ps else 0
-    if not clocks:
-        raise FlowError(f"the {dumped} run's dump holds no clocks")
     drivers = net_drivers(Path(netlist).read_text(), liberty_outputs(LIBERTY.read_text()))
-    inputs = [n for n, (d, w, _) in ports.items() if d == "input"]
-    input_bits = [f"{n}[{i}]" if ports[n][1] > 1 else n for n in inputs
-                  for i in range(ports[n][1])]
-    tcl, counts = activity_tcl(bits, clocks, drivers, input_bits)
+    if dumped is not None:
+        bits, span_ps = toggle_counts(Path(folder, "gls", dumped, gate_level.DUMP_FILE))
+        clocks = span_ps / clock_ps if span_ps else 0
+        if not clocks:
+            raise FlowError(f"the {dumped} run's dump holds no clocks")
+        inputs = [n for n, (d, w, _) in ports.items() if d == "input"]
+        input_bits = [f"{n}[{i}]" if ports[n][1] > 1 else n for n in inputs
+                      for i in range(ports[n][1])]
+        tcl, counts = activity_tcl(bits, clocks, drivers, input_bits)
+    else:
+        clocks = (window[1] - window[0] + 1) / steps_per_clock
+        tcl = (f"set_power_activity -global -activity {DEFAULT_ACTIVITY[0]} "
+               f"-duty {DEFAULT_ACTIVITY[1]}\n")
+        counts = {"nets_from_simulation": 0, "nets_defaulted": len(drivers)}
     if rc is not None:
         # the routed wires' capacitance on their nets (OpenSTA has their delays from the
         # SDF, not their loads, which the switching power needs)
@@ -131,14 +143,21 @@ def power(folder, top, ports, constraints, netlist, dumped, clock_ps, window,
     source = ("the routed gate-level run (SDF delays, glitches included)" if rc is not None
               else "the synthesized gate-level run (zero-delay: no glitches; no wires, "
                    "the design is not routed)")
+    if dumped is None:
+        described = (f"no simulation: OpenSTA's global default of {DEFAULT_ACTIVITY[0]} "
+                     f"transitions per clock and duty {DEFAULT_ACTIVITY[1]} on every net "
+                     f"(a guess, not a measurement); energy per step at the Fig. 3 run's "
+                     f"{steps_per_clock:.4f} steps per clock")
+    else:
+        described = (f"toggle counts of every net in {source}, steps {window[0]} to "
+                     f"{window[1]} of the Fig. 3 run ({clocks:.0f} clocks), given to "
+                     f"OpenSTA pin by pin; {counts['nets_defaulted']} driven nets not in "
+                     f"the dump left at OpenSTA's default activity")
     out = {
         "power_mw": {k: round(total[k], 4) for k in ("internal", "switching", "leakage",
                                                     "total")},
         "power_by_group_mw": {g: round(v["total"], 4) for g, v in groups.items()},
-        "activity_source": (f"toggle counts of every net in {source}, steps {window[0]} to "
-                            f"{window[1]} of the Fig. 3 run ({clocks:.0f} clocks), given to "
-                            f"OpenSTA pin by pin; {counts['nets_defaulted']} driven nets "
-                            f"not in the dump left at OpenSTA's default activity"),
+        "activity_source": described,
         "activity_nets": counts,
         "power_clock_ns": period_ns,
         "nj_per_step": round(energy_per_step(total["total"], period_ns, clocks,

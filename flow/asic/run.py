@@ -213,6 +213,7 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
             "place": place.as_dict(), **entries})
         timed = post
     else:
+        sdf_in = None
         t = time.perf_counter()
         timed = _timing(folder, top, synth_netlist.name, ports, constraints,
                         "sta_synthesized")
@@ -226,8 +227,15 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
     period_ns = clock_ns or timed["period_ns"]
     clock_ps = int(math.ceil(period_ns * 100 - 1e-9)) * 10    # the cells' step is 10 ps
     summary["period_ns"]["simulated"] = clock_ps / 1000
+    routed = Path(folder, f"{top}.rtlnopwr.v") if layout else None
+    wires = {"sdf_in": sdf_in,
+             "rc": Path(folder, f"{top}.rc") if layout else None}
+    if not spec.gate_level and top == "closed_loop":
+        from hdl.synth_report import steps_per_clock
+        summary.update(gate_level_runs.power(
+            folder, top, ports, constraints, routed or synth_netlist, None, clock_ps,
+            POWER_WINDOW, steps_per_clock("closed_loop", params), seconds, **wires))
     if spec.gate_level:
-        routed = Path(folder, f"{top}.rtlnopwr.v") if layout else None
         gls, runs = gate_level_runs.simulate(
             folder, params, synth_netlist, routed, Path(folder, "gates_routed.sdf"),
             clock_ps, steps, POWER_WINDOW, seconds, progress)
@@ -236,9 +244,7 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
         summary.update(gate_level_runs.power(
             folder, top, ports, constraints, routed or synth_netlist,
             "routed" if layout else "synthesized", clock_ps, POWER_WINDOW,
-            plain["steps"] / plain["cycles"], seconds,
-            sdf_in=sdf_in if layout else None,
-            rc=Path(folder, f"{top}.rc") if layout else None))
+            plain["steps"] / plain["cycles"], seconds, **wires))
     summary.update({"seconds": {k: round(v, 1) for k, v in seconds.items()},
                     "reused": reused, "manifest": made_by})
     summary["seconds"]["total"] = round(time.perf_counter() - t0, 1)
