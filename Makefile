@@ -149,7 +149,8 @@ board-sim: $(STAMP)
 
 # The LSI flow (docs/lsi.md): make asic [DESIGN=core-small|core|closed-loop|lfsr]
 # [CLOCK_NS=n] [STEPS=n] [SET="NAME=VALUE ..."] [LAYOUT=0] [FAST=f] [PLACE_SEED=s]
-# [DENSITY=d] (LAYOUT=0: synthesis, its timing, gate-level run and power only):
+# [DENSITY=d] [ABC_DELAY=ps] (LAYOUT=0: synthesis, its timing, gate-level run and power
+# only; ABC_DELAY: ABC's timing-driven mapping and sizing to that target):
 # build/asic/DESIGN/ and build/asic/summary.json. Installs Debian's qflow,
 # qflow-tech-osu018 and opensta first when they are missing (as root; else it says how).
 asic: $(STAMP)
@@ -158,4 +159,4 @@ asic: $(STAMP)
 	    $(if $(CLOCK_NS),--clock-ns $(CLOCK_NS)) $(if $(STEPS),--steps $(STEPS)) \
 	    $(foreach a,$(SET),--set $(a)) $(if $(FAST),--fast $(FAST)) \
 	    $(if $(PLACE_SEED),--seed $(PLACE_SEED)) $(if $(DENSITY),--density $(DENSITY)) \
-	    $(if $(filter 0 no false,$(LAYOUT)),--no-layout)
+	    $(if $(filter 0 no false,$(LAYOUT)),--no-layout) $(if $(ABC_DELAY),--abc-delay $(ABC_DELAY))

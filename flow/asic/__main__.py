@@ -1,5 +1,5 @@
 """``python -m flow.asic [--design core-small|core|closed-loop|lfsr] [--clock-ns N]
-[--set NAME=VALUE] [--steps N] [--no-layout] [--fast F] [--seed S] [--density D]
+[--set NAME=VALUE] [--steps N] [--abc-delay PS] [--no-layout] [--fast F] [--seed S] [--density D]
 [--out build/asic]``:
 the LSI flow of a design (see :mod:`flow.asic.run` and docs/lsi.md), its summary in
 ``OUT/DESIGN/summary.json``, and every design's in ``OUT/summary.json`` and
@@ -47,6 +47,9 @@ def main(argv=None):
     ap.add_argument("--fast", type=_positive(int), default=8,
                     help="graywolf's effort divided by this (1: its default, hours)")
     ap.add_argument("--seed", type=int, default=12345, help="graywolf's random seed")
+    ap.add_argument("--abc-delay", type=_positive(int), default=None, metavar="PS",
+                    help="synthesize with ABC's timing-driven mapping and cell sizing to this "
+                         "delay target in ps (default: qflow's script, for area)")
     ap.add_argument("--no-layout", dest="layout", action="store_false",
                     help="stop after the synthesis: its timing, its gate-level run and the "
                          "power from it (no placement or routing)")
@@ -62,6 +65,7 @@ def main(argv=None):
         place = PlaceOptions(fast=args.fast, seed=args.seed, density=args.density)
         entry = run(args.design, args.out, clock_ns=args.clock_ns, assignments=args.set,
                     place=place, steps=args.steps, layout=args.layout,
+                    abc_delay_ps=args.abc_delay,
                     progress=lambda text: print(text, flush=True))
     except (ParamError, FlowError, OutputError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)

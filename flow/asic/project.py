@@ -65,14 +65,27 @@ def _par_text(template, options):
     return text
 
 
-def write_project(folder, top, verilog, place, route_options=""):
+def abc_script(delay_ps):
+    """ABC's script for a timing-driven mapping onto the cells with a delay target of
+    ``delay_ps``, then sizing: the cells on late paths made stronger (``upsize``), the others
+    weaker (``dnsize``). qflow's own script maps for area with no target."""
+    return "\n".join(["strash", "ifraig", "scorr", "dc2", "dretime", "strash", "&get -n",
+                      "&dch -f", f"&nf -D {delay_ps}", "&put", "buffer -p",
+                      f"upsize -D {delay_ps}", f"dnsize -D {delay_ps}"]) + "\n"
+
+
+def write_project(folder, top, verilog, place, route_options="", abc_delay_ps=None):
     """The project's inputs in ``folder``: ``source/TOP.v``, ``project_vars.sh`` (the
-    placement's density, qrouter's options) and ``TOP.par`` (graywolf's effort and seed).
-    Files whose content is unchanged are left as they are (qflow compares times)."""
+    placement's density, qrouter's options, with ``abc_delay_ps`` ABC's timing-driven
+    script :func:`abc_script`) and ``TOP.par`` (graywolf's effort and seed). Files whose
+    content is unchanged are left as they are (qflow compares times)."""
     folder = Path(folder)
     (folder / "source").mkdir(parents=True, exist_ok=True)
     (folder / "log").mkdir(exist_ok=True)
     lines = ["#!/usr/bin/tcsh -f", "# written by flow.asic: the options of this project"]
+    if abc_delay_ps is not None:
+        write_atomic(str(folder / "abc_timing.script"), abc_script(abc_delay_ps))
+        lines.append(f"set abc_script = {folder / 'abc_timing.script'}")
     if place.density is not None:
         lines.append(f"set initial_density = {place.density}")
     if route_options:

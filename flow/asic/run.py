@@ -95,16 +95,19 @@ def memory_estimate(design, params, census):
             "share_of_cell_area_as_flip_flops": round(ff_area / census["area_um2"], 3)}
 
 
-def synthesize(folder, design, params, place, versions, seconds, progress=print):
-    """The design's Verilog into ``folder`` and qflow's synthesis of it, checked whole
-    (:func:`flow.asic.reports.check_netlist`). Returns the stage's key, the netlist's
-    census, the synthesized netlist (``gates_synthesized.v``, kept apart: the placement
-    writes its own beside it) and whether the stage was read back."""
+def synthesize(folder, design, params, place, versions, seconds, progress=print,
+               abc_delay_ps=None):
+    """The design's Verilog into ``folder`` and qflow's synthesis of it (with
+    ``abc_delay_ps``, ABC's timing-driven mapping and sizing: :func:`.project.abc_script`),
+    checked whole (:func:`flow.asic.reports.check_netlist`). Returns the stage's key, the
+    netlist's census, the synthesized netlist (``gates_synthesized.v``, kept apart: the
+    placement writes its own beside it) and whether the stage was read back."""
     top = DESIGNS[design].top
     verilog, ports = design_verilog(design, params)
-    write_project(folder, top, verilog, place)
+    write_project(folder, top, verilog, place, abc_delay_ps=abc_delay_ps)
     Path(folder, "ports.json").write_text(json.dumps(ports) + "\n")
-    key = stage_key(_sha(verilog), "synthesize", {}, versions)
+    key = stage_key(_sha(verilog), "synthesize",
+                    {} if abc_delay_ps is None else {"abc_delay_ps": abc_delay_ps}, versions)
     seconds["synthesize"], was = run_stage(folder, top, "synthesize", key, progress)
     netlist = Path(folder, "gates_synthesized.v")
     if not was or not netlist.exists():
@@ -163,12 +166,14 @@ def _layout(folder, top, key, place, versions, constraints, seconds, reused, pro
 
 
 def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
-        steps=FIG3["steps"], layout=True, progress=print):
+        steps=FIG3["steps"], layout=True, abc_delay_ps=None, progress=print):
     """Run the flow for ``design`` (:data:`flow.asic.designs.DESIGNS`) and return its
-    summary entry (also written to ``OUT/DESIGN/summary.json``). ``clock_ns`` runs the
+    summary entry (also written to ``OUT/DESIGN/summary.json``, or with ``abc_delay_ps``
+    ``OUT/DESIGN-abcPS/``). ``clock_ns`` runs the
     routed gate-level simulation and the power at that period instead of the one the
     timing found. Without ``layout`` the flow stops after the synthesis: timing of the
-    synthesized netlist, its gate-level run and the power from it."""
+    synthesized netlist, its gate-level run and the power from it. ``abc_delay_ps``
+    synthesizes with ABC's timing-driven mapping and sizing to that delay target."""
     params = design_params(design, assignments)
     spec = DESIGNS[design]
     place = place or PlaceOptions()
@@ -176,7 +181,9 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
     ensure_packages(progress)
     versions = tool_versions()
     made_by["tools"] = {**made_by.get("tools", {}), **versions}
-    folder = Path(out, design).resolve()
+    # a variant of the synthesis builds in a folder of its own
+    build = design if abc_delay_ps is None else f"{design}-abc{abc_delay_ps}"
+    folder = Path(out, build).resolve()
     folder.mkdir(parents=True, exist_ok=True)
     top = spec.top
     constraints = Constraints()
@@ -185,17 +192,19 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
 
     progress(f"{design}: {spec.about}")
     key, census, synth_netlist, was = synthesize(folder, design, params, place, versions,
-                                                 seconds, progress)
+                                                 seconds, progress, abc_delay_ps)
     if was:
         reused.append("synthesize")
     ports = ports_of(folder, top)
     summary = {
-        "design": design, "about": spec.about, "top": top, "layout": layout,
+        "design": design, "build": build, "about": spec.about, "top": top, "layout": layout,
         "cells": census["cells"], "cells_by_kind": census["by_kind"],
         "flip_flops": census["flip_flops"], "yosys_cells": census["yosys_cells"],
         "fanout_buffers": census["fanout_buffers"],
         "memory_estimate": memory_estimate(design, params, census),
         "constraints": constraints.as_dict(),
+        "synthesis": {"abc": "qflow's script (area, no delay target)" if abc_delay_ps is None
+                      else f"timing-driven mapping and sizing to {abc_delay_ps} ps"},
     }
     if layout:
         entries, pre, post = _layout(folder, top, key, place, versions, constraints, seconds,

@@ -16,7 +16,7 @@ def merge_summary(out):
         except (OSError, ValueError):
             continue
         if isinstance(entry, dict) and "design" in entry:
-            designs[entry["design"]] = entry
+            designs[entry.get("build", entry["design"])] = entry
     return {"designs": designs}
 
 
