@@ -71,7 +71,8 @@ def wrapper_verilog(ports, sdf=None, dump=None):
         lines += ["  reg waves_on = 1'b0;",
                   f'  always @(posedge waves_on) begin $dumpfile("{DUMP_FILE}"); '
                   f'$dumpvars(1, gates); end',
-                  "  always @(negedge waves_on) $dumpoff;"]
+                  # (not at time 0, where the register's first value reads as a fall)
+                  "  always @(negedge waves_on) if ($time > 0) $dumpoff;"]
     lines.append("endmodule")
     return "\n".join(lines) + "\n"
 

@@ -243,8 +243,11 @@ def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quie
     if waves or (prebuilt is not None and debug.get("gate_dump")):
         env[wavefiles.WINDOW_ENV] = json.dumps(wave_steps and list(wave_steps))
     Path(out, wavefiles.DUMP_FILE).unlink(missing_ok=True)
+    # a netlist's VCD: cocotb's runner gives vvp -none without waves; vvp takes the last
+    dump_format = {"SIM_CMD_SUFFIX": "-vcd"} if prebuilt is not None \
+        and debug.get("gate_dump") else {}
     try:
-        with _environ(**NO_COCOTB_WAVES):
+        with _environ(**NO_COCOTB_WAVES, **dump_format):
             # Icarus: cocotb's waves give vvp -fst; Verilator: the model dumps, not the
             # dump of cocotb's main (every signal traced, from the first clock)
             runner.test(test_module="sim.cosim",
