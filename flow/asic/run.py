@@ -31,10 +31,14 @@ from .tools import LIBERTY, FlowError, ensure_packages, tool_versions
 
 __all__ = ["run", "synthesize", "memory_estimate", "FIG3"]
 
-#: The gate-level run: the Fig. 3 run (the RP system, Nc = 1000, seed 0, 20,000 steps), and
-#: the window of it whose switching activity gives the power.
+#: The gate-level run: the Fig. 3 run (the RP system, Nc = 1000, seed 0, 20,000 steps).
 FIG3 = {"learner": "rp", "nc": 1000, "seed": 0, "steps": 20_000}
-POWER_WINDOW = (2_000, 3_999)
+
+
+def power_window(steps):
+    """The steps whose switching activity gives the power: from a tenth of the run on, a
+    tenth of it (steps 2,000 to 3,999 of the 20,000)."""
+    return steps // 10, steps // 10 + max(1, steps // 10) - 1
 
 
 def _sha(text):
@@ -243,16 +247,16 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
         from hdl.synth_report import steps_per_clock
         summary.update(gate_level_runs.power(
             folder, top, ports, constraints, routed or synth_netlist, None, clock_ps,
-            POWER_WINDOW, steps_per_clock("closed_loop", params), seconds, **wires))
+            power_window(steps), steps_per_clock("closed_loop", params), seconds, **wires))
     if spec.gate_level:
         gls, runs = gate_level_runs.simulate(
             folder, params, synth_netlist, routed, Path(folder, "gates_routed.sdf"),
-            clock_ps, steps, POWER_WINDOW, seconds, progress)
+            clock_ps, steps, power_window(steps), seconds, progress)
         plain = runs["synthesized"]
         summary["gls"] = gls
         summary.update(gate_level_runs.power(
             folder, top, ports, constraints, routed or synth_netlist,
-            "routed" if layout else "synthesized", clock_ps, POWER_WINDOW,
+            "routed" if layout else "synthesized", clock_ps, power_window(steps),
             plain["steps"] / plain["cycles"], seconds, **wires))
     summary.update({"seconds": {k: round(v, 1) for k, v in seconds.items()},
                     "reused": reused, "manifest": made_by})
