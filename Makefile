@@ -57,7 +57,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/summary.py
 
 verilog: $(STAMP)
-	$(PY) -m hdl.generate --out build/verilog --lint
+	$(PY) -m flow.generate --out build/verilog --lint
 
 # make sim [LEARNER=q|ppc|rp] [NC=1000] [SEED=0] [STEPS=20000] [SIM=verilator|icarus]
 #          [STALLS=1] [ACTION_RX=mode] [TRACE_RX=mode] [WAVES=1] [WAVE_STEPS=a:b]
@@ -102,7 +102,7 @@ regress: $(STAMP)
 # gives timing (its default 10)
 synth: $(STAMP)
 	PYTHONWARNINGS=ignore $(PY) -m pip install -q -e '.[synth]'
-	$(PY) -m hdl.synth --out build/synth $(if $(MAZES),--mazes $(MAZES)) \
+	$(PY) -m flow.synth --out build/synth $(if $(MAZES),--mazes $(MAZES)) \
 	    $(if $(SEEDS),--seeds $(SEEDS)) $(if $(LEARNERS),--learners $(LEARNERS)) \
 	    $(if $(LANES),--lanes $(LANES)) $(if $(JOBS),--jobs $(JOBS)) \
 	    $(if $(ROUTER),--router $(ROUTER)) \
@@ -134,12 +134,12 @@ BOARD_ERR = $(error BOARD= must be one of icebreaker, ulx3s-25f, ulx3s-85f)
 bitstream: $(STAMP)
 	$(if $(filter icebreaker ulx3s-25f ulx3s-85f,$(BOARD)),,$(BOARD_ERR))
 	PYTHONWARNINGS=ignore $(PY) -m pip install -q -e '.[board]'
-	$(PY) -m hdl.board bitstream --board $(BOARD) --out build/bitstream $(if $(BAUD),--baud $(BAUD))
+	$(PY) -m flow.board bitstream --board $(BOARD) --out build/bitstream $(if $(BAUD),--baud $(BAUD))
 
 program: $(STAMP)
 	$(if $(filter icebreaker ulx3s-25f ulx3s-85f,$(BOARD)),,$(BOARD_ERR))
 	PYTHONWARNINGS=ignore $(PY) -m pip install -q -e '.[board]'
-	$(PY) -m hdl.board program --board $(BOARD) --out build/bitstream \
+	$(PY) -m flow.board program --board $(BOARD) --out build/bitstream \
 	    $(if $(filter 1 yes true,$(DRY_RUN)),--dry-run)
 
 board-sim: $(STAMP)

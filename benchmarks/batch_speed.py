@@ -1,7 +1,7 @@
 """The lockstep batch against the scalar model, measured in the same run: the time per seed
 of the Fig. 4 sweep's core learners (Q-learning, PPC and the RP system in fixed point at
 the seven Nc, and the oracle) run one run at a time with :func:`model.run.run`, and run in
-lockstep batches by :func:`model.experiments.sweep`, both on one process, and the ratio.
+lockstep batches by :func:`model.studies.experiments.sweep`, both on one process, and the ratio.
 Then the whole Fig. 4 sweep (MMRL included) on every core. Prints figures with the load;
 asserts nothing.
 
@@ -14,7 +14,7 @@ import statistics
 import time
 
 from model import LEARNERS, run
-from model.experiments import FIG4_NC, fig4, oracle_reward, sweep
+from model.studies.experiments import FIG4_NC, fig4, oracle_reward, sweep
 
 
 def scalar_seed(seed, steps):
@@ -47,7 +47,7 @@ def main():
     t = time.perf_counter()
     sweep(LEARNERS + ("oracle",), FIG4_NC, args.seeds, args.steps, workers=1, progress=False)
     batched = (time.perf_counter() - t) / args.seeds
-    print(f"lockstep batches (model.batch), 1 process: {batched:.3f} s per seed "
+    print(f"lockstep batches (model.engine.batch), 1 process: {batched:.3f} s per seed "
           f"({runs * args.seeds} runs in one batch of the learners and one of the oracle)")
     print(f"ratio: {per_seed / batched:.1f}x faster per seed (load {load()})")
     if not args.no_fig4:

@@ -10,8 +10,8 @@ import statistics
 import time
 
 from model import ALL_LEARNERS, LEARNERS, run
-from model.experiments import fig4
 from model.mmrl import run_batch
+from model.studies.experiments import fig4
 
 
 def steps_per_second(learner, mode, steps=20000, repeat=5):

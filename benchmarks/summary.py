@@ -1,10 +1,10 @@
 """The figures that matter, in one table: learning steps per second on each FPGA target
 (Fmax from ``make synth`` times the steps per clock over the Fig. 3 run, stalls off: for
 the core, measured in cosimulation; for the closed loop, counted from its golden run's
-events with :func:`hdl.closed_loop.loop_cycles`, which the tests hold to the simulated
+events with :func:`hdl.world.closed_loop.loop_cycles`, which the tests hold to the simulated
 clock count), the core's state in bits, cosimulation steps per second per simulator, and
 the model's steps per second, and the wall time of the default Fig. 4 sweep (``make
-figures``' seeds, ``model.experiments.FIG4_SEEDS``, on every core). Every figure comes
+figures``' seeds, ``model.studies.experiments.FIG4_SEEDS``, on every core). Every figure comes
 with the machine (cores, CPU) and its
 load averages before and after, since a shared machine's timings vary with what else runs.
 Writes ``build/bench/summary.json`` (with a manifest) and ``build/bench/summary.md``;
@@ -26,14 +26,14 @@ sys.path.insert(0, os.path.dirname(__file__))
 
 from model_speed import steps_per_second  # noqa: E402
 
-from hdl.closed_loop import loop_cycles  # noqa: E402
-from hdl.generate import core_verilog  # noqa: E402
-from hdl.world import WorldReference  # noqa: E402
+from hdl.world.closed_loop import loop_cycles  # noqa: E402
+from flow.generate import core_verilog  # noqa: E402
+from hdl.world.maze_world import WorldReference  # noqa: E402
 from model.learner import Learner  # noqa: E402
 from model.trace import FIELD_NAMES  # noqa: E402
-from hdl.report import state_bits  # noqa: E402
+from flow.report import state_bits  # noqa: E402
 from model import LEARNERS, Params  # noqa: E402
-from model.experiments import FIG4_SEEDS, fig4  # noqa: E402
+from model.studies.experiments import FIG4_SEEDS, fig4  # noqa: E402
 from model.output import manifest, write_atomic  # noqa: E402
 from sim.config import CosimConfig  # noqa: E402
 from sim.runner import cosimulate  # noqa: E402

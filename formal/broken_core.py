@@ -7,13 +7,13 @@ from amaranth.hdl import Module, Signal
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In
 
-from hdl.core import LearnerCore
+from hdl.core.learner_core import LearnerCore
 
 __all__ = ["BrokenCore"]
 
 
 class BrokenCore(wiring.Component):
-    """A deliberately broken core: :class:`hdl.core.LearnerCore` behind a wrapper that
+    """A deliberately broken core: :class:`hdl.core.learner_core.LearnerCore` behind a wrapper that
     breaks a stream rule of the action, so that the checks must fail on it.
 
     ``"valid_waits_ready"``: ``action.valid`` is dropped while ``action.ready`` is low (a

@@ -1,11 +1,11 @@
 """Property harnesses of the learner core, for SymbiYosys (``mode prove``/``bmc``/``cover``).
 
-A :class:`CoreHarness` instantiates :class:`hdl.core.LearnerCore` (elaborated here, so that
-its ``internals`` can be checked), drives every input from the solver (``AnySeq``, and
-``AnyConst`` for the configuration) and adds the assumptions on the environment and the
-assertions of the chosen property groups (:data:`CHECKS`). It is converted to RTLIL with
-``platform="formal"`` (so that :class:`amaranth.lib.fifo.SyncFIFO` adds its own pointer
-invariants) and read into SymbiYosys with ``read_rtlil``.
+A :class:`CoreHarness` instantiates :class:`hdl.core.learner_core.LearnerCore` (elaborated
+here, so that its ``internals`` can be checked), drives every input from the solver
+(``AnySeq``, and ``AnyConst`` for the configuration) and adds the assumptions on the
+environment and the assertions of the chosen property groups (:data:`CHECKS`). It is
+converted to RTLIL with ``platform="formal"`` (so that :class:`amaranth.lib.fifo.SyncFIFO`
+adds its own pointer invariants) and read into SymbiYosys with ``read_rtlil``.
 
 Environment (assumed in every harness):
 
@@ -29,7 +29,7 @@ from amaranth.asserts import AnyConst, AnySeq, Initial
 from amaranth.hdl import (Array, Assume, Cat, Elaboratable, Module, ResetSignal, Signal,
                           Value, signed)
 
-from hdl.core import LearnerCore
+from hdl.core.learner_core import LearnerCore
 from model.lfsr import WIDTH as SEED_WIDTH
 from model.trace import Event
 

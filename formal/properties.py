@@ -8,7 +8,7 @@ each group names the ones it needs (:data:`NEEDS`).
 
 from amaranth.hdl import Assert, Cat, Cover, Mux, Signal, Value
 
-from hdl.interface import ErrorCode, burst_cycles
+from hdl.core.interface import ErrorCode, burst_cycles
 from model.trace import Event
 
 __all__ = ["CHECKS", "NEEDS", "ACTION_PAYLOAD_REGISTERS", "LOOKAHEAD_PAYLOAD_REGISTERS",

@@ -8,13 +8,13 @@ from amaranth.hdl import (Array, Assert, Assume, Elaboratable, Module, Mux, Rese
                           Signal, Value, signed)
 from amaranth.lib.wiring import In
 
-from hdl.qtable import QTable
+from hdl.core.qtable import QTable
 
 __all__ = ["RegisterQTable", "QTableModelHarness"]
 
 
 class RegisterQTable(QTable):
-    """A model of :class:`hdl.qtable.QTable` with its storage as registers (``cells[s][a]``),
+    """A model of :class:`hdl.core.qtable.QTable` with its storage as registers (``cells[s][a]``),
     so that a harness can state an invariant over every Q value.
 
     It behaves as ``QTable`` documents: the row read (``rd_en``) is synchronous and
@@ -67,7 +67,7 @@ class RegisterQTable(QTable):
 
 class QTableModelHarness(Elaboratable):
     """The register model (:class:`RegisterQTable`, here from zeros like the memory)
-    beside the real :class:`hdl.qtable.QTable`, on the same free inputs: every output
+    beside the real :class:`hdl.core.qtable.QTable`, on the same free inputs: every output
     equal on every clock, where the memory defines it (the row read once one has happened,
     since its read data starts undefined; rows in the grid, since a row past the last state
     reads as anything in both). A bounded check that the model is the memory."""

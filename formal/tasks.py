@@ -9,13 +9,12 @@ properties at sizes where the ranges are not powers of two.
 
 import functools
 
-from hdl.core import LearnerCore
+from hdl.core.learner_core import LearnerCore
 from model.params import Params
 
 from . import cone
 from .flow import Task
-from .harness import BrokenCore, CoreHarness, QTableModelHarness, payload_registers, \
-    response_bound
+from .harness import BrokenCore, CoreHarness, QTableModelHarness, payload_registers, response_bound
 
 __all__ = ["PARAMS", "tasks", "quick_tasks"]
 

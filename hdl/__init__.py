@@ -1,1 +1,4 @@
-"""The Amaranth learner core: one component per file, each generated from model.params.Params."""
+"""The hardware, as Amaranth components generated from one :class:`model.params.Params`:
+the learner core and its parts (:mod:`hdl.core`), the maze world and the closed loop
+(:mod:`hdl.world`), the multi-learner barrel (:mod:`hdl.multi`) and the board link
+(:mod:`hdl.link`). It describes circuits and runs no tools (those are :mod:`flow`'s)."""

@@ -17,9 +17,9 @@ import argparse
 import json
 import sys
 
-from hdl.controller import LEARNER_CODES
-from hdl.world import WorldReference, world_seed_state
-from model.cli import Parser, positive
+from hdl.core.controller import LEARNER_CODES
+from hdl.world.maze_world import WorldReference, world_seed_state
+from model.cli.options import Parser, positive
 from model.lfsr import seed_state
 from model.output import OutputError, check_writable, write_atomic
 from model.params import LEARNERS, Params, ParamError

@@ -1,13 +1,13 @@
 """Frames of the host link (``docs/board.md``): the encoder, the host's decoder of the
 chip's responses, and the reference receiver, a Python model of what the gateware's frame
-receiver (:class:`hdl.host_link.FrameReceiver`) makes of a byte stream.
+receiver (:class:`hdl.link.host_link.FrameReceiver`) makes of a byte stream.
 
-The framing itself (codes, lengths, the CRC) is :mod:`hdl.link_format`'s.
+The framing itself (codes, lengths, the CRC) is :mod:`hdl.link.framing`'s.
 """
 
 import struct
 
-from hdl.link_format import CRC_INIT, MAX_PAYLOAD, REQUEST_LEN, SYNC, Nak, crc16, crc16_update
+from hdl.link.framing import CRC_INIT, MAX_PAYLOAD, REQUEST_LEN, SYNC, Nak, crc16, crc16_update
 
 __all__ = ["FrameError", "encode", "Decoder", "ReferenceReceiver", "u32", "u16",
            "config_payload", "run_payload", "step_payload"]

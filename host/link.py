@@ -6,7 +6,7 @@ with :mod:`host.codec`; a NAK raises :class:`Refused` with its reason.
 import struct
 import time
 
-from hdl import link_format as lf
+from hdl.link import framing as lf
 from model.trace import FIELD_NAMES
 
 from .codec import (Decoder, FrameError, config_payload, encode, run_payload, step_payload)
@@ -19,7 +19,7 @@ class LinkError(RuntimeError):
 
 
 class Refused(LinkError):
-    """The chip refused a frame (a NAK): ``reason`` (:class:`hdl.link_format.Nak`) and the
+    """The chip refused a frame (a NAK): ``reason`` (:class:`hdl.link.framing.Nak`) and the
     command code it met."""
 
     def __init__(self, reason, cmd):

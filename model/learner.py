@@ -78,7 +78,7 @@ class Learner:
         The random source, anything with a method ``draw(k)`` that returns ``k`` random
         bits as an int; it is drawn once per step, ``Params.random_bits`` bits at a time.
         None (the default): the LFSR from ``seed``, the core's source. Another source is for
-        studies of the random source only (:mod:`model.random_source`); :attr:`lfsr` is
+        studies of the random source only (:mod:`model.studies.random_source`); :attr:`lfsr` is
         then None.
 
     Attributes

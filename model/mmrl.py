@@ -53,14 +53,16 @@ experiments run MMRL; :class:`MMRL` is one run of it behind the :class:`~model.l
 interface. Both do the same float operations in the same order, so a run's result does not
 depend on the batch it is in (``tests/test_mmrl.py``). Whether the modules specialise, and
 how the constants move the reward: ``python -m model mmrl``
-(:func:`model.experiments.mmrl_modules`, :func:`model.experiments.mmrl_sensitivity`).
+(:func:`model.studies.experiments.mmrl_modules`,
+:func:`model.studies.experiments.mmrl_sensitivity`).
 """
-
-import numpy as np
 
 from collections import namedtuple
 
-from .batch import WorldBatch, lfsr_draw, select_actions
+import numpy as np
+
+from model.engine.batch import WorldBatch, lfsr_draw, select_actions
+
 from .lfsr import seed_state
 from .trace import Event
 
@@ -88,7 +90,7 @@ class MMRLBatch:
     sources : sequence, optional
         One random source per run, each with a method ``draw(k)`` (see
         :class:`model.learner.Learner`), instead of the LFSRs: for studies of the random
-        source (:mod:`model.random_source`). None (the default): the LFSRs.
+        source (:mod:`model.studies.random_source`). None (the default): the LFSRs.
 
     Attributes
     ----------
@@ -99,7 +101,7 @@ class MMRLBatch:
     lam, log_lam : ndarray, shape (runs, M)
         Responsibilities (each row sums to 1) and their logarithms.
     lfsr : ndarray or None
-        The runs' LFSR registers (:func:`model.batch.lfsr_draw`), None if ``sources`` were
+        The runs' LFSR registers (:func:`model.engine.batch.lfsr_draw`), None if ``sources`` were
         given.
     sources : list or None
         The ``sources`` given, each run's, or None: the runs draw from :attr:`lfsr`.
@@ -273,7 +275,7 @@ RunOutcome = namedtuple("RunOutcome", "total_reward trials")
 
 def run_batch(tasks, steps=20000, params=None, mazes=None, by_maze=False, sources=None):
     """MMRL runs in lockstep, one per ``(nc, seed)`` of ``tasks``, each in its own world
-    (the worlds in lockstep too, :class:`model.batch.WorldBatch`).
+    (the worlds in lockstep too, :class:`model.engine.batch.WorldBatch`).
 
     Returns a :data:`RunOutcome` per task, in task order; a run's outcome is that of
     :func:`model.run.run` with ``learner="mmrl"`` for the same nc and seed (and ``source``:

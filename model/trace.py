@@ -18,7 +18,7 @@ __all__ = ["FIELDS", "FIELD_NAMES", "CORE_FIELDS", "TraceRecord", "Event", "MODE
 #: here is a function of the parameters alone. Five bits is the widest that keeps the
 #: default record in three 32-bit words of the native trace file (94 + 2 = 96 bits,
 #: :mod:`sim.tracefile`); eight would make every record a word longer. The model's own
-#: trace (TSV) holds any index; the hardware closed loop (:class:`hdl.closed_loop.ClosedLoop`)
+#: trace (TSV) holds any index; the hardware closed loop (:class:`hdl.world.closed_loop.ClosedLoop`)
 #: refuses more than :data:`MAX_MAZES` mazes.
 MAZE_BITS = 5
 

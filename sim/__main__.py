@@ -9,9 +9,9 @@ import dataclasses
 import os
 import sys
 
-from model.cli import Parser
-from model.params import LEARNERS, ParamError
+from model.cli.options import Parser
 from model.output import check_writable
+from model.params import LEARNERS, ParamError
 from model.world import world_settings
 
 from .config import SIMULATORS, CosimConfig

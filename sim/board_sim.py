@@ -1,6 +1,6 @@
 """The board link checked without a board: ``python -m sim.board_sim`` (``make board-sim``).
 
-The board's logic (:class:`hdl.host_link.HostLink`: the UART, the frame receiver, the
+The board's logic (:class:`hdl.link.host_link.HostLink`: the UART, the frame receiver, the
 command engine and the learner) is built under Verilator with a small C++ main
 (``sim/native/board_main.cpp``) that bridges its UART pins to a pseudo-terminal; the
 host driver (:class:`host.link.Link`, pyserial) talks to that pty as to a board's serial
@@ -14,7 +14,7 @@ Two boards, as the bitstreams have them (``docs/board.md``):
   (:func:`sim.tracefile.golden_records`), then the Q-table and RP memory read back with the
   model's.
 - ``host`` (the iCEBreaker): the core alone, the world on the host (the model's
-  :class:`hdl.world.WorldReference`): one STEP per observation, each answer's action and
+  :class:`hdl.world.maze_world.WorldReference`): one STEP per observation, each answer's action and
   record compared with the golden learner's in lockstep, then the read-back.
 
 Between chunks the host injects bad frames on purpose (a corrupted payload, a corrupted
@@ -43,13 +43,13 @@ from amaranth.back import verilog
 
 from eda.lock import build_lock
 from eda.verilator import verilator_bin, verilator_env
-from hdl import link_format as lf
-from hdl.controller import LEARNER_CODES
-from hdl.host_link import HostLink, check_link
-from hdl.world import WorldReference, world_seed_state
+from hdl.core.controller import LEARNER_CODES
+from hdl.link import framing as lf
+from hdl.link.host_link import HostLink, check_link
+from hdl.world.maze_world import WorldReference, world_seed_state
 from host.codec import config_payload, encode
 from host.link import Link, LinkError, open_port
-from model.cli import Parser, positive
+from model.cli.options import Parser, positive
 from model.learner import Learner
 from model.lfsr import seed_state
 from model.maze import MazeError

@@ -1,7 +1,7 @@
 """Packing and unpacking the core's stream payloads as the integers a simulator sees, from
-the layouts ``hdl.core`` defines (the one definition of the trace record)."""
+the layouts ``hdl.core.learner_core`` defines (the one definition of the trace record)."""
 
-from hdl.core import obs_layout, trace_layout
+from hdl.core.learner_core import obs_layout, trace_layout
 from model.trace import CORE_FIELDS
 
 __all__ = ["Codec"]

@@ -6,7 +6,7 @@ import json
 import os
 from dataclasses import dataclass, field
 
-from hdl.core import burst_cycles, check_params
+from hdl.core.learner_core import burst_cycles, check_params
 from model.maze import parse_mazes
 from model.output import write_atomic
 from model.params import LEARNERS, Params, ParamError

@@ -18,7 +18,7 @@ import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import FallingEdge, RisingEdge, Timer
 
-from hdl.core import LEARNER_CODES, ErrorCode
+from hdl.core.learner_core import LEARNER_CODES, ErrorCode
 from model.learner import ObservationError
 from model.lfsr import seed_state
 from model.output import write_atomic

@@ -27,12 +27,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hdl.closed_loop import START_CYCLES
-from hdl.core import LEARNER_CODES, step_burst_cycles
-from hdl.multi_loop import START_CLOCKS, burst_rounds
-from hdl.synth_harness import check_design
-from hdl.world import NC_BITS, world_seed_state
-from model.cli import Parser, positive
+from flow.synth_harness import check_design
+from hdl.core.learner_core import LEARNER_CODES, step_burst_cycles
+from hdl.multi.loop import START_CLOCKS, burst_rounds
+from hdl.world.closed_loop import START_CYCLES
+from hdl.world.maze_world import NC_BITS, world_seed_state
+from model.cli.options import Parser, positive
 from model.lfsr import seed_state
 from model.maze import MazeError
 from model.output import OutputError, check_writable
@@ -92,10 +92,10 @@ def simulate(native, runs):
 
 
 def expected_clocks(params, events, report=None):
-    """:func:`hdl.closed_loop.loop_cycles` of an array of the records' ``events``; for a
+    """:func:`hdl.world.closed_loop.loop_cycles` of an array of the records' ``events``; for a
     run of the multi-learner loop (a ``report`` with its ``slot``), the clock of its last
-    record, :data:`hdl.multi_loop.START_CLOCKS` ``+ slot + P * (rounds - 1)`` with
-    :func:`hdl.multi_loop.learner_rounds`."""
+    record, :data:`hdl.multi.loop.START_CLOCKS` ``+ slot + P * (rounds - 1)`` with
+    :func:`hdl.multi.loop.learner_rounds`."""
     values, counts = np.unique(np.asarray(events), return_counts=True)
     if report is not None and "slot" in report:
         rounds = params.n_states + len(events) + sum(

@@ -27,7 +27,7 @@ from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from model.cli import Parser, positive
+from model.cli.options import Parser, positive
 from model.output import OutputError, check_writable, command_line, manifest, write_atomic
 from model.params import ParamError
 

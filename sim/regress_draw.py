@@ -13,7 +13,7 @@ bin too.
 
 from fractions import Fraction
 
-from hdl.core import check_params
+from hdl.core.learner_core import check_params
 from model.maze import Maze, MazeError
 from model.params import LEARNERS, Params
 

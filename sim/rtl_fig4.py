@@ -1,19 +1,19 @@
 """Fig. 4 on the generated Verilog: ``python -m sim.rtl_fig4`` (``make rtl-fig4``).
 
-The whole sweep (every Nc of :data:`model.experiments.FIG4_NC` x seeds x the core's learners)
-runs on the closed loop's Verilator build (:mod:`sim.fastpath`), and every run's trace is
-compared record by record with the golden model's (:class:`model.learner.Learner` in fixed
-point stepping :class:`hdl.world.WorldReference`, the same closed loop). The closed loop's
-world draws its mazes from an LFSR of its own, so these rewards are not the Python
-``World``'s of ``make figures``: the plot sets the hardware beside the golden model of the
-same loop.
+The whole sweep (every Nc of :data:`model.studies.experiments.FIG4_NC` x seeds x the core's
+learners) runs on the closed loop's Verilator build (:mod:`sim.fastpath`), and every run's
+trace is compared record by record with the golden model's (:class:`model.learner.Learner`
+in fixed point stepping :class:`hdl.world.maze_world.WorldReference`, the same closed loop).
+The closed loop's world draws its mazes from an LFSR of its own, so these rewards are not
+the Python ``World``'s of ``make figures``: the plot sets the hardware beside the golden
+model of the same loop.
 
 A batch is one learner at one Nc over every seed, a task on a pool of local processes
 (``--jobs``, default one per core): the golden model's runs (which start while the main
 process builds the closed loop), then one process of the native main for the batch's
 runs, then the comparisons. A line per finished batch. The world is the six 5x5 mazes, or
 those of ``--mazes FILE`` (the grid comes from the file). ``--design multi_loop`` runs
-the sweep on the multi-learner loop (:class:`hdl.multi_loop.MultiLoop`, ``--slots P``
+the sweep on the multi-learner loop (:class:`hdl.multi.loop.MultiLoop`, ``--slots P``
 learners, default 8) instead: its native main takes a batch's runs P at a time, each
 learner slot one run, and every run is checked the same way (its records, and the clock of
 its last record). Writes ``OUT/fig4_rtl.png``,
@@ -42,12 +42,12 @@ import sys
 import time
 from pathlib import Path
 
-from hdl.synth_harness import check_design
-from model.cli import Parser, positive
-from model.experiments import FIG4_NC, ci95
+from flow.synth_harness import check_design
+from model.cli.options import Parser, positive
 from model.maze import MazeError
 from model.output import OutputError, atomic_file, check_writable, manifest, write_atomic
 from model.params import LEARNERS, ParamError
+from model.studies.experiments import FIG4_NC, ci95
 from model.world import world_params
 
 from . import fastpath
@@ -167,7 +167,7 @@ def plot(summary, path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from model.plots import COLORS, LABELS
+    from model.studies.plots import COLORS, LABELS
     nc = summary["nc"]
     fig, axes = plt.subplots(1, 2, figsize=(12, 5), sharey=True)
     design = summary.get("design", "closed_loop").replace("_", " ")
@@ -212,9 +212,9 @@ def main(argv=None):
                          "it")
     ap.add_argument("--design", default="closed_loop", choices=fastpath.DESIGNS,
                     help="the closed loop (default), or the multi-learner loop, each of its "
-                         "learner slots running one run (hdl.multi_loop)")
+                         "learner slots running one run (hdl.multi.loop)")
     ap.add_argument("--slots", type=positive, default=None,
-                    help="multi_loop: its learners P (default: hdl.multi_loop.DEPTH, 8)")
+                    help="multi_loop: its learners P (default: hdl.multi.loop.DEPTH, 8)")
     ap.add_argument("--keep-traces", action="store_true",
                     help="keep every run's trace file (OUT/traces; default: each is removed "
                          "after its check)")

@@ -5,8 +5,8 @@ import contextlib
 import dataclasses
 import hashlib
 import json
-import re
 import os
+import re
 import shutil
 import sys
 import time
@@ -16,7 +16,7 @@ from cocotb_tools.runner import VerilatorControlFile, get_runner
 
 from eda.lock import build_lock
 from eda.verilator import verilator_env
-from hdl import generate
+from flow import generate
 from model.output import manifest, write_atomic
 from model.params import ParamError
 

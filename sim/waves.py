@@ -4,7 +4,7 @@ GTKWave save file.
 With waves on, the core is built under :data:`TOP`, a wrapper with the core's own ports (so
 the testbench is unchanged) that adds one named wire per field of the trace record, sliced
 from ``trace__payload`` at the offsets of the port map (the layout is
-:func:`hdl.interface.trace_layout`'s), and gives the two nets of the core the testbench reads
+:func:`hdl.core.interface.trace_layout`'s), and gives the two nets of the core the testbench reads
 (``fsm_state``, ``scan``). The dump holds the wrapper's level only, about 60 signals, not the
 core's 1,500 internal nets, unless everything is asked for.
 
@@ -68,7 +68,7 @@ def _range(width):
 
 def trace_fields(port_map):
     """The trace record's fields as ``(name, offset, width, signed)``, lowest bit first,
-    read off the port map's ``trace__payload`` (:func:`hdl.portmap.port_map`)."""
+    read off the port map's ``trace__payload`` (:func:`flow.portmap.port_map`)."""
     port = next(p for p in port_map["ports"] if p["name"] == "trace__payload")
     return [(f["name"], f["offset"], f["width"], f["signed"])
             for f in port["layout"]["fields"]]
@@ -97,7 +97,7 @@ def wrapper_verilog(core_verilog, port_map, simulator, everything=False):
     lines += [f"  {p['direction']} {_range(p['width'])}{p['name']};" for p in ports]
     conns = ",\n    ".join(f".{p['name']}({p['name']})" for p in ports)
     lines += [f"  {CORE} core (\n    {conns});",
-              "  // the trace record's fields (hdl.interface.trace_layout)"]
+              "  // the trace record's fields (hdl.core.interface.trace_layout)"]
     for name, offset, width, signed in trace_fields(port_map):
         lines.append(f"  wire {'signed ' if signed else ''}{_range(width)}trace_{name} = "
                      f"trace__payload[{offset + width - 1}:{offset}];")

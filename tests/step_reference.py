@@ -1,4 +1,4 @@
-"""What both step datapaths (hdl.step.StepDatapath and hdl.decision.Decision) are held to,
+"""What both step datapaths (hdl.core.step.StepDatapath and hdl.core.decision.Decision) are held to,
 and the parameter sets they are run with: the TD update of the previous decision's entry
 (FixedArith.update) and the decision (select_action) on the row as that update leaves it.
 Also what the HDL testbenches share: :class:`Inputs`, which sets a clock's inputs in one

@@ -1,4 +1,4 @@
-"""The lockstep batch (model.batch) against the scalar model, record by record."""
+"""The lockstep batch (model.engine.batch) against the scalar model, record by record."""
 
 import random
 
@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from model import Params, default_mazes, run
-from model.batch import LearnerBatch, batchable, lfsr_draw, run_many, select_actions
-from model.experiments import oracle_reward, sweep, trial_runs
+from model.engine.batch import LearnerBatch, batchable, lfsr_draw, run_many, select_actions
 from model.learner import select_action
 from model.lfsr import Lfsr
 from model.params import ParamError
+from model.studies.experiments import oracle_reward, sweep, trial_runs
 from model.trace import Event
 
 

@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from hdl.controller import LEARNER_CODES
+from hdl.core.controller import LEARNER_CODES
 from host.__main__ import main as host_main
 from model.lfsr import seed_state
 from model.params import Params

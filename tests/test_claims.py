@@ -1,4 +1,4 @@
-"""The paper's claims (``model.claims``, ``python -m model claims``): the verdict rule, the
+"""The paper's claims (``model.studies.claims``, ``python -m model claims``): the verdict rule, the
 effective-policy measure, the memory ratio and the command line."""
 
 import json
@@ -8,11 +8,10 @@ import statistics
 
 import pytest
 
-from model import claims as cl
 from model.__main__ import main
-from model.experiments import ci95
 from model.params import Params, ParamError
-
+from model.studies import claims as cl
+from model.studies.experiments import ci95
 from test_cli import refused
 
 HOLDS, REFUTED, NS = cl.HOLDS, cl.REFUTED, cl.NOT_SIGNIFICANT

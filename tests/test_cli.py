@@ -184,7 +184,7 @@ def test_bad_counts_are_refused_before_any_work(argv, part, capsys):
 
 
 def test_the_library_refuses_bad_counts_too():
-    from model import experiments
+    from model.studies import experiments
     from model.params import ParamError
     with pytest.raises(ParamError, match="seeds=0: must be a positive integer"):
         experiments.fig4(seeds=0)
@@ -291,11 +291,11 @@ def test_sim_runs_a_4x4_maze_file_on_icarus(four, tmp_path, capsys):
     assert all(r.state < 16 for r in records)
 
 
-# --- python -m sim.fastpath, python -m sim.rtl_fig4, python -m hdl.synth, python -m sim.regress
+# --- python -m sim.fastpath, python -m sim.rtl_fig4, python -m flow.synth, python -m sim.regress
 
 #: The modules of the command lines that build hardware, and what each would start: the
 #: refusals below must come before it (a stand-in that fails the test takes its place).
-HARDWARE = {"sim.fastpath": "build", "sim.rtl_fig4": "sweep", "hdl.synth": "run",
+HARDWARE = {"sim.fastpath": "build", "sim.rtl_fig4": "sweep", "flow.synth": "run",
             "sim.regress": "ProcessPoolExecutor"}
 
 
@@ -367,7 +367,7 @@ REFUSALS = {
         (["--learners", "mmrl"], ["argument --learners: invalid choice: 'mmrl'"]),
         (["--out", "{blocker}/o"], ["cannot write", "blocker is a file, not a folder"]),
     ],
-    "hdl.synth": WORLD_REFUSALS + [
+    "flow.synth": WORLD_REFUSALS + [
         (["--jobs", "0"], ["argument --jobs: '0' is not a positive integer"]),
         (["--nc", "0"], ["argument --nc: '0' is not a positive integer"]),
         (["--design", "cpu"], ["argument --design: invalid choice: 'cpu'"]),
@@ -407,8 +407,8 @@ def test_hardware_commands_refuse_bad_input_before_any_build(module, argv, parts
     ("sim.fastpath", ["--mazes", "{b}"]),
     ("sim.rtl_fig4", ["--set", "rp_slots=0"]),
     ("sim.rtl_fig4", ["--mazes", "{b}", "--out", "{tmp}/o"]),
-    ("hdl.synth", ["--jobs", "0", "--out", "{tmp}/o"]),
-    ("hdl.synth", ["--mazes", "{b}", "--out", "{tmp}/o"]),
+    ("flow.synth", ["--jobs", "0", "--out", "{tmp}/o"]),
+    ("flow.synth", ["--mazes", "{b}", "--out", "{tmp}/o"]),
     ("sim.regress", ["--out", "{blocker}/o"]),
 ])
 def test_hardware_commands_give_no_traceback_from_a_real_process(module, argv, files):
@@ -426,8 +426,8 @@ def test_hardware_commands_give_no_traceback_from_a_real_process(module, argv, f
     ("sim.rtl_fig4", "--seeds", "(default: 20)"),
     ("sim.rtl_fig4", "--nc", "(default: 100 250 500 1000 2000 5000 10000)"),
     ("sim.rtl_fig4", "--mazes", "the grid size comes from it"),
-    ("hdl.synth", "--jobs", "(default: 2)"),
-    ("hdl.synth", "--mazes", "the grid size of both designs comes from it"),
+    ("flow.synth", "--jobs", "(default: 2)"),
+    ("flow.synth", "--mazes", "the grid size of both designs comes from it"),
     ("sim.regress", "--shrink-budget", "(default: 40; 0: do not shrink)"),
     ("sim.regress", "--out", "(default: build/regress)"),
 ])
@@ -492,8 +492,8 @@ def test_rtl_fig4_runs_in_the_maze_file_s_world(small_loop, tmp_path, capsys):
 
 def test_synth_takes_the_grid_and_the_closed_loop_s_mazes_from_the_file(small_loop,
                                                                         monkeypatch):
-    from hdl import synth
-    from hdl.synth_harness import design_verilog
+    from flow import synth
+    from flow.synth_harness import design_verilog
     from model.maze import parse_mazes
     from model.params import Params, ParamError
     calls = []
@@ -525,7 +525,7 @@ def make_n(target, *assignments):
 
 
 def test_make_rtl_fig4_and_synth_pass_the_maze_file():
-    for target, module in (("rtl-fig4", "sim.rtl_fig4"), ("synth", "hdl.synth")):
+    for target, module in (("rtl-fig4", "sim.rtl_fig4"), ("synth", "flow.synth")):
         line = make_n(target, "MAZES=m4.txt")
         assert f"-m {module} " in line and "--mazes m4.txt" in line
         assert "--mazes" not in make_n(target)
@@ -580,7 +580,7 @@ def test_a_malformed_command_line_is_one_error_line(main, argv, part, capsys):
     ("rp_slots=0", "rp_slots=0: the core needs at least one RP slot"),
     ("alpha=0.1", "alpha=0.1: not a multiple of 2**-8")])
 def test_synth_refuses_parameters_the_core_cannot_take(setting, message, tmp_path, capsys):
-    from hdl import synth
+    from flow import synth
     assert synth.main(["--set", setting, "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and message in err and len(err.splitlines()) == 1
@@ -653,7 +653,7 @@ def test_set_help_names_each_parameter_with_its_symbol_and_default(command, caps
 
 
 def test_every_parameter_has_a_description():
-    from model.experiments import param_docs
+    from model.studies.experiments import param_docs
     from model.params import Params
     docs = param_docs()
     assert list(docs) == list(Params().to_dict())

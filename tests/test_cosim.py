@@ -6,11 +6,11 @@ import re
 
 import pytest
 
-from hdl import generate
-from hdl.core import obs_layout, trace_layout
+from flow import generate
+from hdl.core.learner_core import obs_layout, trace_layout
 from model import Params, run
-from model.params import ParamError
 from model.learner import Learner
+from model.params import ParamError
 from model.trace import CORE_FIELDS, FIELD_NAMES
 from sim.checker import Checker, Mismatch
 from sim.codec import Codec

@@ -7,8 +7,8 @@ import pytest
 
 from model import Params, default_mazes, run
 from model.__main__ import main
-from model.experiments import (Progress, ci95, memory_table, memory_totals, oracle_reward,
-                               sweep)
+from model.studies.experiments import (Progress, ci95, memory_table, memory_totals, oracle_reward,
+                                       sweep)
 
 MAZES = {m.name: m for m in default_mazes()}
 
@@ -146,7 +146,7 @@ def test_run_command_writes_a_trace(tmp_path, capsys):
 
 def test_detection_cost_counts_only_switches_the_run_lives_through():
     # steps == nc: the world's only draw after the first is for the step after the last
-    from model.experiments import detection_cost
+    from model.studies.experiments import detection_cost
     out = detection_cost(nc=300, seeds=5, steps=300)
     assert out["switches_to_another_maze"] == 0 == out["detected_within_period"]
 
@@ -161,7 +161,7 @@ def test_a_seed_gives_every_learner_the_same_maze_schedule():
 
 
 def test_fig4_pairs_each_seed_s_runs():
-    from model.experiments import fig4
+    from model.studies.experiments import fig4
     data = fig4(ncs=(100, 500), seeds=3, steps=1500, learners=("q", "ppc", "rp"),
                 workers=1, progress=False)
     assert set(data["paired"]) == {"rp-q", "rp-ppc", "ppc-q"}     # no MMRL in this sweep

@@ -139,7 +139,7 @@ def multi_native():
 
 def test_multi_loop_native_runs_are_the_golden_runs(multi_native, tmp_path):
     # more runs than slots: a full group and one with slots left empty (refused, idle)
-    from hdl.multi_loop import DEPTH, learner_rounds
+    from hdl.multi.loop import DEPTH, learner_rounds
     P = multi_native.learners
     assert P == DEPTH
     runs = [fastpath.Run(k, nc, seed, steps // 2, str(tmp_path / f"m{i}.trace"))

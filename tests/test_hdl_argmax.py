@@ -1,4 +1,4 @@
-"""hdl.argmax.Argmax against model.learner.select_action and greedy_lowest."""
+"""hdl.core.argmax.Argmax against model.learner.select_action and greedy_lowest."""
 
 import random
 
@@ -6,7 +6,7 @@ import pytest
 from amaranth.back import verilog
 from amaranth.sim import Simulator
 
-from hdl.argmax import Argmax
+from hdl.core.argmax import Argmax
 from model.learner import greedy_lowest, select_action
 from model.params import Params
 from step_reference import Inputs

@@ -1,6 +1,6 @@
 """The closed loop (core and hardware world) under Amaranth's simulator against the golden
 model stepping the world's reference; and the synthesis harnesses and report parsers (the
-synthesis itself is not run here: ``python -m hdl.synth``)."""
+synthesis itself is not run here: ``python -m flow.synth``)."""
 
 import json
 import re
@@ -9,13 +9,13 @@ import pytest
 from amaranth.hdl import Const, Module, Signal
 from amaranth.sim import Simulator
 
-from hdl import synth
-from hdl.closed_loop import ClosedLoop, loop_cycles
-from hdl.core import LEARNER_CODES, step_burst_cycles
-from hdl.synth_harness import DESIGNS, design_verilog, fold
-from hdl.synth_report import (is_clock, parse_nextpnr_log, parse_nextpnr_report,
-                              parse_yosys_stat, summarize, summary_markdown)
-from hdl.world import WorldReference, world_seed_state
+from flow import synth
+from flow.synth_harness import DESIGNS, design_verilog, fold
+from flow.synth_report import (is_clock, parse_nextpnr_log, parse_nextpnr_report, parse_yosys_stat,
+                               summarize, summary_markdown)
+from hdl.core.learner_core import LEARNER_CODES, step_burst_cycles
+from hdl.world.closed_loop import ClosedLoop, loop_cycles
+from hdl.world.maze_world import WorldReference, world_seed_state
 from model.learner import Learner
 from model.lfsr import seed_state
 from model.params import Params

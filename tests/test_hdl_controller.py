@@ -1,4 +1,4 @@
-"""hdl.controller.Controller against the model's trial-end logic (Learner._trial_end), over
+"""hdl.core.controller.Controller against the model's trial-end logic (Learner._trial_end), over
 long random sequences of trial outcomes."""
 
 import copy
@@ -7,7 +7,7 @@ import random
 import pytest
 from amaranth.sim import Simulator
 
-from hdl.controller import LEARNER_CODES, Controller
+from hdl.core.controller import LEARNER_CODES, Controller
 from model.learner import Learner
 from model.params import Params
 from model.trace import Event

@@ -13,7 +13,7 @@ from amaranth.back import verilog
 from amaranth.hdl import ClockDomain, Module, Value
 from amaranth.sim import Simulator
 
-from hdl.core import LEARNER_CODES, ErrorCode, LearnerCore, step_burst_cycles
+from hdl.core.learner_core import LEARNER_CODES, ErrorCode, LearnerCore, step_burst_cycles
 from model.learner import ObservationError
 from model.lfsr import seed_state
 from model.params import Params, ParamError

@@ -1,4 +1,4 @@
-"""hdl.correlator.Correlator against model.learner.correlation_matches."""
+"""hdl.core.correlator.Correlator against model.learner.correlation_matches."""
 
 import random
 
@@ -6,7 +6,7 @@ import pytest
 from amaranth.back import verilog
 from amaranth.sim import Simulator
 
-from hdl.correlator import Correlator
+from hdl.core.correlator import Correlator
 from model.learner import correlation_matches
 from model.params import Params
 from step_reference import Inputs

@@ -1,4 +1,4 @@
-"""hdl.decision.Decision, fed by hdl.row_stats.RowStats, against the model: the TD update
+"""hdl.core.decision.Decision, fed by hdl.core.row_stats.RowStats, against the model: the TD update
 (FixedArith.update) and the decision (select_action) on the row as that update leaves it."""
 
 import random
@@ -7,8 +7,8 @@ import pytest
 from amaranth.hdl import Module, Mux, Signal
 from amaranth.sim import Simulator
 
-from hdl.decision import Decision
-from hdl.row_stats import RowStats
+from hdl.core.decision import Decision
+from hdl.core.row_stats import RowStats
 from model.arith import FixedArith
 from step_reference import PARAMS, Inputs, covering, step_reference
 

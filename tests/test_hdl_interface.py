@@ -4,7 +4,7 @@ import pytest
 from amaranth.hdl import Module, Signal
 from amaranth.sim import Simulator
 
-from hdl.interface import outside_grid
+from hdl.core.interface import outside_grid
 
 
 @pytest.mark.parametrize("width", [1, 3, 5, 6])

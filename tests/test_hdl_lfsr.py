@@ -1,4 +1,4 @@
-"""hdl.lfsr.Lfsr against model.lfsr.Lfsr."""
+"""hdl.core.lfsr.Lfsr against model.lfsr.Lfsr."""
 
 import random
 
@@ -6,7 +6,7 @@ import pytest
 from amaranth.back import verilog
 from amaranth.sim import Simulator
 
-from hdl.lfsr import Lfsr
+from hdl.core.lfsr import Lfsr
 from model import lfsr as ref
 from model.params import Params
 

@@ -1,4 +1,4 @@
-"""hdl.rate_counter.RateCounter against model.rate.RateCounter."""
+"""hdl.core.rate_counter.RateCounter against model.rate.RateCounter."""
 
 import copy
 import random
@@ -7,7 +7,7 @@ import pytest
 from amaranth.back import verilog
 from amaranth.sim import Simulator
 
-from hdl.rate_counter import RateCounter
+from hdl.core.rate_counter import RateCounter
 from model import rate
 from model.params import Params
 from step_reference import Inputs

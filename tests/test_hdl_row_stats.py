@@ -1,4 +1,4 @@
-"""hdl.row_stats.RowStats against its reference: the row with the late entry in place, its
+"""hdl.core.row_stats.RowStats against its reference: the row with the late entry in place, its
 maximum, the mask of its maxima, and the maximum and mask over the entries but one."""
 
 import random
@@ -6,7 +6,7 @@ import random
 import pytest
 from amaranth.sim import Simulator
 
-from hdl.row_stats import RowStats
+from hdl.core.row_stats import RowStats
 from model.params import Params
 from step_reference import Inputs, covering
 

@@ -1,4 +1,4 @@
-"""hdl.step.StepDatapath against the model: the TD update (FixedArith.update) and the
+"""hdl.core.step.StepDatapath against the model: the TD update (FixedArith.update) and the
 decision (select_action) on the row as that update leaves it."""
 
 import random
@@ -6,7 +6,7 @@ import random
 import pytest
 from amaranth.sim import Simulator
 
-from hdl.step import StepDatapath
+from hdl.core.step import StepDatapath
 from model.arith import FixedArith
 from step_reference import PARAMS, Inputs, covering, step_reference
 

@@ -1,4 +1,4 @@
-"""hdl.update.UpdateDatapath against model.arith.FixedArith.update."""
+"""hdl.core.update.UpdateDatapath against model.arith.FixedArith.update."""
 
 import itertools
 import random
@@ -7,7 +7,7 @@ import pytest
 from amaranth.back import verilog
 from amaranth.sim import Simulator
 
-from hdl.update import UpdateDatapath
+from hdl.core.update import UpdateDatapath
 from model.arith import FixedArith
 from model.params import Params
 from step_reference import Inputs

@@ -1,5 +1,5 @@
 """Bad input to the board commands is one error line, never a traceback: python -m host
-(a port that cannot be opened, an output that cannot be written), python -m hdl.board
+(a port that cannot be opened, an output that cannot be written), python -m flow.board
 (an unknown board, a baud the clock cannot make, programming without a bitstream or without
 a board: the openFPGALoader command checked by a dry run), python -m sim.board_sim; and the
 board tops' LED map and timing reader, and a failed build leaving no stale bitstream."""
@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from hdl import board
+from flow import board
 
 
 def cli(*args):
@@ -42,15 +42,15 @@ def test_host_no_answer():
 
 
 def test_board_unknown_and_bad_baud():
-    rc, _, err = cli("-m", "hdl.board", "bitstream", "--board", "de0")
+    rc, _, err = cli("-m", "flow.board", "bitstream", "--board", "de0")
     assert rc == 2 and "icebreaker" in one_error(err)
-    rc, _, err = cli("-m", "hdl.board", "bitstream", "--board", "icebreaker", "--baud",
+    rc, _, err = cli("-m", "flow.board", "bitstream", "--board", "icebreaker", "--baud",
                      "5000000")
     assert rc == 2 and "too fast" in one_error(err)
 
 
 def test_program_without_bitstream(tmp_path):
-    rc, _, err = cli("-m", "hdl.board", "program", "--board", "ulx3s-25f", "--out",
+    rc, _, err = cli("-m", "flow.board", "program", "--board", "ulx3s-25f", "--out",
                      str(tmp_path), "--dry-run")
     assert rc == 2 and "make bitstream BOARD=ulx3s-25f" in one_error(err)
 
@@ -60,12 +60,12 @@ def test_program_dry_run_and_no_board(tmp_path):
     (tmp_path / "ulx3s-85f").mkdir()
     bit = tmp_path / "ulx3s-85f" / "top.bit"
     bit.write_bytes(b"\xff" * 64)
-    rc, out, err = cli("-m", "hdl.board", "program", "--board", "ulx3s-85f", "--out",
+    rc, out, err = cli("-m", "flow.board", "program", "--board", "ulx3s-85f", "--out",
                        str(tmp_path), "--dry-run")
     assert rc == 0 and err == ""
     words = out.split()
     assert words[0].endswith("openFPGALoader") and words[1:] == ["-b", "ulx3s", str(bit)]
-    rc, out, err = cli("-m", "hdl.board", "program", "--board", "ulx3s-85f", "--out",
+    rc, out, err = cli("-m", "flow.board", "program", "--board", "ulx3s-85f", "--out",
                        str(tmp_path))
     assert rc == 1 and "openFPGALoader failed" in one_error(err)
 

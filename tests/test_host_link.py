@@ -1,4 +1,4 @@
-"""The host link's frame receiver (hdl/host_link.py) against the host's reference
+"""The host link's frame receiver (hdl/link/host_link.py) against the host's reference
 (host.codec.ReferenceReceiver) on every kind of frame, good and bad; the codec's round
 trip and the CRC's check value; the link's build checks."""
 
@@ -7,8 +7,8 @@ import random
 import pytest
 from amaranth.sim import Simulator
 
-from hdl import link_format as lf
-from hdl.host_link import FrameReceiver, HostLink
+from hdl.link import framing as lf
+from hdl.link.host_link import FrameReceiver, HostLink
 from host.codec import Decoder, FrameError, ReferenceReceiver, encode
 from model.params import Params, ParamError
 

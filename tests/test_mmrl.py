@@ -6,8 +6,8 @@ import pytest
 
 from model import Learner, Params, ParamError, World, default_mazes, run
 from model.__main__ import main
-from model.experiments import fig4, memory_table, memory_totals
 from model.mmrl import MMRL, run_batch
+from model.studies.experiments import fig4, memory_table, memory_totals
 
 MAZES = {m.name: m for m in default_mazes()}
 
@@ -211,7 +211,7 @@ def test_memory_command_prints_the_ratio(capsys):
 
 
 def test_mmrl_diagnostics():
-    from model.experiments import mmrl_modules, mmrl_sensitivity
+    from model.studies.experiments import mmrl_modules, mmrl_sensitivity
     sens = mmrl_sensitivity(ncs=(250,), seeds=2, steps=2000, workers=2, progress=False,
                             grid={"mmrl_modules": (1, 3)})
     assert sens["sweeps"]["mmrl_modules"][1] == sens["q"]     # one module: Q-learning

@@ -1,14 +1,14 @@
-"""The multi-learner loop (:class:`hdl.multi_loop.MultiLoop`) under Amaranth's simulator:
+"""The multi-learner loop (:class:`hdl.multi.loop.MultiLoop`) under Amaranth's simulator:
 every learner's trace equal to its own golden run (:class:`model.learner.Learner` stepping
-:class:`hdl.world.WorldReference`), each record on the clock :func:`learner_rounds` says,
+:class:`hdl.world.maze_world.WorldReference`), each record on the clock :func:`learner_rounds` says,
 and bad input refused."""
 
 import pytest
 from amaranth.sim import Simulator
 
-from hdl.core import LEARNER_CODES
-from hdl.multi_loop import DEPTH, START_CLOCKS, MultiLoop, learner_rounds
-from hdl.world import world_seed_state
+from hdl.core.learner_core import LEARNER_CODES
+from hdl.multi.loop import DEPTH, START_CLOCKS, MultiLoop, learner_rounds
+from hdl.world.maze_world import world_seed_state
 from model.lfsr import seed_state
 from model.params import ParamError, Params
 from model.trace import FIELD_NAMES, Event, TraceRecord
@@ -90,7 +90,7 @@ def test_every_learner_is_its_golden_run(tier):
 
 def test_lanes_are_each_their_golden_runs(tier):
     # two lanes of P: learner lane * P + slot is slot `slot` of lane `lane`
-    from hdl.multi_lanes import MultiLanes
+    from hdl.multi.lanes import MultiLanes
     steps = tier.pick(quick=40, long=600)
     P = DEPTH
     runs = [(("rp", "ppc", "q")[i % 3], 5 + i, 80 + i) for i in range(2 * P)]
@@ -145,6 +145,6 @@ def test_impossible_learner_counts_are_refused(learners):
 
 
 def test_impossible_lane_counts_are_refused():
-    from hdl.multi_lanes import MultiLanes
+    from hdl.multi.lanes import MultiLanes
     with pytest.raises(ParamError, match="lanes="):
         MultiLanes(Params(), DEPTH, 0)

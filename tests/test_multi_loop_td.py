@@ -1,4 +1,4 @@
-"""The split TD step (:mod:`hdl.td_split`): TdConstant then TdFinish, against
+"""The split TD step (:mod:`hdl.multi.td_split`): TdConstant then TdFinish, against
 :meth:`model.arith.FixedArith.update` on random and extreme inputs."""
 
 import random
@@ -7,7 +7,7 @@ import pytest
 from amaranth.hdl import Module
 from amaranth.sim import Simulator
 
-from hdl.td_split import TdConstant, TdFinish
+from hdl.multi.td_split import TdConstant, TdFinish
 from model.arith import FixedArith
 from model.params import Params
 

@@ -7,8 +7,8 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.container import ErrorbarContainer
 
-from model import experiments
-from model.plots import EVENT_STYLE, fig3_figure, fig4_figure, plot_fig4, sensitivity_figure
+from model.studies import experiments
+from model.studies.plots import EVENT_STYLE, fig3_figure, fig4_figure, plot_fig4, sensitivity_figure
 
 NC = [100, 250, 500, 1000, 2000, 5000, 10000]
 
@@ -42,7 +42,7 @@ def sensitivity_drawn():
 
 
 def fig4_data():
-    """Fig. 4's data as :func:`model.experiments.fig4` returns it, made up: the learners'
+    """Fig. 4's data as :func:`model.studies.experiments.fig4` returns it, made up: the learners'
     means lie close together, as they do at small Nc."""
     learners = {}
     for k, l in enumerate(("q", "ppc", "rp", "mmrl")):
@@ -57,7 +57,7 @@ def fig4_data():
 
 
 def sensitivity_data():
-    """The sensitivity sweep's data as :func:`model.experiments.sensitivity` returns it,
+    """The sensitivity sweep's data as :func:`model.studies.experiments.sensitivity` returns it,
     made up, for three of its constants and two Nc (a smaller figure, drawn faster)."""
     names = ("rate_window", "rate_threshold", "corr_threshold")
     ncs = [250, 5000]

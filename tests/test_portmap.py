@@ -1,4 +1,4 @@
-"""The port map and the instantiation template (hdl.portmap, written by hdl.generate),
+"""The port map and the instantiation template (flow.portmap, written by flow.generate),
 checked against the generated Verilog's own module header, against widths and offsets
 worked out here from the parameters and model.trace.FIELDS, against the layouts' own
 packing, and by compiling the template with the core."""
@@ -11,19 +11,18 @@ import subprocess
 from pathlib import Path
 
 import pytest
-
 from amaranth.back import verilog
 from amaranth.hdl import Const, Module, signed, unsigned
 from amaranth.lib import data, enum, wiring
 from amaranth.lib.wiring import In, Out
 
 from eda.verilator import verilator_bin, verilator_env
-from hdl.core import ErrorCode, obs_layout, trace_layout
-from hdl.generate import WAIVERS, build, main
+from flow.generate import WAIVERS, build, main
+from flow.portmap import (FORMAT_VERSION, instance_template, port_map, port_map_json,
+                          project_version, verilog_ports)
+from hdl.core.learner_core import ErrorCode, obs_layout, trace_layout
+from hdl.core.qtable import row_layout
 from model.output import write_atomic
-from hdl.portmap import (FORMAT_VERSION, instance_template, port_map, port_map_json,
-                         project_version, verilog_ports)
-from hdl.qtable import row_layout
 from model.params import Params
 from model.trace import FIELDS
 
@@ -53,7 +52,7 @@ def config(config_id):
 
 def header_ports(text, module="learner_core"):
     """The module's ports as the Verilog declares them: {name: (direction, width, signed)}.
-    Parsed here, apart from hdl.portmap's own reader."""
+    Parsed here, apart from flow.portmap's own reader."""
     head = re.search(r"^module " + module + r"\((.*?)\);", text, re.S | re.M)
     assert head, "no module header"
     names = [n.strip() for n in head.group(1).split(",")]
@@ -299,7 +298,7 @@ def test_generate_writes_all_three_from_the_same_options(tmp_path, capsys):
     verilog = (tmp_path / "learner_core.v").read_text()
     assert pmap["options"] == {"lookahead": True, "trace": False}
     assert pmap["params"]["cols"] == 7 and pmap["params"]["rp_slots"] == 5
-    assert pmap["generator"]["command"] == ("python -m hdl.generate --set rows=3 --set cols=7 "
+    assert pmap["generator"]["command"] == ("python -m flow.generate --set rows=3 --set cols=7 "
                                             "--set rp_slots=5 --lookahead --no-trace")
     assert {q["name"]: (q["direction"], q["width"], q["signed"]) for q in pmap["ports"]} == \
         header_ports(verilog)

@@ -1,4 +1,4 @@
-"""The random source study (model.random_source): the strong generator, the learners' source
+"""The random source study (model.studies.random_source): the strong generator, the learners' source
 injection (the default still the LFSR, bit for bit), the characterisation's claims, the
 paired study and its command line."""
 
@@ -10,12 +10,12 @@ import zlib
 import numpy as np
 import pytest
 
-from model import random_source as rs
 from model.learner import Learner
 from model.lfsr import Lfsr, seed_state
 from model.mmrl import MMRL, run_batch
 from model.params import Params, ParamError
 from model.run import run
+from model.studies import random_source as rs
 from model.world import World
 
 
@@ -283,7 +283,7 @@ def test_cli_refuses_a_bad_option(argv, match, capsys):
 def test_cli_refuses_an_output_that_is_a_file(tmp_path):
     blocker = tmp_path / "f"
     blocker.write_text("")
-    p = subprocess.run([sys.executable, "-m", "model.random_source", "--seeds", "2",
+    p = subprocess.run([sys.executable, "-m", "model.studies.random_source", "--seeds", "2",
                         "--out", str(blocker / "x")], capture_output=True, text=True,
                        timeout=60)
     assert p.returncode == 2 and p.stdout == ""

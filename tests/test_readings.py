@@ -4,12 +4,11 @@ learner under each, and the core refusing all but the specification's."""
 
 import pytest
 
-from hdl.core import check_params
+from hdl.core.learner_core import check_params
 from model import Params, run
-from model.batch import run_many
+from model.engine.batch import run_many
 from model.learner import HOLD, LEARN, TRY
 from model.params import READINGS, ParamError
-
 from test_batch import _check_runs
 from test_learner import PI, START, end, events, make, set_policy, store, walk
 

@@ -1,4 +1,4 @@
-"""The study of the paper's open choices (model.study) against runs made independently."""
+"""The study of the paper's open choices (model.studies.study) against runs made independently."""
 
 import json
 import statistics
@@ -7,11 +7,10 @@ import pytest
 
 from model import Params, run
 from model.__main__ import main
-from model.experiments import ci95
 from model.params import READINGS, ParamError
-from model.plots import study_figure
-from model.study import JUDGED, combinations, main_effects, study
-
+from model.studies.experiments import ci95
+from model.studies.plots import study_figure
+from model.studies.study import JUDGED, combinations, main_effects, study
 from test_cli import refused
 
 SMALL = {"ppc_trigger": ("episode", "failure"), "rp_load": ("replace", "raise")}

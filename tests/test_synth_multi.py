@@ -8,11 +8,11 @@ import threading
 
 import pytest
 
-from hdl import synth, synth_tools
-from hdl.closed_loop import loop_cycles
-from hdl.multi_loop import DEPTH, learner_rounds
-from hdl.synth_harness import design_folder, design_learners, design_verilog
-from hdl.synth_report import add_seeds, steps_per_clock, summarize, summary_markdown
+from flow import synth, synth_tools
+from flow.synth_harness import design_folder, design_learners, design_verilog
+from flow.synth_report import add_seeds, steps_per_clock, summarize, summary_markdown
+from hdl.multi.loop import DEPTH, learner_rounds
+from hdl.world.closed_loop import loop_cycles
 from model.params import Params
 from step_reference import SMALL, SMALL_MAZES
 from test_multi_loop import golden

@@ -1,4 +1,4 @@
-"""The UART (hdl/uart.py) at the bit level, against its Python reference: the receiver on
+"""The UART (hdl/link/uart.py) at the bit level, against its Python reference: the receiver on
 the reference's line (random bytes, gaps, framing errors, a clock a few percent off), the
 transmitter's line decoded by the reference receiver, and the divisor checks."""
 
@@ -7,8 +7,7 @@ import random
 import pytest
 from amaranth.sim import Simulator
 
-from hdl.uart import (UartRx, UartTx, check_divisor, decode_levels, divisor_for,
-                      line_levels)
+from hdl.link.uart import UartRx, UartTx, check_divisor, decode_levels, divisor_for, line_levels
 from model.params import ParamError
 
 

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from hdl import generate
-from hdl.interface import trace_layout
+from flow import generate
+from hdl.core.interface import trace_layout
 from model import Params
 from sim import waves
 from sim.__main__ import main as sim_main

@@ -133,9 +133,9 @@ def closed_loop_records(params, kind, nc, seed, steps, mazes):
     """The hardware closed loop's records under Amaranth's simulator."""
     from amaranth.sim import Simulator
 
-    from hdl.closed_loop import ClosedLoop
-    from hdl.core import LEARNER_CODES
-    from hdl.world import world_seed_state
+    from hdl.world.closed_loop import ClosedLoop
+    from hdl.core.learner_core import LEARNER_CODES
+    from hdl.world.maze_world import world_seed_state
     from model.lfsr import seed_state
     from model.trace import FIELD_NAMES
 
@@ -175,8 +175,8 @@ def test_the_hardware_world_takes_any_maze_file(mazes, tier):
 
 
 def test_the_hardware_world_refuses_mazes_it_cannot_hold():
-    from hdl.closed_loop import ClosedLoop
-    from hdl.world import MazeWorld
+    from hdl.world.closed_loop import ClosedLoop
+    from hdl.world.maze_world import MazeWorld
     from model.params import Params, ParamError
     from model.trace import MAX_MAZES
     with pytest.raises(ParamError, match="the mazes are 3x3"):

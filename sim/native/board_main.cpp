@@ -1,4 +1,4 @@
-// The simulated board: the host link's Verilog (hdl.host_link.HostLink, module "board")
+// The simulated board: the host link's Verilog (hdl.link.host_link.HostLink, module "board")
 // under Verilator, its UART pins bridged to a pseudo-terminal, so that the host driver
 // (python -m host, pyserial) talks to it as to a board's serial port.
 //

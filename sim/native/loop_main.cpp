@@ -1,4 +1,4 @@
-// The native fast path's main: the Verilated closed loop (hdl.closed_loop.ClosedLoop built
+// The native fast path's main: the Verilated closed loop (hdl.world.closed_loop.ClosedLoop built
 // with nc=None, behind loop_top.v's input registers) run for whole runs with no Python per
 // step, each run's trace records written to a file of its own.
 //

@@ -1,4 +1,4 @@
-// The native fast path's main for the multi-learner loop (hdl.multi_loop.MultiLoop behind
+// The native fast path's main for the multi-learner loop (hdl.multi.loop.MultiLoop behind
 // multi_top.v's input registers): the runs are taken LEARNERS at a time, one a learner
 // slot, each slot configured and all started together; each run's trace records are
 // written to a file of its own. The run lines and trace files are loop_main.cpp's

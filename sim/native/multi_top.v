@@ -1,4 +1,4 @@
-// The native fast path's top for the multi-learner loop (multi_loop, hdl.multi_loop.MultiLoop
+// The native fast path's top for the multi-learner loop (multi_loop, hdl.multi.loop.MultiLoop
 // generated with its learners): every input behind a register, reset included, as in
 // loop_top.v (Verilator then evaluates the logic once per clock), and the trace payload
 // split into the learner's index and its record (the closed loop's record, so that

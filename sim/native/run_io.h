@@ -4,13 +4,13 @@
 //
 // RUNS holds one run a line, six fields separated by blanks:
 //     learner seed_state world_seed_state nc steps path
-// learner is hdl.core.LEARNER_CODES' code (0 q, 1 ppc, 2 rp); the seeds are the LFSR
-// registers (model.lfsr.seed_state, hdl.world.world_seed_state of the run's seed); nc >= 1;
-// path is where the trace goes (no blanks, quotes or backslashes: it is echoed in JSON).
-// Blank lines and lines starting with # are skipped.
+// learner is hdl.core.learner_core.LEARNER_CODES' code (0 q, 1 ppc, 2 rp); the seeds are the LFSR
+// registers (model.lfsr.seed_state, hdl.world.maze_world.world_seed_state of the run's
+// seed); nc >= 1; path is where the trace goes (no blanks, quotes or backslashes: it is
+// echoed in JSON). Blank lines and lines starting with # are skipped.
 //
 // The trace file (sim/tracefile.py reads it; the layout is generated from
-// hdl.closed_loop.loop_trace_layout into loop_layout.h at build time):
+// hdl.world.closed_loop.loop_trace_layout into loop_layout.h at build time):
 //   one line of JSON, ended by '\n': {"format": "rp-loop-trace", "version": 1,
 //     "word_bits": 32, "record_words": W, "layout": [[name, offset, width, signed], ...],
 //     "learner": .., "seed_state": .., "world_seed_state": .., "nc": .., "steps": ..}

@@ -1,0 +1,333 @@
+"""Many closed loops on one chip: P learners, each in its own maze world, interleaved.
+
+Each clock starts a *round* of a different learner (a barrel, learner ``i`` on the clocks
+``i, i + P, i + 2P, ...``); a round runs through :data:`DEPTH` pipeline stages with the
+learner's index travelling with its data, and writes the learner's state back before the
+learner's next round reads it (``P >= DEPTH``). Everything a learner keeps lives in
+memories indexed by the learner: its Q-table and RP memory (``P x 32`` rows each, one read
+and one write per clock, registered: block RAM), and its registers, the core's and the
+world's (:func:`hdl.multi.context.context_layout`), one word per learner.
+
+A round is one step (TD update of the previous entry, the trial end, the decision, the
+world's answer) or one state of a burst: the bursts of the single core (clearing the
+Q-table, loading an RP, PPC, the correlation and the addition) take the learner's own rounds,
+one state per round, while the other learners go on (:func:`burst_rounds`). The records are
+those of :class:`hdl.world.closed_loop.ClosedLoop` with the same configuration: the golden model,
+:class:`model.learner.Learner` stepping :class:`hdl.world.maze_world.WorldReference`
+(``tests/test_multi_loop.py``).
+
+Stages (``c`` the learner), each at most about one carry chain or a few levels of logic
+deep: 0 read the context; 1 pick it (the configuration on the first round), address the Q
+row, the RP row and the world's move table, the R counter's next values; 2 the reads
+registered, the trial-end decision, the TD step's constant part; 3 the row's pairwise
+compares, the world's outcome of each action; 4 the row's maximum and greedy action; 5 the
+TD step's end (:mod:`hdl.multi.td_split`), the correlation counts; 6 the Q and RP writes, the row
+as the write leaves it and its compares; 7 the epsilon-greedy decision; 8 the world's
+outcome of the action taken, the context and the trace record written
+(:func:`hdl.multi.last_stage.last_stage`).
+"""
+
+from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal, Value, signed
+from amaranth.lib import data, memory, stream, wiring
+from amaranth.lib.wiring import In, Out
+
+from hdl.core.argmax import max_select, pairwise_ge
+from hdl.core.learner_core import check_params
+from hdl.world.closed_loop import loop_mazes, loop_trace_layout
+from hdl.world.maze_world import NC_BITS
+from model.params import ParamError
+from model.trace import Event
+
+from .context import (Choice, Phase, TrialEnd, config_layout, context_layout, lfsr_value,
+                      moves_table, rate_next)
+from .last_stage import last_stage
+from .td_split import TdConstant, TdFinish
+
+__all__ = ["MultiLoop", "DEPTH", "multi_trace_layout", "burst_rounds", "learner_rounds",
+           "START_CLOCKS"]
+
+#: Pipeline stages of a round; the fewest learners the loop takes.
+DEPTH = 9
+
+#: Clocks from the first clock of running (learner 0's first round issued) to the record
+#: of learner ``i``'s round ``r`` on the trace output: ``START_CLOCKS + i + P * r``.
+START_CLOCKS = DEPTH
+
+
+def burst_rounds(params, events):
+    """Rounds a step whose record holds ``events`` adds to its learner (0 for none): the
+    burst's states, one per round, and the decision's round after it."""
+    n = params.n_states
+    if events & (Event.LOAD | Event.PPC):
+        return n + 1
+    if events & Event.ADD:
+        return 2 * n + 1
+    if events & Event.ELIMINATE:
+        return n + 1
+    return 0
+
+
+def learner_rounds(params, events):
+    """Rounds a learner takes for the steps whose records hold ``events``, from its first:
+    the Q-table's clear (one row per round), one per step, and each burst's. The record of
+    the last step leaves on the last round."""
+    return params.n_states + len(events) + sum(burst_rounds(params, e) for e in events)
+
+
+def multi_trace_layout(params, learners):
+    """A record of learner ``learner``: the closed loop's whole record."""
+    return data.StructLayout({"learner": range(learners),
+                              "record": loop_trace_layout(params)})
+
+
+class MultiLoop(wiring.Component):
+    """P closed loops (learner and maze world), interleaved clock by clock.
+
+    Parameters
+    ----------
+    params : model.params.Params
+    learners : int
+        P, at least :data:`DEPTH`.
+    mazes : sequence of Maze, optional
+        Defaults to the project's six.
+
+    Attributes
+    ----------
+    cfg_we, cfg_addr, cfg : In(1), In(range(P)), In(config_layout)
+        Write learner ``cfg_addr``'s configuration (learner code, LFSR seed, world seed, Nc),
+        before ``start``.
+    start : In(1)
+        Start every learner from its configuration (sampled once a round of P clocks ends;
+        then running until reset).
+    running : Out(1)
+    errors : Out(P)
+        Bit ``i``: learner ``i``'s configuration was outside the contract (a learner code
+        of none, a zero seed or world seed, Nc 0); it takes no step. Sticky until reset.
+    trace : Out(stream.Signature(multi_trace_layout, always_ready=True))
+        One record per step of any learner, at most one a clock.
+    """
+
+    def __init__(self, params, learners=DEPTH, mazes=None):
+        try:
+            check_params(params)
+            if isinstance(learners, bool) or not isinstance(learners, int) \
+                    or not DEPTH <= learners <= 1024:
+                raise ParamError(f"learners={learners!r}: must be an integer from {DEPTH} "
+                                 f"(the pipeline's depth) to 1024")
+            if params.n_states < 3:
+                raise ParamError(f"n_states={params.n_states}: the loop needs at least 3")
+            self.mazes = loop_mazes(mazes, params)
+        except ParamError:
+            self._MustUse__silence = True   # refused: not an unused design
+            raise
+        self.params = params
+        self.learners = learners
+        super().__init__({
+            "cfg_we": In(1), "cfg_addr": In(range(learners)), "cfg": In(config_layout()),
+            "start": In(1), "running": Out(1), "errors": Out(learners),
+            "trace": Out(stream.Signature(multi_trace_layout(params, learners),
+                                          always_ready=True)),
+        })
+
+    def elaborate(self, platform):
+        p, P = self.params, self.learners
+        sb, qw, slots = p.state_bits, p.q_width, p.rp_slots
+        n_mazes = len(self.mazes)
+        ctx_l = context_layout(p, n_mazes)
+        m = Module()
+
+        def reg(value, name, shape=None):
+            r = Signal(shape if shape is not None else Value.cast(value).shape(), name=name)
+            m.d.sync += r.eq(value)
+            return r
+
+        def carry(src, stage):
+            """The values of ``src`` (a dict) one stage later."""
+            return {key: reg(v, f"s{stage}_{key}", getattr(v, "shape", lambda: None)())
+                    for key, v in src.items()}
+
+        # -- memories ----------------------------------------------------------------------
+        store_l = data.StructLayout({"kind": 2, "lfsr": 31, "wlfsr": 31, "nc_last": NC_BITS,
+                                     "bad": 1})
+        m.submodules.config = cfg_mem = memory.Memory(shape=store_l, depth=P, init=[])
+        m.submodules.context = ctx_mem = memory.Memory(shape=ctx_l, depth=P, init=[])
+        m.submodules.qtable = q_mem = memory.Memory(shape=4 * qw, depth=P << sb, init=[])
+        m.submodules.rp_memory = rp_mem = memory.Memory(shape=2 * slots, depth=P << sb,
+                                                        init=[])
+        m.submodules.moves = mv_mem = memory.Memory(
+            shape=4 * (sb + 1), depth=n_mazes << sb, init=moves_table(self.mazes, sb))
+        cfg_wr, cfg_rd = cfg_mem.write_port(), cfg_mem.read_port()
+        ctx_wr, ctx_rd = ctx_mem.write_port(), ctx_mem.read_port()
+        q_wr, q_rd = q_mem.write_port(granularity=qw), q_mem.read_port()
+        rp_wr, rp_rd = rp_mem.write_port(granularity=2), rp_mem.read_port()
+        mv_rd = mv_mem.read_port()
+
+        cfg = self.cfg
+        m.d.comb += [
+            cfg_wr.en.eq(self.cfg_we), cfg_wr.addr.eq(self.cfg_addr),
+            cfg_wr.data.kind.eq(cfg.learner), cfg_wr.data.lfsr.eq(cfg.seed),
+            cfg_wr.data.wlfsr.eq(cfg.world_seed), cfg_wr.data.nc_last.eq(cfg.nc - 1),
+            cfg_wr.data.bad.eq((cfg.learner >= 3) | (cfg.seed == 0) | (cfg.world_seed == 0)
+                               | (cfg.nc == 0)),
+        ]
+
+        # -- stage 0: the learner counter ---------------------------------------------------
+        c0 = Signal(range(P))
+        running = Signal()
+        first = Signal()            # the first round: contexts from the configuration
+        m.d.sync += c0.eq(Mux(c0 == P - 1, 0, c0 + 1))
+        with m.If(c0 == P - 1):
+            with m.If(~running & self.start):
+                m.d.sync += [running.eq(1), first.eq(1)]
+            with m.Else():
+                m.d.sync += first.eq(0)
+        m.d.comb += [self.running.eq(running), ctx_rd.addr.eq(c0), cfg_rd.addr.eq(c0)]
+        v1, c1, fresh1 = reg(running, "v1"), reg(c0, "c1"), reg(first, "fresh1")
+
+        # -- stage 1: the context, the reads, the R counter ---------------------------------
+        ctx1 = Signal(ctx_l)
+        m.d.comb += ctx1.eq(ctx_rd.data)
+        with m.If(fresh1):
+            st = cfg_rd.data
+            m.d.comb += [ctx1.eq(0), ctx1.phase.eq(Phase.CLEAR), ctx1.kind.eq(st.kind),
+                         ctx1.lfsr.eq(st.lfsr), ctx1.wlfsr.eq(st.wlfsr),
+                         ctx1.nc_last.eq(st.nc_last), ctx1.bad.eq(st.bad)]
+        row_addr = Mux(ctx1.phase == Phase.RUN, ctx1.state, ctx1.scan)
+        m.d.comb += [q_rd.addr.eq(Cat(row_addr, c1)), rp_rd.addr.eq(Cat(ctx1.scan, c1)),
+                     mv_rd.addr.eq(Cat(ctx1.state, ctx1.maze))]
+        # the R counter after the trial's outcome (emptied instead on a load, stage 8)
+        window1, count1, filled1, below1 = rate_next(m, p, ctx1, ctx1.reward, 0, "s1rate")
+        s2 = {"v": v1, "c": c1, "window": window1, "count": count1, "filled": filled1,
+              "below": below1}
+        s2 = carry(s2, 2)
+        ctx2 = reg(ctx1, "ctx2", ctx_l)
+
+        # -- stage 2: the reads registered, the trial end, the TD step's constant -----------
+        m.submodules.trial_end = tend = TrialEnd(p, n_mazes)
+        m.d.comb += [tend.ctx.eq(ctx2), tend.below.eq(s2["below"])]
+        m.submodules.td_constant = tdc = TdConstant(p)
+        m.d.comb += [tdc.q.eq(ctx2.prev_q), tdc.reward.eq(ctx2.reward), tdc.end.eq(ctx2.end)]
+        draw2 = lfsr_value(ctx2.lfsr, p.random_bits)
+        s3 = {**s2, "row": q_rd.data, "rp": rp_rd.data, "mv": mv_rd.data,
+              "td": (ctx2.phase == Phase.RUN) & ctx2.started & ~ctx2.done,
+              "const": tdc.const, "draw": draw2,
+              "switch": ctx2.wphase == ctx2.nc_last,
+              "at_limit": ctx2.trial_steps == p.trial_limit - 1,
+              # the entry the TD write patches in the observed row, one-hot (0: none)
+              "patch": Cat(*(((ctx2.phase == Phase.RUN) & ctx2.started & ~ctx2.done
+                              & (ctx2.prev_state == ctx2.state) & (ctx2.prev_action == a))
+                             for a in range(4))),
+              "explore": draw2[4:] < p.epsilon_count,
+              "over": Array(ctx2.visits[s] for s in range(p.n_states))[ctx2.scan]
+              == p.visit_threshold,
+              **{f"te_{key}": getattr(tend, key) for key in TrialEnd.OUTPUTS}}
+        del s3["below"]
+        s3 = carry(s3, 3)
+        ctx3 = reg(ctx2, "ctx3", ctx_l)
+
+        # -- stage 3: the row's compares, each action's outcome in the world ----------------
+        q3 = [s3["row"][a * qw:(a + 1) * qw].as_signed() for a in range(4)]
+        ge3 = pairwise_ge(m, q3, "s3ge")
+        outcomes3 = self._outcomes(m, ctx3, s3["mv"], s3["switch"], s3["at_limit"])
+        s4 = {**s3, "lane": Array(s3["rp"][2 * i:2 * i + 2] for i in range(slots))[ctx3.cursor],
+              "outcomes": outcomes3}
+        s4 = carry(s4, 4)
+        ge4 = [[None if i == j else reg(ge3[i][j], f"s4ge{i}{j}") for j in range(4)]
+               for i in range(4)]
+        ctx4 = reg(ctx3, "ctx4", ctx_l)
+
+        # -- stage 4: the row's maximum and greedy action -----------------------------------
+        q4 = [s4["row"][a * qw:(a + 1) * qw].as_signed() for a in range(4)]
+        rowmax4, winner4 = max_select(m, q4, ge4, range(4), "s4row")
+        s5 = {**s4, "rowmax": rowmax4,
+              "greedy": Mux(winner4[0], 0, Mux(winner4[1], 1, Mux(winner4[2], 2, 3)))}
+        s5 = carry(s5, 5)
+        ctx5 = reg(ctx4, "ctx5", ctx_l)
+
+        # -- stage 5: the TD step's end, the correlation counts -----------------------------
+        m.submodules.td_finish = tdf = TdFinish(p)
+        m.d.comb += [tdf.const.eq(s5["const"]), tdf.max_next.eq(s5["rowmax"]),
+                     tdf.end.eq(ctx5.end)]
+        counts5 = [Signal(range(p.n_states + 1), name=f"s5count{i}") for i in range(slots)]
+        m.d.comb += [counts5[i].eq(Mux(ctx5.scan == 0, 0, ctx5.counts[i])
+                                   + (s5["rp"][2 * i:2 * i + 2] == s5["greedy"]))
+                     for i in range(slots)]
+        counts5 = Cat(*counts5)     # each exactly a count field wide
+        s6 = {**s5, "q_new": tdf.q_new, "counts": counts5}
+        del s6["const"], s6["rowmax"]
+        s6 = carry(s6, 6)
+        ctx6 = reg(ctx5, "ctx6", ctx_l)
+
+        # -- stage 6: the writes, the row as written back, its compares ---------------------
+        self._writes(m, ctx6, s6, q_wr, rp_wr)
+        q6 = [s6["row"][a * qw:(a + 1) * qw].as_signed() for a in range(4)]
+        rowp6 = [Signal(signed(qw), name=f"s6rowp{a}") for a in range(4)]
+        m.d.comb += [rowp6[a].eq(Mux(s6["patch"][a], s6["q_new"], q6[a])) for a in range(4)]
+        ge6 = pairwise_ge(m, rowp6, "s6ge")
+        width = len(Value.cast(ctx6.counts[0]))
+        counts6 = [s6["counts"][i * width:(i + 1) * width] for i in range(slots)]
+        s7 = {**s6, "rowp": Cat(*rowp6),
+              "all_below": Cat(*((ctx6.n_rps <= i) | (counts6[i] < p.corr_match_threshold)
+                                 for i in range(slots))).all()}
+        del s7["row"]
+        s7 = carry(s7, 7)
+        ge7 = Cat(*(reg(ge6[i][j], f"s7ge{i}{j}") for i in range(4) for j in range(4)
+                    if i != j))
+        ctx7 = reg(ctx6, "ctx7", ctx_l)
+
+        # -- stage 7: the epsilon-greedy decision -------------------------------------------
+        m.submodules.choice = choice = Choice(p)
+        m.d.comb += [choice.ge.eq(ge7), choice.draw.eq(s7["draw"]),
+                     choice.explore.eq(s7["explore"])]
+        s8 = carry({**s7, "action": choice.action}, 8)
+        ctx8 = reg(ctx7, "ctx8", ctx_l)
+
+        # -- stage 8: the world's answer, the context and the record ------------------------
+        last_stage(m, self, ctx8, s8, ctx_wr)
+        return m
+
+    def _outcomes(self, m, c, moves, switch, at_limit):
+        """For each action, the next observation ``(state, goal, end)`` in the world of
+        context ``c`` (:meth:`hdl.world.maze_world.WorldReference.step`), from its move-table word
+        (``switch``: the step switches the maze; ``at_limit``: the trial's last step)."""
+        p = self.params
+        sb, field = p.state_bits, p.state_bits + 1
+        starts = Array(Const(mz.start, sb) for mz in self.mazes)
+        bads = Array(Const(sum(1 << w for w in mz.walls) | 1 << mz.goal, p.n_states)
+                     for mz in self.mazes)
+        parts = []
+        for a in range(4):
+            s1, goal = moves[a * field:a * field + sb], moves[a * field + sb]
+            end = goal | at_limit
+            relocate = switch & (end | bads[c.next_maze].bit_select(s1, 1))
+            parts.append(Cat(Mux(relocate, starts[c.next_maze], Mux(end, starts[c.maze], s1)),
+                             goal, end))
+        return Cat(*parts)
+
+    def _writes(self, m, c, s, q_wr, rp_wr):
+        """The Q-table's and the RP memory's writes of a round (stage 6)."""
+        p = self.params
+        qw, slots = p.q_width, p.rp_slots
+        load_q = Const(p.fixed_q_load(), signed(qw))
+        row = Cat(c.scan, s["c"])
+        with m.If(s["v"]):
+            with m.Switch(c.phase):
+                with m.Case(Phase.CLEAR):
+                    m.d.comb += [q_wr.addr.eq(row), q_wr.en.eq(0b1111), q_wr.data.eq(0)]
+                with m.Case(Phase.RUN):
+                    with m.If(s["td"]):
+                        m.d.comb += [q_wr.addr.eq(Cat(c.prev_state, s["c"])),
+                                     q_wr.en.eq(Const(1, 4) << c.prev_action),
+                                     q_wr.data.eq(Cat(*([s["q_new"]] * 4)))]
+                with m.Case(Phase.LOAD):
+                    m.d.comb += [q_wr.addr.eq(row), q_wr.en.eq(0b1111),
+                                 q_wr.data.eq(Cat(*(Mux(s["lane"] == a, load_q, 0)
+                                                    for a in range(4))))]
+                with m.Case(Phase.PPC):
+                    with m.If(s["over"]):
+                        m.d.comb += [q_wr.addr.eq(row), q_wr.data.eq(0),
+                                     q_wr.en.eq(Const(1, 4) << s["greedy"])]
+                with m.Case(Phase.ADD):
+                    m.d.comb += [rp_wr.addr.eq(row),
+                                 rp_wr.en.eq(Const(1, slots) << c.write_slot),
+                                 rp_wr.data.eq(Cat(*([s["greedy"]] * slots)))]

@@ -1,0 +1,60 @@
+"""What every command line of the project shares: an argument parser whose errors are one
+line, and the option types (a positive integer, a list of Nc, a list of open choices)."""
+
+import argparse
+
+from model.params import READINGS
+
+__all__ = ["Parser", "positive", "natural", "nc_list", "reading_list"]
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line, ``error: ...``, and exit code 2."""
+
+    def error(self, message):
+        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
+
+
+def positive(text):
+    """An option's value that must be a positive integer (counts of steps, seeds, ...)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive integer")
+    return value
+
+
+def natural(text):
+    """An option's value that must be an integer, 0 or more (a first seed, say)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer, 0 or more")
+    return value
+
+
+def reading_list(text):
+    """An option's value that must be a comma-separated list of open choices
+    (:data:`model.params.READINGS`), each once."""
+    names = text.split(",")
+    bad = [n for n in names if n not in READINGS]
+    if bad or len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: give open choices, each once, of {', '.join(READINGS)}")
+    return names
+
+
+def nc_list(text):
+    """An option's value that must be a comma-separated list of positive integers."""
+    try:
+        values = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if not values or min(values) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of "
+                                         f"positive integers")
+    return values
