@@ -24,17 +24,18 @@ from model.params import READINGS, ParamError
 from model.trace import CORE_FIELDS, Event
 
 from .argmax import Argmax
-from .burst import burst_states
 from .controller import LEARNER_CODES, Controller
 from .correlator import Correlator
 from .decision import Decision
 from .interface import (TRACE_DEPTH, ErrorCode, burst_cycles, obs_layout, outside_grid,
                         step_burst_cycles, trace_layout)
 from .lfsr import Lfsr
+from .lookahead import rows_ahead
 from .qtable import QTable, row_layout
 from .rate_counter import RateCounter
-from .row_stats import RowStats, figures_layout
+from .row_stats import figures_layout
 from .rp_memory import RpMemory
+from .state_machine import state_machine
 from .step import StepDatapath
 from .visits import VisitCounters
 
@@ -153,287 +154,245 @@ class LearnerCore(wiring.Component):
         })
 
     def elaborate(self, platform):
-        p = self.params
-        n = p.n_states
         m = Module()
+        net = SimpleNamespace(p=self.params, n=self.params.n_states)
+        self._parts(m, net)
+        self._registers(net)
+        self._stage2(m, net)
+        if self.lookahead:
+            rows_ahead(m, self, net)
+        self._trial_end(m, net)
+        self._handshake(m, net)
+        self._trace_buffer(m, net)
+        self._errors(m, net)
+        self._td_write(m, net)
+        self._commit(m, net)
+        state_machine(m, self, net)
+        self._internals(m, net)
+        return m
 
+    def _parts(self, m, net):
+        """The components, the read-back ports and the controller's outputs."""
+        p = net.p
         # look-ahead: a read per action, and the previous state's row
-        m.submodules.qtable = qt = QTable(p, ahead=5 if self.lookahead else 0)
-        m.submodules.rp_memory = rpm = RpMemory(p)
-        m.submodules.lfsr = lfsr = Lfsr(p)
-        m.submodules.row_stats = row_stats = Argmax(p)  # max and greedy of the row as read
-        m.submodules.rate = rate = RateCounter(p)
-        m.submodules.correlator = corr = Correlator(p)
-        m.submodules.visits = visits = VisitCounters(p)
-        m.submodules.controller = ctl = Controller(p)
+        m.submodules.qtable = net.qt = qt = QTable(p, ahead=5 if self.lookahead else 0)
+        m.submodules.rp_memory = net.rpm = rpm = RpMemory(p)
+        m.submodules.lfsr = net.lfsr = Lfsr(p)
+        # max and greedy of the row as read
+        m.submodules.row_stats = net.row_stats = Argmax(p)
+        m.submodules.rate = net.rate = RateCounter(p)
+        m.submodules.correlator = net.corr = Correlator(p)
+        m.submodules.visits = net.visits = VisitCounters(p)
+        m.submodules.controller = net.ctl = ctl = Controller(p)
 
-        kind = Signal(2)
-        step = Signal(32)
-        mode, cursor, n_rps = ctl.mode, ctl.cursor, ctl.n_rps
+        net.kind = Signal(2)
+        net.step = Signal(32)
+        net.mode, net.cursor, net.n_rps = ctl.mode, ctl.cursor, ctl.n_rps
         # A slot that holds no RP (none written since reset) reads back 0, so that no
         # output is undefined (a memory's words are, until written).
         m.d.comb += [qt.rb_addr.eq(self.q_rb_addr), self.q_rb_data.eq(qt.rb_data),
                      rpm.rb_addr.eq(self.rp_rb_addr)]
-        m.d.comb += [self.rp_rb_data[i].eq(Mux(n_rps > i, rpm.rb_data[i], 0))
+        m.d.comb += [self.rp_rb_data[i].eq(Mux(net.n_rps > i, rpm.rb_data[i], 0))
                      for i in range(p.rp_slots)]
-        m.d.comb += ctl.learner.eq(kind)
-        m.d.comb += [self.cursor.eq(cursor), self.n_rps.eq(n_rps), self.mode.eq(mode)]
+        m.d.comb += ctl.learner.eq(net.kind)
+        m.d.comb += [self.cursor.eq(net.cursor), self.n_rps.eq(net.n_rps),
+                     self.mode.eq(net.mode)]
 
+    @staticmethod
+    def _registers(net):
+        """The pipeline's registers: the previous decision, stage 2's observation, what a
+        step that went through a burst reports, the scan counter."""
+        p, n = net.p, net.n
         # The previous decision, whose entry the next observation updates.
-        started = Signal()
-        prev_state = Signal(range(n))
-        prev_action = Signal(2)
-        prev_q = Signal(signed(p.q_width))
+        net.started = Signal()
+        net.prev_state = Signal(range(n))
+        net.prev_action = Signal(2)
+        net.prev_q = Signal(signed(p.q_width))
 
         # Stage 2: the observation whose row has been read.
-        full = Signal()
-        s_state = Signal(range(n))
-        s_reward = Signal()
-        s_end = Signal()
-        s_first = Signal()
-        s_done = Signal()           # its TD write and trial end were done before a burst
-        s_bad = Signal()            # its state is outside the grid: it was refused
+        net.full = Signal()
+        net.s_state = Signal(range(n))
+        net.s_reward = Signal()
+        net.s_end = Signal()
+        net.s_first = Signal()
+        net.s_done = Signal()       # its TD write and trial end were done before a burst
+        net.s_bad = Signal()        # its state is outside the grid: it was refused
 
         # What a step that went through a burst reports in its trace record.
-        t_write = Signal()
-        t_qstate = Signal(range(n))
-        t_qaction = Signal(2)
-        t_qvalue = Signal(signed(p.q_width))
-        t_events = Signal(Event.WIDTH)
+        net.t_write = Signal()
+        net.t_qstate = Signal(range(n))
+        net.t_qaction = Signal(2)
+        net.t_qvalue = Signal(signed(p.q_width))
+        net.t_events = Signal(Event.WIDTH)
 
-        scan = Signal(range(n + 2))
-        row = qt.rd_data
+        net.scan = Signal(range(n + 2))
+        net.row = net.qt.rd_data
 
-        # -- stage 2, combinational ---------------------------------------------------------
-        td = Signal()               # this step writes a TD update
-        trial_end = Signal()
-        running = Signal()          # in RUN: the observed row and its figures are there
+    def _stage2(self, m, net):
+        """Stage 2, combinational: whether the step writes a TD update, and the TD update
+        and the decision on the row as that update leaves it (:class:`Decision` on the
+        figures taken a clock ahead with look-ahead, else :class:`StepDatapath`)."""
+        p = net.p
+        net.td = td = Signal()                  # this step writes a TD update
+        net.trial_end = Signal()
+        net.running = Signal()      # in RUN: the observed row and its figures are there
         m.d.comb += [
-            td.eq(running & full & ~s_first & ~s_done & ~s_bad),
-            trial_end.eq(td & s_end),
-            row_stats.row.eq(row),
+            td.eq(net.running & net.full & ~net.s_first & ~net.s_done & ~net.s_bad),
+            net.trial_end.eq(td & net.s_end),
+            net.row_stats.row.eq(net.row),
         ]
-        # The TD update and the decision on the row as that update leaves it.
-        hit = Signal()
-        m.d.comb += hit.eq(td & (prev_state == s_state))
+        net.hit = hit = Signal()
+        m.d.comb += hit.eq(td & (net.prev_state == net.s_state))
         if self.lookahead:
-            m.submodules.decision = stepper = Decision(p)
+            m.submodules.decision = net.stepper = stepper = Decision(p)
             # The figures of the rows each action led to, taken the clock before; the
             # action taken (prev_action) picks the observed row's. All four are registered,
             # so that no synthesis tool shares the four reads as one behind the action.
-            figures = [Signal(figures_layout(p), name=f"ahead{b}_figures")
-                       for b in range(p.n_actions)]
+            net.figures = [Signal(figures_layout(p), name=f"ahead{b}_figures")
+                           for b in range(p.n_actions)]
             # and each row's maximum as the TD step takes it: 0 where its observation ends
             # a trial (the world tells that a step ahead too)
-            bootstraps = [Signal(signed(p.q_width), name=f"ahead{b}_bootstrap")
-                          for b in range(p.n_actions)]
-            m.d.comb += [stepper.sets[b].eq(f) for b, f in enumerate(figures)]
-            m.d.comb += [stepper.bootstraps[b].eq(x) for b, x in enumerate(bootstraps)]
+            net.bootstraps = [Signal(signed(p.q_width), name=f"ahead{b}_bootstrap")
+                              for b in range(p.n_actions)]
+            m.d.comb += [stepper.sets[b].eq(f) for b, f in enumerate(net.figures)]
+            m.d.comb += [stepper.bootstraps[b].eq(x) for b, x in enumerate(net.bootstraps)]
         else:
-            m.submodules.step = stepper = StepDatapath(p)
-            m.d.comb += stepper.row.eq(row)
+            m.submodules.step = net.stepper = stepper = StepDatapath(p)
+            m.d.comb += stepper.row.eq(net.row)
         m.d.comb += [
-            stepper.draw.eq(lfsr.value), stepper.hit.eq(hit),
-            stepper.prev_action.eq(prev_action), stepper.prev_q.eq(prev_q),
-            stepper.reward.eq(s_reward),
+            stepper.draw.eq(net.lfsr.value), stepper.hit.eq(hit),
+            stepper.prev_action.eq(net.prev_action), stepper.prev_q.eq(net.prev_q),
+            stepper.reward.eq(net.s_reward),
         ]
         if not self.lookahead:
-            m.d.comb += stepper.end.eq(s_end)
-        q_new, action, chosen_q = stepper.q_new, stepper.action, stepper.chosen_q
+            m.d.comb += stepper.end.eq(net.s_end)
+        net.q_new, net.action, net.chosen_q = stepper.q_new, stepper.action, stepper.chosen_q
 
-        if self.lookahead:
-            # The rows the next observation may name, with this clock's TD write forwarded:
-            # a row it lands in is the previous state's, read once more for the comparisons.
-            m.d.comb += [qt.ahead_addr[p.n_actions].eq(prev_state),
-                         stepper.target_row.eq(qt.ahead_data[p.n_actions])]
-            ahead = []
-            for b in range(p.n_actions):
-                m.submodules[f"ahead{b}"] = st = RowStats(p)
-                m.d.comb += [
-                    qt.ahead_addr[b].eq(self.preview[b]),
-                    st.row.eq(qt.ahead_data[b]),
-                    st.patch.eq(td & (self.preview[b] == prev_state)),
-                    st.patch_entry.eq(prev_action), st.patch_value.eq(q_new),
-                    st.v_ge.eq(stepper.v_ge), st.ge_v.eq(stepper.ge_v),
-                    st.excl.eq(b),
-                ]
-                ahead.append(st)
-            # The observed row's, after a re-read.
-            m.submodules.refill = refill = RowStats(p)
-            m.d.comb += [refill.row.eq(row), refill.patch.eq(0), refill.excl.eq(prev_action)]
-
-            # the figures of every candidate row, and of a re-read row (in every set)
-            take_ahead = [f.eq(st.figures) for st, f in zip(ahead, figures)]
-            take_ahead += [x.eq(Mux(self.preview_end[b], 0, st.figures.row_max))
-                           for b, (st, x) in enumerate(zip(ahead, bootstraps))]
-            take_refill = [f.eq(refill.figures) for f in figures]
-            take_refill += [x.eq(Mux(s_end, 0, refill.figures.row_max)) for x in bootstraps]
-
-        # Trial end: the controller decides (the contract's step 2).
-        mode_n, cursor_n, events = ctl.mode_next, ctl.cursor_next, ctl.events
-        burst_load = Signal()
-        burst_ppc = Signal()
-        burst_corr = Signal()
+    @staticmethod
+    def _trial_end(m, net):
+        """Trial end: the controller decides (the contract's step 2) and the bursts it
+        starts."""
+        rate, ctl = net.rate, net.ctl
+        net.mode_n, net.cursor_n, net.events = ctl.mode_next, ctl.cursor_next, ctl.events
+        net.burst_load = Signal()
+        net.burst_ppc = Signal()
+        net.burst_corr = Signal()
         m.d.comb += [
-            rate.success.eq(s_reward),
-            ctl.success.eq(s_reward), ctl.below.eq(rate.below_next),
-            burst_load.eq(trial_end & ctl.load), burst_ppc.eq(trial_end & ctl.ppc),
-            burst_corr.eq(trial_end & ctl.correlate),
+            rate.success.eq(net.s_reward),
+            ctl.success.eq(net.s_reward), ctl.below.eq(rate.below_next),
+            net.burst_load.eq(net.trial_end & ctl.load),
+            net.burst_ppc.eq(net.trial_end & ctl.ppc),
+            net.burst_corr.eq(net.trial_end & ctl.correlate),
         ]
-        burst = burst_load | burst_ppc | burst_corr
+        net.burst = net.burst_load | net.burst_ppc | net.burst_corr
 
-        # The step's handshake. The action's transfer commits the step and writes its trace
-        # record into the buffer; the step is offered only when the buffer has room (a
-        # register), so no valid waits for a ready.
-        in_reset = ResetSignal(allow_reset_less=True)
-        offer = Signal()
-        commit = Signal()
-        apply = Signal()          # the TD write and trial-end updates happen
-        accept = Signal()
-        room = Signal()
+    def _handshake(self, m, net):
+        """The step's handshake. The action's transfer commits the step and writes its
+        trace record into the buffer; the step is offered only when the buffer has room (a
+        register), so no valid waits for a ready."""
+        net.in_reset = ResetSignal(allow_reset_less=True)
+        net.offer = Signal()
+        net.commit = Signal()
+        net.apply = Signal()      # the TD write and trial-end updates happen
+        net.accept = Signal()
+        net.room = Signal()
         m.d.comb += [
-            self.action.payload.eq(action),
-            self.action.valid.eq(offer & room & ~in_reset),
-            commit.eq(self.action.valid & self.action.ready),
-            apply.eq(td & (commit | burst)),
+            self.action.payload.eq(net.action),
+            self.action.valid.eq(net.offer & net.room & ~net.in_reset),
+            net.commit.eq(self.action.valid & self.action.ready),
+            net.apply.eq(net.td & (net.commit | net.burst)),
         ]
 
-        # The trace record: values after the step. It is assigned whole (one expression),
-        # so that simulators see it driven from the first clock.
+    def _trace_buffer(self, m, net):
+        """The trace record, values after the step, into the :data:`TRACE_DEPTH`-record
+        buffer at the commit (or, without a trace, room always)."""
+        p, s_done, trial_end, td = net.p, net.s_done, net.trial_end, net.td
+        rate = net.rate
+        # It is assigned whole (one expression), so that simulators see it driven from the
+        # first clock.
         after = {
-            "step": step, "state": s_state, "reward": s_reward, "end": s_end,
-            "action": action, "n_rps": n_rps,
+            "step": net.step, "state": net.s_state, "reward": net.s_reward, "end": net.s_end,
+            "action": net.action, "n_rps": net.n_rps,
             "r_count": Mux(s_done, rate.count, Mux(trial_end, rate.count_next, rate.count)),
-            "mode": Mux(s_done, mode, Mux(trial_end, mode_n, mode)),
-            "cursor": Mux(s_done, cursor, Mux(trial_end, cursor_n, cursor)),
-            "q_write": Mux(s_done, t_write, td),
-            "q_state": Mux(s_done, t_qstate, prev_state),
-            "q_action": Mux(s_done, t_qaction, prev_action),
-            "q_value": Mux(s_done, t_qvalue, Mux(td, q_new, 0)),
-            "events": Mux(s_done, t_events, Mux(trial_end, events, 0)),
+            "mode": Mux(s_done, net.mode, Mux(trial_end, net.mode_n, net.mode)),
+            "cursor": Mux(s_done, net.cursor, Mux(trial_end, net.cursor_n, net.cursor)),
+            "q_write": Mux(s_done, net.t_write, td),
+            "q_state": Mux(s_done, net.t_qstate, net.prev_state),
+            "q_action": Mux(s_done, net.t_qaction, net.prev_action),
+            "q_value": Mux(s_done, net.t_qvalue, Mux(td, net.q_new, 0)),
+            "events": Mux(s_done, net.t_events, Mux(trial_end, net.events, 0)),
         }
-        if self.has_trace:
-            layout = trace_layout(p)
-            assert set(layout.members) == set(CORE_FIELDS)
-            m.submodules.trace_buffer = buf = fifo.SyncFIFO(width=layout.size,
-                                                            depth=TRACE_DEPTH)
-            parts = []
-            for name, f in sorted(layout, key=lambda item: item[1].offset):
-                parts.append(Signal(f.shape, name=f"trace_{name}"))
-                m.d.comb += parts[-1].eq(after[name])
-            m.d.comb += [
-                room.eq(buf.w_rdy), buf.w_en.eq(commit), buf.w_data.eq(Cat(parts)),
-                self.trace.valid.eq(buf.r_rdy & ~in_reset),
-                # 0 while no record is offered: the buffer's words are undefined until
-                # written
-                self.trace.payload.as_value().eq(Mux(buf.r_rdy, buf.r_data, 0)),
-                buf.r_en.eq(self.trace.ready & ~in_reset),
-            ]
-        else:
-            m.d.comb += room.eq(1)
+        if not self.has_trace:
+            m.d.comb += net.room.eq(1)
+            return
+        layout = trace_layout(p)
+        assert set(layout.members) == set(CORE_FIELDS)
+        m.submodules.trace_buffer = buf = fifo.SyncFIFO(width=layout.size, depth=TRACE_DEPTH)
+        parts = []
+        for name, f in sorted(layout, key=lambda item: item[1].offset):
+            parts.append(Signal(f.shape, name=f"trace_{name}"))
+            m.d.comb += parts[-1].eq(after[name])
+        m.d.comb += [
+            net.room.eq(buf.w_rdy), buf.w_en.eq(net.commit), buf.w_data.eq(Cat(parts)),
+            self.trace.valid.eq(buf.r_rdy & ~net.in_reset),
+            # 0 while no record is offered: the buffer's words are undefined until written
+            self.trace.payload.as_value().eq(Mux(buf.r_rdy, buf.r_data, 0)),
+            buf.r_en.eq(self.trace.ready & ~net.in_reset),
+        ]
 
-        # Inputs outside the contract: the observation is refused and the core stops taking
-        # observations until reset.
-        error_code = Signal(ErrorCode)
-        bad_state = Signal()
+    def _errors(self, m, net):
+        """Inputs outside the contract: the observation is refused and the core stops taking
+        observations until reset (the learner and seed checks are ``CLEAR``'s)."""
+        net.error_code = error_code = Signal(ErrorCode)
+        net.bad_state = Signal()
         m.d.comb += [self.error.eq(error_code != ErrorCode.NONE),
                      self.error_code.eq(error_code),
-                     bad_state.eq(self.obs.valid & outside_grid(self.obs.payload.state, n))]
-        with m.If(~self.error & bad_state):
+                     net.bad_state.eq(self.obs.valid
+                                      & outside_grid(self.obs.payload.state, net.n))]
+        with m.If(~self.error & net.bad_state):
             m.d.sync += error_code.eq(ErrorCode.STATE)
 
-        # -- the TD write and the trial-end register updates ---------------------------------
-        with m.If(apply):
+    @staticmethod
+    def _td_write(m, net):
+        """The TD write and the trial-end register updates; before a burst, what the step's
+        record will report."""
+        qt, prev_state, prev_action, q_new = net.qt, net.prev_state, net.prev_action, net.q_new
+        with m.If(net.apply):
             m.d.comb += [qt.wr_addr.eq(prev_state), qt.wr_en.eq(Const(1, 4) << prev_action)]
-            m.d.comb += [qt.wr_data[a].eq(q_new) for a in range(p.n_actions)]
-            with m.If(trial_end):
-                m.d.comb += [rate.record.eq(1), rate.clear.eq(burst_load), ctl.trial_end.eq(1)]
-            with m.If(burst):
-                m.d.sync += [s_done.eq(1), t_write.eq(1), t_qstate.eq(prev_state),
-                             t_qaction.eq(prev_action), t_qvalue.eq(q_new),
-                             t_events.eq(events), scan.eq(0)]
+            m.d.comb += [qt.wr_data[a].eq(q_new) for a in range(net.p.n_actions)]
+            with m.If(net.trial_end):
+                m.d.comb += [net.rate.record.eq(1), net.rate.clear.eq(net.burst_load),
+                             net.ctl.trial_end.eq(1)]
+            with m.If(net.burst):
+                m.d.sync += [net.s_done.eq(1), net.t_write.eq(1), net.t_qstate.eq(prev_state),
+                             net.t_qaction.eq(prev_action), net.t_qvalue.eq(q_new),
+                             net.t_events.eq(net.events), net.scan.eq(0)]
 
-        # -- commit: the decision is taken ---------------------------------------------------
-        with m.If(commit):
-            m.d.comb += [lfsr.draw.eq(1), visits.inc.eq(1), visits.state.eq(s_state),
-                         visits.restart.eq(s_end & ~s_first)]
-            m.d.sync += [started.eq(1), prev_state.eq(s_state),
-                         prev_action.eq(action), prev_q.eq(chosen_q),
-                         step.eq(step + 1), s_done.eq(0)]
+    def _commit(self, m, net):
+        """The commit: the decision is taken, and becomes the previous decision."""
+        with m.If(net.commit):
+            m.d.comb += [net.lfsr.draw.eq(1), net.visits.inc.eq(1),
+                         net.visits.state.eq(net.s_state),
+                         net.visits.restart.eq(net.s_end & ~net.s_first)]
+            m.d.sync += [net.started.eq(1), net.prev_state.eq(net.s_state),
+                         net.prev_action.eq(net.action), net.prev_q.eq(net.chosen_q),
+                         net.step.eq(net.step + 1), net.s_done.eq(0)]
             if self.lookahead:
-                m.d.sync += take_ahead
+                m.d.sync += net.take_ahead
 
-        # -- accepting the next observation -------------------------------------------------
-        # The read address: the observation's state when one is accepted, a burst's own
-        # otherwise; one mux, so the late observation passes one level.
-        scan_addr = Signal(range(n))
-        with m.FSM(init="CLEAR") as fsm:
-            with m.State("CLEAR"):
-                # The Q-table is cleared by logic, one row per clock; the configuration
-                # and the seed are sampled meanwhile.
-                m.d.comb += [qt.wr_addr.eq(scan), qt.wr_en.eq(0b1111), lfsr.load.eq(1),
-                             lfsr.seed.eq(self.seed)]
-                m.d.comb += [qt.wr_data[a].eq(0) for a in range(p.n_actions)]
-                m.d.sync += [kind.eq(self.learner), scan.eq(scan + 1)]
-                with m.If(scan == n - 1):
-                    m.d.sync += scan.eq(0)
-                    m.next = "RUN"
-                    with m.If(~self.error):
-                        with m.If(self.learner >= len(LEARNER_CODES)):
-                            m.d.sync += error_code.eq(ErrorCode.LEARNER)
-                        with m.Elif(self.seed == 0):
-                            m.d.sync += error_code.eq(ErrorCode.SEED)
-
-            with m.State("RUN"):
-                # A bad observation is never transferred (ready stays low), but it is taken
-                # into stage 2 as marked, so that no register's enable waits for the state's
-                # compare; marked, it takes no step.
-                m.d.comb += [running.eq(1), offer.eq(full & ~s_bad & ~(td & burst)),
-                             accept.eq((~full | commit) & ~self.error & ~in_reset),
-                             self.obs.ready.eq(accept & ~bad_state),
-                             self.idle.eq(~full & ~self.error)]
-                with m.If(self.obs.valid & accept):
-                    if self.lookahead:
-                        with m.If(~commit):
-                            m.next = "RESUME"       # no figures for it: read its row
-                    else:
-                        m.d.comb += qt.rd_en.eq(1)
-                    m.d.sync += [full.eq(1), s_state.eq(self.obs.payload.state),
-                                 s_reward.eq(self.obs.payload.reward),
-                                 s_end.eq(self.obs.payload.end),
-                                 s_first.eq(~started & ~commit),
-                                 s_done.eq(0), s_bad.eq(bad_state)]
-                with m.Elif(commit):
-                    m.d.sync += full.eq(0)
-                with m.If(td & burst):
-                    with m.If(burst_load):
-                        m.next = "LOAD"
-                    with m.Elif(burst_ppc):
-                        m.next = "PPC"
-                    with m.Else():
-                        m.next = "CORRELATE"
-
-            # The bursts' states, and the re-read of the observed row after them.
-            burst_states(m, p, scan=scan, scan_addr=scan_addr, qt=qt, rpm=rpm, corr=corr,
-                         ctl=ctl, greedy=row_stats.greedy, over=visits.over, cursor=cursor,
-                         n_rps=n_rps, t_events=t_events, s_state=s_state,
-                         take_refill=take_refill if self.lookahead else None)
-
-        if self.lookahead:
-            m.d.comb += qt.rd_addr.eq(scan_addr)
-        else:
-            m.d.comb += qt.rd_addr.eq(Mux(fsm.ongoing("RUN") & self.obs.valid & accept,
-                                          self.obs.payload.state, scan_addr))
+    def _internals(self, m, net):
+        """:attr:`internals`: the registers a formal harness checks."""
         ahead_regs = {}
         if self.lookahead:
             ahead_regs = {f"ahead{b}_{what}": sig for what, sigs in
-                          (("figures", figures), ("bootstrap", bootstraps))
+                          (("figures", net.figures), ("bootstrap", net.bootstraps))
                           for b, sig in enumerate(sigs)}
         self.internals = SimpleNamespace(
-            fsm_state=fsm.state, fsm_encoding=dict(fsm.encoding), scan=scan, full=full,
-            started=started, step=step, kind=kind, controller=ctl, rate=rate,
-            visits=visits, trace_buffer=m.submodules.trace_buffer if self.has_trace else None,
-            prev_q=prev_q, prev_state=prev_state, prev_action=prev_action, s_state=s_state,
-            s_reward=s_reward, s_end=s_end, s_first=s_first, s_done=s_done, s_bad=s_bad,
-            t_events=t_events, **ahead_regs)
-        return m
+            fsm_state=net.fsm.state, fsm_encoding=dict(net.fsm.encoding), scan=net.scan,
+            full=net.full, started=net.started, step=net.step, kind=net.kind,
+            controller=net.ctl, rate=net.rate, visits=net.visits,
+            trace_buffer=m.submodules.trace_buffer if self.has_trace else None,
+            prev_q=net.prev_q, prev_state=net.prev_state, prev_action=net.prev_action,
+            s_state=net.s_state, s_reward=net.s_reward, s_end=net.s_end,
+            s_first=net.s_first, s_done=net.s_done, s_bad=net.s_bad,
+            t_events=net.t_events, **ahead_regs)
