@@ -4,11 +4,13 @@ out. The framing is :mod:`hdl.link.framing`'s; ``docs/board.md`` documents it.
 :class:`HostLink` holds the UART, the frame receiver (:mod:`hdl.link.frame_receiver`), the
 command engine and the response sender around a :class:`~hdl.link.brain.Brain` (the learner
 the link drives); its ports are a UART's two pins and the LEDs' status, so the board tops
-(:mod:`flow.board`) and the simulated board (:mod:`sim.board_sim`) are thin.
+(:mod:`hdl.link.board_top`) and the simulated board (:mod:`sim.board_sim`) are thin.
 
 A refused frame changes nothing: the engine acts on a frame only once it is whole and its
 CRC, code, length and values have passed; a refusal only sends a NAK and counts it.
 """
+
+from types import SimpleNamespace
 
 from amaranth.hdl import Cat, Const, Module, Mux, ResetInserter, Signal
 from amaranth.lib import wiring
@@ -77,89 +79,117 @@ class HostLink(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        p = self.params
-        chip = self.world_on_chip
+        net = SimpleNamespace(p=self.params, chip=self.world_on_chip)
+        self._receiver(m, net)
+        self._brain(m, net)
+        self._counters(m, net)
+        self._responses(m, net)
+        self._sender(m, net)
+        self._engine(m, net)
+        if net.chip:
+            with m.If(net.brain.stepped):           # a step ran: count it off
+                m.d.sync += net.remaining.eq(net.remaining - 1)
+        m.d.comb += self.busy.eq(net.frames.event.valid)
+        return m
+
+    def _receiver(self, m, net):
+        """The UART and the frame receiver behind it."""
         m.submodules.rx = rx = UartRx(self.divisor)
-        m.submodules.tx = tx = UartTx(self.divisor)
-        m.submodules.frames = frames = FrameReceiver(self.timeout)
+        m.submodules.tx = net.tx = tx = UartTx(self.divisor)
+        m.submodules.frames = net.frames = frames = FrameReceiver(self.timeout)
         m.d.comb += rx.rx.eq(self.rx), self.tx.eq(tx.tx)
         wiring.connect(m, rx.data, frames.data)
         m.d.comb += frames.framing_error.eq(rx.framing_error)
 
-        # the run's configuration: CONFIG writes cfg_*, RESET copies it into run_*
-        cfg = {k: Signal(32 if k in ("seed", "world_seed", "nc") else 2, init=v,
-                         name=f"cfg_{k}") for k, v in DEFAULT_CONFIG.items()}
-        run = {k: Signal.like(v, name=f"run_{k}") for k, v in cfg.items()}
-        brain_rst = Signal()
-        brain = Brain(p, chip, self.mazes)
+    def _brain(self, m, net):
+        """The learner the link drives, reset by ``RESET``, and the run's configuration:
+        ``CONFIG`` writes ``cfg_*``, ``RESET`` copies it into ``run_*``."""
+        net.cfg = cfg = {k: Signal(32 if k in ("seed", "world_seed", "nc") else 2, init=v,
+                                   name=f"cfg_{k}") for k, v in DEFAULT_CONFIG.items()}
+        net.run = run = {k: Signal.like(v, name=f"run_{k}") for k, v in cfg.items()}
+        net.brain_rst = brain_rst = Signal()
+        net.brain = brain = Brain(net.p, net.chip, self.mazes)
         m.submodules.brain = ResetInserter(brain_rst)(brain)
         m.d.comb += [brain.learner.eq(run["learner"]), brain.seed.eq(run["seed"])]
-        if chip:
+        if net.chip:
             m.d.comb += [brain.world_seed.eq(run["world_seed"]), brain.nc.eq(run["nc"])]
         m.d.comb += [self.mode.eq(brain.mode), self.n_rps.eq(brain.n_rps),
                      self.error.eq(brain.error)]
 
-        ev = frames.event.payload
-        arg8 = ev.payload[0]
-        arg32 = Cat(*(ev.payload[i] for i in range(4)))
-        m.d.comb += [brain.q_rb_addr.eq(arg8), brain.rp_rb_addr.eq(arg8)]
+        net.ev = ev = net.frames.event.payload
+        net.arg8 = ev.payload[0]
+        net.arg32 = Cat(*(ev.payload[i] for i in range(4)))
+        m.d.comb += [brain.q_rb_addr.eq(net.arg8), brain.rp_rb_addr.eq(net.arg8)]
 
-        # counters
-        steps = Signal(32)
-        reward = Signal(32)
-        frames_ok = Signal(16)
-        frames_bad = Signal(16)
-        fields = {name: (off, w) for name, off, w, _ in lf.trace_fields(p, chip)}
-        record = brain.trace.payload
+    @staticmethod
+    def _counters(m, net):
+        """The steps and the reward since ``RESET`` (from the trace records), and the
+        frames answered and refused."""
+        net.steps = steps = Signal(32)
+        net.reward = reward = Signal(32)
+        net.frames_ok = Signal(16)
+        net.frames_bad = Signal(16)
+        fields = {name: (off, w) for name, off, w, _ in lf.trace_fields(net.p, net.chip)}
+        net.record = record = net.brain.trace.payload
         off, _ = fields["reward"]
-        with m.If(brain.trace.valid & brain.trace.ready):
+        with m.If(net.brain.trace.valid & net.brain.trace.ready):
             m.d.sync += [steps.eq(steps + 1), reward.eq(reward + record[off])]
 
-        # the response sender: SYNC CODE LEN PAYLOAD CRC from the selected source
-        kinds = ["none", "nak", "run", "step", "trace", "q", "rp", "status", "info"]
-        kind = Signal(range(len(kinds)))
-        code = Signal(8)
-        length = Signal(8)
-        nak_reason = Signal(8)
-        nak_cmd = Signal(8)
-        action = Signal(2)
-        tb = lf.trace_bytes(p, chip)
+    def _responses(self, m, net):
+        """What a response's payload is taken from: ``resp``, the source ``kind`` selects
+        (a NAK's reason, a RUN's figures, a record, a Q or RP row, the status, the
+        information)."""
+        p, chip, brain = net.p, net.chip, net.brain
+        net.kinds = kinds = ["none", "nak", "run", "step", "trace", "q", "rp", "status",
+                             "info"]
+        net.kind = kind = Signal(range(len(kinds)))
+        net.code = Signal(8)
+        net.length = Signal(8)
+        net.nak_reason = Signal(8)
+        net.nak_cmd = Signal(8)
+        net.action = Signal(2)
+        net.tb = tb = lf.trace_bytes(p, chip)
         info = Cat(Const(lf.VERSION, 8), Const(int(chip), 8), Const(p.state_bits, 8),
                    Const(p.q_width, 8), Const(p.rp_slots, 8),
                    Const(len(self.mazes) if chip else 0, 8), Const(tb, 8),
                    Const(lf.trace_bits(p, chip), 8))
-        status = Cat(steps, reward, frames_ok, frames_bad, brain.mode,
+        status = Cat(net.steps, net.reward, net.frames_ok, net.frames_bad, brain.mode,
                      Const(0, 6), brain.cursor, Const(0, 8 - p.rp_index_bits),
                      brain.n_rps, Const(0, 8 - p.rp_count_bits), brain.error_code,
                      Const(0, 6))
-        rec_bytes = Cat(record, Const(0, 8 * tb - len(record)))
-        sources = {"nak": Cat(nak_reason, nak_cmd), "run": Cat(steps, reward),
-                   "step": Cat(action, Const(0, 6), rec_bytes), "trace": rec_bytes,
+        rec_bytes = Cat(net.record, Const(0, 8 * tb - len(net.record)))
+        sources = {"nak": Cat(net.nak_reason, net.nak_cmd), "run": Cat(net.steps, net.reward),
+                   "step": Cat(net.action, Const(0, 6), rec_bytes), "trace": rec_bytes,
                    "q": brain.q_rb_data, "rp": brain.rp_rb_data, "status": status,
                    "info": info}
         width = 8 * max(len(v) // 8 + (len(v) % 8 > 0) for v in sources.values())
-        resp = Signal(width)
+        net.resp = resp = Signal(width)
         with m.Switch(kind):
             for i, k in enumerate(kinds):
                 if k in sources:
                     with m.Case(i):
                         m.d.comb += resp.eq(sources[k])
-        start = Signal()
-        done = Signal()
+
+    @staticmethod
+    def _sender(m, net):
+        """The response sender: SYNC CODE LEN PAYLOAD CRC, from ``start`` to ``done``."""
+        net.start = start = Signal()
+        net.done = done = Signal()
         sending = Signal()
         phase = Signal(range(6))        # 0 SYNC, 1 CODE, 2 LEN, 3 payload, 4 CRC hi, 5 lo
         index = Signal(8)
         crc = Signal(16)
         out = Signal(8)
+        tx, length = net.tx, net.length
         with m.Switch(phase):
             with m.Case(0):
                 m.d.comb += out.eq(lf.SYNC)
             with m.Case(1):
-                m.d.comb += out.eq(code)
+                m.d.comb += out.eq(net.code)
             with m.Case(2):
                 m.d.comb += out.eq(length)
             with m.Case(3):
-                m.d.comb += out.eq(resp.word_select(index, 8))
+                m.d.comb += out.eq(net.resp.word_select(index, 8))
             with m.Case(4):
                 m.d.comb += out.eq(crc[8:])
             with m.Case(5):
@@ -186,140 +216,172 @@ class HostLink(wiring.Component):
                     m.d.sync += sending.eq(0)
                     m.d.comb += done.eq(1)
 
-        def respond(what, resp_code, n):
-            m.d.comb += start.eq(1)
-            m.d.sync += [kind.eq(kinds.index(what)), code.eq(resp_code), length.eq(n)]
+    # -- the command engine ----------------------------------------------------------------
 
-        def refuse(why, what_cmd):
-            m.d.sync += [nak_reason.eq(why), nak_cmd.eq(what_cmd),
-                         frames_bad.eq(frames_bad + 1)]
-            respond("nak", lf.NAK, 2)
-            m.d.comb += self.refused.eq(1)
+    @staticmethod
+    def _respond(m, net, what, resp_code, n):
+        """Start a response: its payload from source ``what``, ``n`` bytes of it."""
+        m.d.comb += net.start.eq(1)
+        m.d.sync += [net.kind.eq(net.kinds.index(what)), net.code.eq(resp_code),
+                     net.length.eq(n)]
 
-        def ack(cmd, what="none"):
-            m.d.sync += frames_ok.eq(frames_ok + 1)
-            respond(what, lf.ack_code(cmd), lf.response_len(cmd, p, chip))
+    def _refuse(self, m, net, why, what_cmd):
+        """Refuse a frame: a NAK with reason ``why``, counted and shown on ``refused``."""
+        m.d.sync += [net.nak_reason.eq(why), net.nak_cmd.eq(what_cmd),
+                     net.frames_bad.eq(net.frames_bad + 1)]
+        self._respond(m, net, "nak", lf.NAK, 2)
+        m.d.comb += self.refused.eq(1)
 
-        remaining = Signal(32)          # steps the world may still take (RUN)
-        records = Signal(32)            # records still to come (RUN)
-        stream_trace = Signal()
-        wait = Signal(range(p.n_states + 16))
-        C = lf.Cmd
-        n_states = p.n_states
+    def _ack(self, m, net, cmd, what="none"):
+        """Acknowledge command ``cmd`` with the payload of source ``what``."""
+        m.d.sync += net.frames_ok.eq(net.frames_ok + 1)
+        self._respond(m, net, what, lf.ack_code(cmd), lf.response_len(cmd, net.p, net.chip))
+
+    def _engine(self, m, net):
+        """The command engine: a checked frame's command run, its response sent."""
+        net.remaining = Signal(32)      # steps the world may still take (RUN)
+        net.records = Signal(32)        # records still to come (RUN)
+        net.stream_trace = Signal()
+        net.wait = wait = Signal(range(net.p.n_states + 16))
         with m.FSM():
             with m.State("IDLE"):
-                with m.If(frames.event.valid):
-                    with m.If(ev.nak):
-                        refuse(ev.reason, ev.cmd)
-                        m.next = "RESPOND"
-                    with m.Else():
-                        m.next = "RESPOND"
-                        with m.Switch(ev.cmd):
-                            with m.Case(C.CONFIG):
-                                learner = ev.payload[0]
-                                seed = Cat(*(ev.payload[i] for i in range(1, 5)))
-                                wseed = Cat(*(ev.payload[i] for i in range(5, 9)))
-                                nc = Cat(*(ev.payload[i] for i in range(9, 13)))
-                                bad = (learner > 2) | (seed == 0) | (seed >> LFSR_WIDTH != 0)
-                                if chip:
-                                    bad = bad | (wseed == 0) | (wseed >> LFSR_WIDTH != 0) \
-                                        | (nc == 0)
-                                with m.If(bad):
-                                    refuse(lf.Nak.VALUE, C.CONFIG)
-                                with m.Else():
-                                    m.d.sync += [cfg["learner"].eq(learner),
-                                                 cfg["seed"].eq(seed),
-                                                 cfg["world_seed"].eq(wseed), cfg["nc"].eq(nc)]
-                                    ack(C.CONFIG)
-                            with m.Case(C.RESET):
-                                m.d.comb += brain_rst.eq(1)
-                                m.d.sync += [run[k].eq(cfg[k]) for k in cfg]
-                                m.d.sync += [steps.eq(0), reward.eq(0), wait.eq(0)]
-                                m.next = "RESET"
-                            with m.Case(C.RUN):
-                                if chip:
-                                    with m.If(arg32 == 0):
-                                        refuse(lf.Nak.VALUE, C.RUN)
-                                    with m.Elif(brain.error):
-                                        refuse(lf.Nak.CORE_ERROR, C.RUN)
-                                    with m.Else():
-                                        m.d.sync += [remaining.eq(arg32), records.eq(arg32),
-                                                     stream_trace.eq(ev.payload[4][0])]
-                                        m.next = "RUN"
-                                else:
-                                    refuse(lf.Nak.UNSUPPORTED, C.RUN)
-                            with m.Case(C.STEP):
-                                if chip:
-                                    refuse(lf.Nak.UNSUPPORTED, C.STEP)
-                                else:
-                                    with m.If((arg8 >= n_states) | (ev.payload[1] >> 2 != 0)):
-                                        refuse(lf.Nak.VALUE, C.STEP)
-                                    with m.Elif(brain.error):
-                                        refuse(lf.Nak.CORE_ERROR, C.STEP)
-                                    with m.Else():
-                                        m.next = "STEP_OBS"
-                            with m.Case(C.READ_Q, C.READ_RP):
-                                with m.If(arg8 >= n_states):
-                                    refuse(lf.Nak.VALUE, ev.cmd)
-                                with m.Elif(ev.cmd == C.READ_Q):
-                                    ack(C.READ_Q, "q")
-                                with m.Else():
-                                    ack(C.READ_RP, "rp")
-                            with m.Case(C.STATUS):
-                                ack(C.STATUS, "status")
-                            with m.Case(C.INFO):
-                                ack(C.INFO, "info")
+                self._idle(m, net)
             with m.State("RESPOND"):
-                with m.If(done):
-                    m.d.comb += frames.event.ready.eq(1)
+                with m.If(net.done):
+                    m.d.comb += net.frames.event.ready.eq(1)
                     m.next = "IDLE"
             with m.State("RESET"):
                 # the core clears its Q-table (n_states clocks); answer once it is done
                 m.d.sync += wait.eq(wait + 1)
-                with m.If(wait == n_states + 8):
-                    ack(C.RESET)
+                with m.If(wait == net.p.n_states + 8):
+                    self._ack(m, net, lf.Cmd.RESET)
                     m.next = "RESPOND"
-            if chip:
-                with m.State("RUN"):
-                    m.d.comb += brain.allow.eq(remaining != 0)
-                    with m.If(records == 0):
-                        ack(C.RUN, "run")
-                        m.next = "RESPOND"
-                    with m.Elif(brain.trace.valid):
-                        with m.If(stream_trace):
-                            respond("trace", lf.TRACE, tb)
-                            m.next = "RUN_SEND"
-                        with m.Else():
-                            m.d.comb += brain.trace.ready.eq(1)
-                            m.d.sync += records.eq(records - 1)
-                with m.State("RUN_SEND"):
-                    m.d.comb += brain.allow.eq(remaining != 0)
-                    with m.If(done):
-                        m.d.comb += brain.trace.ready.eq(1)
-                        m.d.sync += records.eq(records - 1)
-                        m.next = "RUN"
+            if net.chip:
+                self._run_states(m, net)
             else:
-                with m.State("STEP_OBS"):
-                    m.d.comb += [brain.obs.valid.eq(1),
-                                 brain.obs.payload.eq(Cat(arg8[:p.state_bits],
-                                                          ev.payload[1][:2]))]
-                    with m.If(brain.obs.ready):
-                        m.next = "STEP_ACT"
-                with m.State("STEP_ACT"):
-                    m.d.comb += brain.action.ready.eq(1)
-                    with m.If(brain.action.valid):
-                        m.d.sync += action.eq(brain.action.payload)
-                        m.next = "STEP_REC"
-                with m.State("STEP_REC"):
-                    with m.If(brain.trace.valid):
-                        ack(C.STEP, "step")
-                        m.next = "STEP_SEND"
-                with m.State("STEP_SEND"):
-                    with m.If(done):
-                        m.d.comb += [brain.trace.ready.eq(1), frames.event.ready.eq(1)]
-                        m.next = "IDLE"
-        if chip:
-            with m.If(brain.stepped):           # a step ran: count it off
-                m.d.sync += remaining.eq(remaining - 1)
-        m.d.comb += self.busy.eq(frames.event.valid)
-        return m
+                self._step_states(m, net)
+
+    def _idle(self, m, net):
+        """``IDLE``: a refusal answered, or the command of a checked frame started."""
+        ev, C = net.ev, lf.Cmd
+        with m.If(net.frames.event.valid):
+            with m.If(ev.nak):
+                self._refuse(m, net, ev.reason, ev.cmd)
+                m.next = "RESPOND"
+            with m.Else():
+                m.next = "RESPOND"
+                with m.Switch(ev.cmd):
+                    with m.Case(C.CONFIG):
+                        self._config(m, net)
+                    with m.Case(C.RESET):
+                        m.d.comb += net.brain_rst.eq(1)
+                        m.d.sync += [net.run[k].eq(net.cfg[k]) for k in net.cfg]
+                        m.d.sync += [net.steps.eq(0), net.reward.eq(0), net.wait.eq(0)]
+                        m.next = "RESET"
+                    with m.Case(C.RUN):
+                        self._run(m, net)
+                    with m.Case(C.STEP):
+                        self._step(m, net)
+                    with m.Case(C.READ_Q, C.READ_RP):
+                        with m.If(net.arg8 >= net.p.n_states):
+                            self._refuse(m, net, lf.Nak.VALUE, ev.cmd)
+                        with m.Elif(ev.cmd == C.READ_Q):
+                            self._ack(m, net, C.READ_Q, "q")
+                        with m.Else():
+                            self._ack(m, net, C.READ_RP, "rp")
+                    with m.Case(C.STATUS):
+                        self._ack(m, net, C.STATUS, "status")
+                    with m.Case(C.INFO):
+                        self._ack(m, net, C.INFO, "info")
+
+    def _config(self, m, net):
+        """``CONFIG``: the learner, the seeds and Nc checked and written to ``cfg_*``."""
+        ev, cfg = net.ev, net.cfg
+        learner = ev.payload[0]
+        seed = Cat(*(ev.payload[i] for i in range(1, 5)))
+        wseed = Cat(*(ev.payload[i] for i in range(5, 9)))
+        nc = Cat(*(ev.payload[i] for i in range(9, 13)))
+        bad = (learner > 2) | (seed == 0) | (seed >> LFSR_WIDTH != 0)
+        if net.chip:
+            bad = bad | (wseed == 0) | (wseed >> LFSR_WIDTH != 0) | (nc == 0)
+        with m.If(bad):
+            self._refuse(m, net, lf.Nak.VALUE, lf.Cmd.CONFIG)
+        with m.Else():
+            m.d.sync += [cfg["learner"].eq(learner), cfg["seed"].eq(seed),
+                         cfg["world_seed"].eq(wseed), cfg["nc"].eq(nc)]
+            self._ack(m, net, lf.Cmd.CONFIG)
+
+    def _run(self, m, net):
+        """``RUN`` (the world on the chip only): that many steps, their records streamed
+        or only counted."""
+        if not net.chip:
+            self._refuse(m, net, lf.Nak.UNSUPPORTED, lf.Cmd.RUN)
+            return
+        with m.If(net.arg32 == 0):
+            self._refuse(m, net, lf.Nak.VALUE, lf.Cmd.RUN)
+        with m.Elif(net.brain.error):
+            self._refuse(m, net, lf.Nak.CORE_ERROR, lf.Cmd.RUN)
+        with m.Else():
+            m.d.sync += [net.remaining.eq(net.arg32), net.records.eq(net.arg32),
+                         net.stream_trace.eq(net.ev.payload[4][0])]
+            m.next = "RUN"
+
+    def _step(self, m, net):
+        """``STEP`` (the world on the host only): one observation in, its action and
+        record out."""
+        if net.chip:
+            self._refuse(m, net, lf.Nak.UNSUPPORTED, lf.Cmd.STEP)
+            return
+        with m.If((net.arg8 >= net.p.n_states) | (net.ev.payload[1] >> 2 != 0)):
+            self._refuse(m, net, lf.Nak.VALUE, lf.Cmd.STEP)
+        with m.Elif(net.brain.error):
+            self._refuse(m, net, lf.Nak.CORE_ERROR, lf.Cmd.STEP)
+        with m.Else():
+            m.next = "STEP_OBS"
+
+    def _run_states(self, m, net):
+        """``RUN`` and ``RUN_SEND``: the steps let through, each record sent (or only
+        counted) until the last; then the RUN's acknowledgement."""
+        brain = net.brain
+        with m.State("RUN"):
+            m.d.comb += brain.allow.eq(net.remaining != 0)
+            with m.If(net.records == 0):
+                self._ack(m, net, lf.Cmd.RUN, "run")
+                m.next = "RESPOND"
+            with m.Elif(brain.trace.valid):
+                with m.If(net.stream_trace):
+                    self._respond(m, net, "trace", lf.TRACE, net.tb)
+                    m.next = "RUN_SEND"
+                with m.Else():
+                    m.d.comb += brain.trace.ready.eq(1)
+                    m.d.sync += net.records.eq(net.records - 1)
+        with m.State("RUN_SEND"):
+            m.d.comb += brain.allow.eq(net.remaining != 0)
+            with m.If(net.done):
+                m.d.comb += brain.trace.ready.eq(1)
+                m.d.sync += net.records.eq(net.records - 1)
+                m.next = "RUN"
+
+    def _step_states(self, m, net):
+        """``STEP_OBS`` to ``STEP_SEND``: the observation given, the action taken, the
+        record sent with it."""
+        brain, ev = net.brain, net.ev
+        with m.State("STEP_OBS"):
+            m.d.comb += [brain.obs.valid.eq(1),
+                         brain.obs.payload.eq(Cat(net.arg8[:net.p.state_bits],
+                                                  ev.payload[1][:2]))]
+            with m.If(brain.obs.ready):
+                m.next = "STEP_ACT"
+        with m.State("STEP_ACT"):
+            m.d.comb += brain.action.ready.eq(1)
+            with m.If(brain.action.valid):
+                m.d.sync += net.action.eq(brain.action.payload)
+                m.next = "STEP_REC"
+        with m.State("STEP_REC"):
+            with m.If(brain.trace.valid):
+                self._ack(m, net, lf.Cmd.STEP, "step")
+                m.next = "STEP_SEND"
+        with m.State("STEP_SEND"):
+            with m.If(net.done):
+                m.d.comb += [brain.trace.ready.eq(1), net.frames.event.ready.eq(1)]
+                m.next = "IDLE"
