@@ -28,7 +28,7 @@ from model_speed import steps_per_second  # noqa: E402
 
 from hdl.world.closed_loop import loop_cycles  # noqa: E402
 from flow.generate import core_verilog  # noqa: E402
-from hdl.world.maze_world import WorldReference  # noqa: E402
+from hdl.world.reference import WorldReference  # noqa: E402
 from model.learner import Learner  # noqa: E402
 from model.trace import FIELD_NAMES  # noqa: E402
 from flow.report import state_bits  # noqa: E402

@@ -53,7 +53,7 @@ def steps_per_clock(design, params, mazes=None, learners=1, steps=20000):
     from hdl.world.closed_loop import loop_cycles
     from hdl.core.interface import step_burst_cycles
     from hdl.multi.loop import learner_rounds
-    from hdl.world.maze_world import WorldReference
+    from hdl.world.reference import WorldReference
     agent = Learner(params, "rp", "fixed", 0, trace=True)
     world = WorldReference(1000, 0, params.trial_limit, mazes)
     obs = world.observe()

@@ -18,7 +18,7 @@ import json
 import sys
 
 from hdl.core.controller import LEARNER_CODES
-from hdl.world.maze_world import WorldReference, world_seed_state
+from hdl.world.reference import WorldReference, world_seed_state
 from model.cli.options import Parser, positive
 from model.lfsr import seed_state
 from model.output import OutputError, check_writable, write_atomic

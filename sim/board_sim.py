@@ -14,7 +14,7 @@ Two boards, as the bitstreams have them (``docs/board.md``):
   (:func:`sim.tracefile.golden_records`), then the Q-table and RP memory read back with the
   model's.
 - ``host`` (the iCEBreaker): the core alone, the world on the host (the model's
-  :class:`hdl.world.maze_world.WorldReference`): one STEP per observation, each answer's action and
+  :class:`hdl.world.reference.WorldReference`): one STEP per observation, each answer's action and
   record compared with the golden learner's in lockstep, then the read-back.
 
 Between chunks the host injects bad frames on purpose (a corrupted payload, a corrupted
@@ -46,7 +46,7 @@ from eda.verilator import verilator_bin, verilator_env
 from hdl.core.controller import LEARNER_CODES
 from hdl.link import framing as lf
 from hdl.link.host_link import HostLink, check_link
-from hdl.world.maze_world import WorldReference, world_seed_state
+from hdl.world.reference import WorldReference, world_seed_state
 from host.codec import config_payload, encode
 from host.link import Link, LinkError, open_port
 from model.cli.options import Parser, positive

@@ -31,7 +31,8 @@ from flow.synth_harness import check_design
 from hdl.core.learner_core import LEARNER_CODES, step_burst_cycles
 from hdl.multi.loop import START_CLOCKS, burst_rounds
 from hdl.world.closed_loop import START_CYCLES
-from hdl.world.maze_world import NC_BITS, world_seed_state
+from hdl.world.maze_world import NC_BITS
+from hdl.world.reference import world_seed_state
 from model.cli.options import Parser, positive
 from model.lfsr import seed_state
 from model.maze import MazeError

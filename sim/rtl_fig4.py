@@ -3,7 +3,7 @@
 The whole sweep (every Nc of :data:`model.studies.experiments.FIG4_NC` x seeds x the core's
 learners) runs on the closed loop's Verilator build (:mod:`sim.fastpath`), and every run's
 trace is compared record by record with the golden model's (:class:`model.learner.Learner`
-in fixed point stepping :class:`hdl.world.maze_world.WorldReference`, the same closed loop).
+in fixed point stepping :class:`hdl.world.reference.WorldReference`, the same closed loop).
 The closed loop's world draws its mazes from an LFSR of its own, so these rewards are not
 the Python ``World``'s of ``make figures``: the plot sets the hardware beside the golden
 model of the same loop.

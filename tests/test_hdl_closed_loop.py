@@ -15,7 +15,7 @@ from flow.synth_report import (is_clock, parse_nextpnr_log, parse_nextpnr_report
                                summarize, summary_markdown)
 from hdl.core.learner_core import LEARNER_CODES, step_burst_cycles
 from hdl.world.closed_loop import ClosedLoop, loop_cycles
-from hdl.world.maze_world import WorldReference, world_seed_state
+from hdl.world.reference import WorldReference, world_seed_state
 from model.learner import Learner
 from model.lfsr import seed_state
 from model.params import Params

@@ -8,8 +8,9 @@ from collections import Counter
 import pytest
 from amaranth.sim import Simulator
 
-from hdl.world.maze_world import (DRAW_BITS, LfsrMazeDraw, MazeWorld, WorldReference, scale_draw,
-                                  world_seed_state)
+from hdl.world.maze_world import MazeWorld
+from hdl.world.reference import (DRAW_BITS, LfsrMazeDraw, WorldReference, scale_draw,
+                                 world_seed_state)
 from model.lfsr import seed_state
 from model.maze import default_mazes
 from model.params import Params, ParamError

@@ -1,6 +1,6 @@
 """The multi-learner loop (:class:`hdl.multi.loop.MultiLoop`) under Amaranth's simulator:
 every learner's trace equal to its own golden run (:class:`model.learner.Learner` stepping
-:class:`hdl.world.maze_world.WorldReference`), each record on the clock :func:`learner_rounds` says,
+:class:`hdl.world.reference.WorldReference`), each record on the clock :func:`learner_rounds` says,
 and bad input refused."""
 
 import pytest
@@ -8,7 +8,7 @@ from amaranth.sim import Simulator
 
 from hdl.core.learner_core import LEARNER_CODES
 from hdl.multi.loop import DEPTH, START_CLOCKS, MultiLoop, learner_rounds
-from hdl.world.maze_world import world_seed_state
+from hdl.world.reference import world_seed_state
 from model.lfsr import seed_state
 from model.params import ParamError, Params
 from model.trace import FIELD_NAMES, Event, TraceRecord

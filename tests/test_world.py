@@ -135,7 +135,7 @@ def closed_loop_records(params, kind, nc, seed, steps, mazes):
 
     from hdl.world.closed_loop import ClosedLoop
     from hdl.core.learner_core import LEARNER_CODES
-    from hdl.world.maze_world import world_seed_state
+    from hdl.world.reference import world_seed_state
     from model.lfsr import seed_state
     from model.trace import FIELD_NAMES
 

@@ -17,7 +17,7 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 from hdl.core.controller import LEARNER_CODES
-from hdl.world.maze_world import world_seed_state
+from hdl.world.reference import world_seed_state
 from model.lfsr import WIDTH as LFSR_WIDTH
 from model.lfsr import seed_state
 from model.params import ParamError

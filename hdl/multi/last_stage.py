@@ -5,7 +5,7 @@ step's trace record. Logic built into the loop's module, from the round's regist
 from amaranth.hdl import Array, Const, Mux, Signal
 from amaranth.lib import data
 
-from hdl.world.maze_world import DRAW_BITS
+from hdl.world.reference import DRAW_BITS
 from model.trace import Event
 
 from .context import Phase, context_layout, lfsr_advance, lfsr_value

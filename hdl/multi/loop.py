@@ -13,7 +13,7 @@ world's answer) or one state of a burst: the bursts of the single core (clearing
 Q-table, loading an RP, PPC, the correlation and the addition) take the learner's own rounds,
 one state per round, while the other learners go on (:func:`burst_rounds`). The records are
 those of :class:`hdl.world.closed_loop.ClosedLoop` with the same configuration: the golden model,
-:class:`model.learner.Learner` stepping :class:`hdl.world.maze_world.WorldReference`
+:class:`model.learner.Learner` stepping :class:`hdl.world.reference.WorldReference`
 (``tests/test_multi_loop.py``).
 
 Stages (``c`` the learner), each at most about one carry chain or a few levels of logic
@@ -26,6 +26,8 @@ as the write leaves it and its compares; 7 the epsilon-greedy decision; 8 the wo
 outcome of the action taken, the context and the trace record written
 (:func:`hdl.multi.last_stage.last_stage`).
 """
+
+from types import SimpleNamespace
 
 from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal, Value, signed
 from amaranth.lib import data, memory, stream, wiring
@@ -130,37 +132,58 @@ class MultiLoop(wiring.Component):
         })
 
     def elaborate(self, platform):
+        m = Module()
+        p = self.params
+        net = SimpleNamespace(p=p, ctx_l=context_layout(p, len(self.mazes)))
+        self._memories(m, net)
+        ctx, s = self._learner_counter(m, net)
+        ctx, s = self._context_and_reads(m, net, ctx, s)
+        ctx, s = self._trial_end_and_td_constant(m, net, ctx, s)
+        ctx, s = self._compares_and_outcomes(m, net, ctx, s)
+        ctx, s = self._row_maximum(m, net, ctx, s)
+        ctx, s = self._td_finish_and_counts(m, net, ctx, s)
+        ctx, s = self._writes_and_patched_row(m, net, ctx, s)
+        ctx, s = self._decision(m, net, ctx, s)
+        # stage 8: the world's answer, the context and the record
+        last_stage(m, self, ctx, s, net.ctx_wr)
+        return m
+
+    @staticmethod
+    def _reg(m, value, name, shape=None):
+        """``value`` registered: the next stage's copy of it."""
+        r = Signal(shape if shape is not None else Value.cast(value).shape(), name=name)
+        m.d.sync += r.eq(value)
+        return r
+
+    def _carry(self, m, src, stage):
+        """The values of ``src`` (a dict) one stage later."""
+        return {key: self._reg(m, v, f"s{stage}_{key}", getattr(v, "shape", lambda: None)())
+                for key, v in src.items()}
+
+    def _memories(self, m, net):
+        """The memories, indexed by the learner (the configurations, the contexts, the
+        Q-tables, the RP memories) or by the maze (the move table), and the configuration
+        port's write."""
         p, P = self.params, self.learners
         sb, qw, slots = p.state_bits, p.q_width, p.rp_slots
         n_mazes = len(self.mazes)
-        ctx_l = context_layout(p, n_mazes)
-        m = Module()
-
-        def reg(value, name, shape=None):
-            r = Signal(shape if shape is not None else Value.cast(value).shape(), name=name)
-            m.d.sync += r.eq(value)
-            return r
-
-        def carry(src, stage):
-            """The values of ``src`` (a dict) one stage later."""
-            return {key: reg(v, f"s{stage}_{key}", getattr(v, "shape", lambda: None)())
-                    for key, v in src.items()}
-
-        # -- memories ----------------------------------------------------------------------
         store_l = data.StructLayout({"kind": 2, "lfsr": 31, "wlfsr": 31, "nc_last": NC_BITS,
                                      "bad": 1})
         m.submodules.config = cfg_mem = memory.Memory(shape=store_l, depth=P, init=[])
-        m.submodules.context = ctx_mem = memory.Memory(shape=ctx_l, depth=P, init=[])
+        m.submodules.context = ctx_mem = memory.Memory(shape=net.ctx_l, depth=P, init=[])
         m.submodules.qtable = q_mem = memory.Memory(shape=4 * qw, depth=P << sb, init=[])
         m.submodules.rp_memory = rp_mem = memory.Memory(shape=2 * slots, depth=P << sb,
                                                         init=[])
         m.submodules.moves = mv_mem = memory.Memory(
             shape=4 * (sb + 1), depth=n_mazes << sb, init=moves_table(self.mazes, sb))
+        # (the read ports are named after the variables they are assigned to)
         cfg_wr, cfg_rd = cfg_mem.write_port(), cfg_mem.read_port()
         ctx_wr, ctx_rd = ctx_mem.write_port(), ctx_mem.read_port()
         q_wr, q_rd = q_mem.write_port(granularity=qw), q_mem.read_port()
         rp_wr, rp_rd = rp_mem.write_port(granularity=2), rp_mem.read_port()
         mv_rd = mv_mem.read_port()
+        net.cfg_rd, net.ctx_wr, net.ctx_rd, net.mv_rd = cfg_rd, ctx_wr, ctx_rd, mv_rd
+        net.q_wr, net.q_rd, net.rp_wr, net.rp_rd = q_wr, q_rd, rp_wr, rp_rd
 
         cfg = self.cfg
         m.d.comb += [
@@ -171,7 +194,10 @@ class MultiLoop(wiring.Component):
                                | (cfg.nc == 0)),
         ]
 
-        # -- stage 0: the learner counter ---------------------------------------------------
+    def _learner_counter(self, m, net):
+        """Stage 0: the learner counter, the start, and the context's and the
+        configuration's reads."""
+        P = self.learners
         c0 = Signal(range(P))
         running = Signal()
         first = Signal()            # the first round: contexts from the configuration
@@ -181,34 +207,44 @@ class MultiLoop(wiring.Component):
                 m.d.sync += [running.eq(1), first.eq(1)]
             with m.Else():
                 m.d.sync += first.eq(0)
-        m.d.comb += [self.running.eq(running), ctx_rd.addr.eq(c0), cfg_rd.addr.eq(c0)]
-        v1, c1, fresh1 = reg(running, "v1"), reg(c0, "c1"), reg(first, "fresh1")
+        m.d.comb += [self.running.eq(running), net.ctx_rd.addr.eq(c0),
+                     net.cfg_rd.addr.eq(c0)]
+        v1, c1, fresh1 = (self._reg(m, running, "v1"), self._reg(m, c0, "c1"),
+                          self._reg(m, first, "fresh1"))
+        return None, {"v": v1, "c": c1, "fresh": fresh1}
 
-        # -- stage 1: the context, the reads, the R counter ---------------------------------
+    def _context_and_reads(self, m, net, _, s1):
+        """Stage 1: the context (from the configuration on the first round), the Q row's,
+        the RP row's and the move table's reads addressed, the R counter's next values."""
+        p, ctx_l = self.params, net.ctx_l
+        c1 = s1["c"]
         ctx1 = Signal(ctx_l)
-        m.d.comb += ctx1.eq(ctx_rd.data)
-        with m.If(fresh1):
-            st = cfg_rd.data
+        m.d.comb += ctx1.eq(net.ctx_rd.data)
+        with m.If(s1["fresh"]):
+            st = net.cfg_rd.data
             m.d.comb += [ctx1.eq(0), ctx1.phase.eq(Phase.CLEAR), ctx1.kind.eq(st.kind),
                          ctx1.lfsr.eq(st.lfsr), ctx1.wlfsr.eq(st.wlfsr),
                          ctx1.nc_last.eq(st.nc_last), ctx1.bad.eq(st.bad)]
         row_addr = Mux(ctx1.phase == Phase.RUN, ctx1.state, ctx1.scan)
-        m.d.comb += [q_rd.addr.eq(Cat(row_addr, c1)), rp_rd.addr.eq(Cat(ctx1.scan, c1)),
-                     mv_rd.addr.eq(Cat(ctx1.state, ctx1.maze))]
+        m.d.comb += [net.q_rd.addr.eq(Cat(row_addr, c1)), net.rp_rd.addr.eq(Cat(ctx1.scan, c1)),
+                     net.mv_rd.addr.eq(Cat(ctx1.state, ctx1.maze))]
         # the R counter after the trial's outcome (emptied instead on a load, stage 8)
         window1, count1, filled1, below1 = rate_next(m, p, ctx1, ctx1.reward, 0, "s1rate")
-        s2 = {"v": v1, "c": c1, "window": window1, "count": count1, "filled": filled1,
+        s2 = {"v": s1["v"], "c": c1, "window": window1, "count": count1, "filled": filled1,
               "below": below1}
-        s2 = carry(s2, 2)
-        ctx2 = reg(ctx1, "ctx2", ctx_l)
+        s2 = self._carry(m, s2, 2)
+        return self._reg(m, ctx1, "ctx2", ctx_l), s2
 
-        # -- stage 2: the reads registered, the trial end, the TD step's constant -----------
-        m.submodules.trial_end = tend = TrialEnd(p, n_mazes)
+    def _trial_end_and_td_constant(self, m, net, ctx2, s2):
+        """Stage 2: the reads registered, the trial-end decision, the TD step's constant
+        part, the draw, the world's switch and step limit."""
+        p = self.params
+        m.submodules.trial_end = tend = TrialEnd(p, len(self.mazes))
         m.d.comb += [tend.ctx.eq(ctx2), tend.below.eq(s2["below"])]
         m.submodules.td_constant = tdc = TdConstant(p)
         m.d.comb += [tdc.q.eq(ctx2.prev_q), tdc.reward.eq(ctx2.reward), tdc.end.eq(ctx2.end)]
         draw2 = lfsr_value(ctx2.lfsr, p.random_bits)
-        s3 = {**s2, "row": q_rd.data, "rp": rp_rd.data, "mv": mv_rd.data,
+        s3 = {**s2, "row": net.q_rd.data, "rp": net.rp_rd.data, "mv": net.mv_rd.data,
               "td": (ctx2.phase == Phase.RUN) & ctx2.started & ~ctx2.done,
               "const": tdc.const, "draw": draw2,
               "switch": ctx2.wphase == ctx2.nc_last,
@@ -222,29 +258,37 @@ class MultiLoop(wiring.Component):
               == p.visit_threshold,
               **{f"te_{key}": getattr(tend, key) for key in TrialEnd.OUTPUTS}}
         del s3["below"]
-        s3 = carry(s3, 3)
-        ctx3 = reg(ctx2, "ctx3", ctx_l)
+        s3 = self._carry(m, s3, 3)
+        return self._reg(m, ctx2, "ctx3", net.ctx_l), s3
 
-        # -- stage 3: the row's compares, each action's outcome in the world ----------------
+    def _compares_and_outcomes(self, m, net, ctx3, s3):
+        """Stage 3: the row's pairwise compares, each action's outcome in the world, the
+        lane of the RP at the cursor."""
+        qw, slots = self.params.q_width, self.params.rp_slots
         q3 = [s3["row"][a * qw:(a + 1) * qw].as_signed() for a in range(4)]
         ge3 = pairwise_ge(m, q3, "s3ge")
         outcomes3 = self._outcomes(m, ctx3, s3["mv"], s3["switch"], s3["at_limit"])
         s4 = {**s3, "lane": Array(s3["rp"][2 * i:2 * i + 2] for i in range(slots))[ctx3.cursor],
               "outcomes": outcomes3}
-        s4 = carry(s4, 4)
-        ge4 = [[None if i == j else reg(ge3[i][j], f"s4ge{i}{j}") for j in range(4)]
-               for i in range(4)]
-        ctx4 = reg(ctx3, "ctx4", ctx_l)
+        s4 = self._carry(m, s4, 4)
+        net.ge4 = [[None if i == j else self._reg(m, ge3[i][j], f"s4ge{i}{j}")
+                    for j in range(4)] for i in range(4)]
+        return self._reg(m, ctx3, "ctx4", net.ctx_l), s4
 
-        # -- stage 4: the row's maximum and greedy action -----------------------------------
+    def _row_maximum(self, m, net, ctx4, s4):
+        """Stage 4: the row's maximum and greedy action."""
+        qw = self.params.q_width
         q4 = [s4["row"][a * qw:(a + 1) * qw].as_signed() for a in range(4)]
-        rowmax4, winner4 = max_select(m, q4, ge4, range(4), "s4row")
+        rowmax4, winner4 = max_select(m, q4, net.ge4, range(4), "s4row")
         s5 = {**s4, "rowmax": rowmax4,
               "greedy": Mux(winner4[0], 0, Mux(winner4[1], 1, Mux(winner4[2], 2, 3)))}
-        s5 = carry(s5, 5)
-        ctx5 = reg(ctx4, "ctx5", ctx_l)
+        s5 = self._carry(m, s5, 5)
+        return self._reg(m, ctx4, "ctx5", net.ctx_l), s5
 
-        # -- stage 5: the TD step's end, the correlation counts -----------------------------
+    def _td_finish_and_counts(self, m, net, ctx5, s5):
+        """Stage 5: the TD step's end, the correlation counts."""
+        p = self.params
+        slots = p.rp_slots
         m.submodules.td_finish = tdf = TdFinish(p)
         m.d.comb += [tdf.const.eq(s5["const"]), tdf.max_next.eq(s5["rowmax"]),
                      tdf.end.eq(ctx5.end)]
@@ -255,11 +299,15 @@ class MultiLoop(wiring.Component):
         counts5 = Cat(*counts5)     # each exactly a count field wide
         s6 = {**s5, "q_new": tdf.q_new, "counts": counts5}
         del s6["const"], s6["rowmax"]
-        s6 = carry(s6, 6)
-        ctx6 = reg(ctx5, "ctx6", ctx_l)
+        s6 = self._carry(m, s6, 6)
+        return self._reg(m, ctx5, "ctx6", net.ctx_l), s6
 
-        # -- stage 6: the writes, the row as written back, its compares ---------------------
-        self._writes(m, ctx6, s6, q_wr, rp_wr)
+    def _writes_and_patched_row(self, m, net, ctx6, s6):
+        """Stage 6: the Q and RP writes (:meth:`_writes`), the row as the write leaves it
+        and its compares, whether every stored RP's count is below the match threshold."""
+        p = self.params
+        qw, slots = p.q_width, p.rp_slots
+        self._writes(m, ctx6, s6, net.q_wr, net.rp_wr)
         q6 = [s6["row"][a * qw:(a + 1) * qw].as_signed() for a in range(4)]
         rowp6 = [Signal(signed(qw), name=f"s6rowp{a}") for a in range(4)]
         m.d.comb += [rowp6[a].eq(Mux(s6["patch"][a], s6["q_new"], q6[a])) for a in range(4)]
@@ -270,25 +318,22 @@ class MultiLoop(wiring.Component):
               "all_below": Cat(*((ctx6.n_rps <= i) | (counts6[i] < p.corr_match_threshold)
                                  for i in range(slots))).all()}
         del s7["row"]
-        s7 = carry(s7, 7)
-        ge7 = Cat(*(reg(ge6[i][j], f"s7ge{i}{j}") for i in range(4) for j in range(4)
-                    if i != j))
-        ctx7 = reg(ctx6, "ctx7", ctx_l)
+        s7 = self._carry(m, s7, 7)
+        net.ge7 = Cat(*(self._reg(m, ge6[i][j], f"s7ge{i}{j}") for i in range(4)
+                        for j in range(4) if i != j))
+        return self._reg(m, ctx6, "ctx7", net.ctx_l), s7
 
-        # -- stage 7: the epsilon-greedy decision -------------------------------------------
-        m.submodules.choice = choice = Choice(p)
-        m.d.comb += [choice.ge.eq(ge7), choice.draw.eq(s7["draw"]),
+    def _decision(self, m, net, ctx7, s7):
+        """Stage 7: the epsilon-greedy decision."""
+        m.submodules.choice = choice = Choice(self.params)
+        m.d.comb += [choice.ge.eq(net.ge7), choice.draw.eq(s7["draw"]),
                      choice.explore.eq(s7["explore"])]
-        s8 = carry({**s7, "action": choice.action}, 8)
-        ctx8 = reg(ctx7, "ctx8", ctx_l)
-
-        # -- stage 8: the world's answer, the context and the record ------------------------
-        last_stage(m, self, ctx8, s8, ctx_wr)
-        return m
+        s8 = self._carry(m, {**s7, "action": choice.action}, 8)
+        return self._reg(m, ctx7, "ctx8", net.ctx_l), s8
 
     def _outcomes(self, m, c, moves, switch, at_limit):
         """For each action, the next observation ``(state, goal, end)`` in the world of
-        context ``c`` (:meth:`hdl.world.maze_world.WorldReference.step`), from its move-table word
+        context ``c`` (:meth:`hdl.world.reference.WorldReference.step`), from its move-table word
         (``switch``: the step switches the maze; ``at_limit``: the trial's last step)."""
         p = self.params
         sb, field = p.state_bits, p.state_bits + 1

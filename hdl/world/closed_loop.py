@@ -7,7 +7,7 @@ accepts the next observation on the clock it commits an action). The core reads 
 rows it reads while it decides, so the decision does not wait for the world's answer and the
 world's answer does not wait for a row read. The trace stream is always ready. The
 golden-model equivalent is :class:`model.learner.Learner` (fixed point) stepping
-:class:`hdl.world.maze_world.WorldReference` (``tests/test_hdl_closed_loop.py``).
+:class:`hdl.world.reference.WorldReference` (``tests/test_hdl_closed_loop.py``).
 """
 
 from amaranth.hdl import Module, Signal, signed, unsigned
@@ -76,7 +76,7 @@ class ClosedLoop(wiring.Component):
     seed : In(31)
         The core's LFSR seed (:func:`model.lfsr.seed_state` of the run's seed).
     world_seed : In(31)
-        The world's LFSR seed (:func:`hdl.world.maze_world.world_seed_state` of the run's seed).
+        The world's LFSR seed (:func:`hdl.world.reference.world_seed_state` of the run's seed).
     nc : In(hdl.world.maze_world.NC_BITS)
         Only with ``nc=None``: Nc, held for the whole run.
     trace : Out(stream.Signature(loop_trace_layout, always_ready=True))

@@ -5,7 +5,7 @@
 // RUNS holds one run a line, six fields separated by blanks:
 //     learner seed_state world_seed_state nc steps path
 // learner is hdl.core.learner_core.LEARNER_CODES' code (0 q, 1 ppc, 2 rp); the seeds are the LFSR
-// registers (model.lfsr.seed_state, hdl.world.maze_world.world_seed_state of the run's
+// registers (model.lfsr.seed_state, hdl.world.reference.world_seed_state of the run's
 // seed); nc >= 1; path is where the trace goes (no blanks, quotes or backslashes: it is
 // echoed in JSON). Blank lines and lines starting with # are skipped.
 //
