@@ -117,188 +117,255 @@ class _XCheck:
         dut.rp_rb_addr.value = self.rng.randrange(self.n)
 
 
+class _Run:
+    """One configuration's run, clock by clock: the environment, the receivers and the
+    monitors, the golden model's checker of the run since the last reset, and what the
+    testbench drives and has seen."""
+
+    def __init__(self, dut, cfg, debug, window):
+        self.dut, self.cfg, self.window = dut, cfg, window
+        self.params = params = cfg.make_params()
+        self.codec = Codec(params)
+        self.coverage = Coverage(params)
+        self.checker = self._new_checker(True)
+        self.finished = []          # the checkers of the runs a reset ended
+        self.rng = rng = random.Random(cfg.stall_seed)
+        self.action_rx, self.trace_rx = (Receiver(mode, random.Random(rng.random()))
+                                         for mode in cfg.receivers())
+        self.action_mon, self.trace_mon = StreamMonitor("action"), StreamMonitor("trace")
+        self.timeout = cfg.timeout_clocks(params)
+        self.resets = list(cfg.resets)
+        self.fired = []
+        self.codes = debug["fsm"] if self.resets else None
+        self.xcheck = (_XCheck(dut, params, debug["outputs"],
+                               random.Random(cfg.stall_seed + 1)) if cfg.x_check else None)
+
+        self.obs_valid, self.obs_ready, self.obs_payload = (dut.obs__valid, dut.obs__ready,
+                                                            dut.obs__payload)
+        self.action_valid, self.action_ready, self.action_payload = (
+            dut.action__valid, dut.action__ready, dut.action__payload)
+        self.trace_valid, self.trace_ready, self.trace_payload = (
+            dut.trace__valid, dut.trace__ready, dut.trace__payload)
+        self.obs = self.checker.obs
+        self.shown = None           # the observation on the payload lines
+        self.valid = False          # what obs.valid is driven to
+        self.readies = (True, True)  # what action.ready and trace.ready are driven to
+        self.pending = True         # the observation is yet to be taken by the core
+        self.hold = 0               # clocks the environment still holds it back
+        self.refused = None         # the cycle the bad observation was first offered
+        self.in_reset = False       # rst is high for this clock
+        self.done = 0               # records checked by the finished checkers
+        self.cycles = 0
+        self.model_s = 0.0          # time spent in the model, the world and the checker
+        self.last_step_cycle = 0
+        self.mismatch = self.error = self.crash = None
+        self.falling = FallingEdge(dut.clk)
+        self.settle = Timer(1, unit="ns")
+
+    def _new_checker(self, first):
+        cfg = self.cfg
+        return Checker(self.params, cfg.learner, cfg.nc, cfg.seed,
+                       corrupt_step=cfg.corrupt_step if first else None,
+                       world=cfg.make_environment(self.params), coverage=self.coverage)
+
+    async def clock(self):
+        """One falling edge of the clock; False once the run is over (an observation
+        refused for good)."""
+        self.cycles += 1
+        checker = self.checker
+        if self.window is not None:
+            self.window.clock(self.done + checker.actions, self.done + checker.steps)
+        if self.in_reset:
+            self._after_reset()
+        elif self.resets and checker.actions >= self.resets[0]["after"] \
+                and _aimed(self.dut, self.resets[0], self.codes):
+            await self._reset()
+            return True
+        if not self._check_progress():
+            return False
+        if self.xcheck is not None:
+            self.xcheck.clock(self.done + self.checker.steps)
+        wait = self._drive_readies()
+        self._take_action()
+        self._take_record()
+        await self._offer_observation(wait)
+        if self.hold:
+            self.hold -= 1
+        return True
+
+    def _after_reset(self):
+        """The reset is over: a new run from the same seeds."""
+        self.dut.rst.value = 0
+        self.in_reset = False
+        self.finished.append(self.checker)
+        self.done += self.checker.steps
+        self.checker = self._new_checker(False)
+        self.obs, self.shown, self.pending, self.hold, self.refused = (self.checker.obs, None,
+                                                                       True, 0, None)
+        self.action_mon.reset()
+        self.trace_mon.reset()
+        self.last_step_cycle = self.cycles
+
+    async def _reset(self):
+        """The next reset of the configuration, where it aims: no valid and no ready may be
+        high while ``rst`` is."""
+        self.fired.append(self.resets.pop(0)["in"])
+        self.dut.rst.value = 1
+        self.obs_valid.value = 0
+        self.valid = False
+        await self.settle
+        if 1 in (self.action_valid.value, self.trace_valid.value, self.obs_ready.value):
+            raise AssertionError(f"step {self.done + self.checker.steps}: a valid or ready "
+                                 f"is high while rst is")
+        self.in_reset = True
+
+    def _check_progress(self):
+        """A step within the timeout, ``error`` raised exactly for a refused observation;
+        False once a refused observation has been refused for good."""
+        dut, timeout = self.dut, self.timeout
+        if self.refused is None and self.cycles - self.last_step_cycle > timeout:
+            raise AssertionError(
+                f"no step completed for {timeout} clocks at step {self.checker.steps} "
+                f"(controller state {dut.fsm_state.value})")
+        if self.refused is not None:
+            if dut.error.value != 1 or dut.error_code.value != ErrorCode.STATE.value:
+                raise AssertionError(f"the observation with state {self.obs[0]} was refused "
+                                     f"but error is {dut.error.value}, code "
+                                     f"{dut.error_code.value}")
+            if self.cycles > self.refused + timeout:
+                self.error = ErrorCode.STATE.name
+                return False    # refused for good; no step came of it
+        elif dut.error.value == 1:
+            raise AssertionError(f"error rose (code {dut.error_code.value}) with no bad "
+                                 f"input")
+        return True
+
+    def _drive_readies(self):
+        """The receivers' readies for this clock; whether obs.ready must settle before it
+        is read (it depends on action.ready)."""
+        now = (self.action_rx.ready(), self.trace_rx.ready())
+        # obs.ready depends on action.ready and, for a bad state, on the payload: after
+        # writing either, let the core's logic settle before reading it
+        wait = now[0] != self.readies[0]
+        if now != self.readies:
+            self.action_ready.value, self.trace_ready.value = self.readies = now
+        return wait
+
+    def _take_action(self):
+        """The action, if it moves on this clock: the model's world answers it."""
+        cfg, checker = self.cfg, self.checker
+        # `== 1`: before the first clocks after power-up some outputs are still X.
+        a_valid = self.action_valid.value == 1
+        a_payload = int(self.action_payload.value) if a_valid else None
+        a_moved = self.action_mon.clock(a_valid, self.readies[0], a_payload)
+        self.action_rx.clock(a_valid, a_moved)
+        if not a_moved:
+            return
+        t0 = time.perf_counter()
+        self.obs = checker.act(a_payload)
+        self.model_s += time.perf_counter() - t0
+        self.pending = self.done + checker.actions < cfg.steps or bool(self.resets)
+        self.hold = self.rng.randrange(4) if cfg.stalls else 0
+        if checker.actions == cfg.bad_state_at:
+            self.obs = (_bad_state(self.params, cfg.seed), self.obs[1], self.obs[2])
+
+    def _take_record(self):
+        """The trace record, if it moves on this clock: checked against the model's."""
+        checker = self.checker
+        t_valid = self.trace_valid.value == 1
+        raw = self.trace_payload.value if t_valid else None
+        if t_valid and not raw.is_resolvable:
+            raise AssertionError(f"step {checker.steps}: the trace record has X or Z "
+                                 f"bits: {raw}")
+        t_payload = raw.to_unsigned() if t_valid else None
+        t_moved = self.trace_mon.clock(t_valid, self.readies[1], t_payload)
+        self.trace_rx.clock(t_valid, t_moved)
+        if not t_moved:
+            return
+        t0 = time.perf_counter()
+        checker.record(self.codec.unpack_trace(t_payload))
+        self.model_s += time.perf_counter() - t0
+        self.last_step_cycle = self.cycles
+        if (self.done + checker.steps) % 5000 == 0:
+            self.dut._log.info(f"{self.done + checker.steps} of {self.cfg.steps} steps "
+                               f"checked")
+
+    async def _offer_observation(self, wait):
+        """The observation offered (unless held back), and whether the core takes it; a
+        state outside the grid must be refused by the core and by the model."""
+        obs, n = self.obs, self.params.n_states
+        offered = self.pending and self.hold == 0
+        if offered and self.shown is not obs:
+            wait |= obs[0] >= n
+            self.obs_payload.value = self.codec.pack_obs(*obs)
+            self.shown = obs
+        if offered != self.valid:
+            self.obs_valid.value = int(offered)
+            self.valid = offered
+        if not offered:
+            return
+        if wait:
+            await self.settle
+        if self.obs_ready.value == 1:
+            if obs[0] >= n:
+                raise AssertionError(f"the core took an observation with state "
+                                     f"{obs[0]}, outside the grid")
+            self.pending = False
+        elif obs[0] >= n and self.refused is None:
+            if self.checker.actions != self.cfg.bad_state_at:
+                raise AssertionError(f"the environment gave state {obs[0]}, outside "
+                                     f"the {self.params.rows}x{self.params.cols} grid")
+            self.refused = self.cycles
+            try:
+                self.checker.model.step(*obs)
+            except ObservationError:
+                pass
+            else:
+                raise AssertionError(f"the model took the observation with state "
+                                     f"{obs[0]}, outside the grid")
+
+    def write_outputs(self, wall):
+        """Both traces and ``summary.json`` in the configuration's folder."""
+        cfg, finished = self.cfg, self.finished + [self.checker]
+        os.makedirs(cfg.out_dir, exist_ok=True)
+        hw = [r for c in finished for r in c.hw_records]
+        model = [r for c in finished for r in c.model_records]
+        write_trace(os.path.join(cfg.out_dir, "trace_core.tsv"), hw)
+        write_trace(os.path.join(cfg.out_dir, "trace_model.tsv"), model)
+        summary = _summary(cfg, hw, sum(c.world.total_reward for c in finished), self.cycles,
+                           wall, self.mismatch, self.error)
+        crash = self.crash
+        summary["testbench_error"] = f"{type(crash).__name__}: {crash}" if crash else None
+        summary["model_and_checker_s"] = round(self.model_s, 3)
+        summary["resets_fired"] = self.fired
+        summary["coverage"] = dict(sorted((self.coverage.counts
+                                           + run_bins(cfg, self.params, self.fired)).items()))
+        write_atomic(os.path.join(cfg.out_dir, "summary.json"),
+                     json.dumps(summary, indent=1) + "\n")
+
+
 async def run(dut, cfg, debug, window=None):
     """One configuration's run, from a reset; writes its traces and summary and returns the
     exception that ended it (a mismatch, a broken stream rule, a stopped core) or None.
     ``window`` (a :class:`sim.waves.Window`) opens and ends the waveform dump."""
-    params = cfg.make_params()
-    codec = Codec(params)
-    coverage = Coverage(params)
-
-    def new_checker(first):
-        return Checker(params, cfg.learner, cfg.nc, cfg.seed,
-                       corrupt_step=cfg.corrupt_step if first else None,
-                       world=cfg.make_environment(params), coverage=coverage)
-
-    checker = new_checker(True)
-    finished = []               # the checkers of the runs a reset ended
-    rng = random.Random(cfg.stall_seed)
-    action_rx, trace_rx = (Receiver(mode, random.Random(rng.random()))
-                           for mode in cfg.receivers())
-    action_mon, trace_mon = StreamMonitor("action"), StreamMonitor("trace")
-    timeout = cfg.timeout_clocks(params)
-    resets = list(cfg.resets)
-    fired = []
-    codes = debug["fsm"] if resets else None
-    xcheck = (_XCheck(dut, params, debug["outputs"], random.Random(cfg.stall_seed + 1))
-              if cfg.x_check else None)
-
+    bench = _Run(dut, cfg, debug, window)
     if window is not None:
         window.clock(0, 0)      # a window from step 0 holds the reset and the clear too
     await reset_core(dut, cfg.learner, cfg.seed)
-
-    obs_valid, obs_ready, obs_payload = dut.obs__valid, dut.obs__ready, dut.obs__payload
-    action_valid, action_ready, action_payload = (dut.action__valid, dut.action__ready,
-                                                  dut.action__payload)
-    trace_valid, trace_ready, trace_payload = (dut.trace__valid, dut.trace__ready,
-                                               dut.trace__payload)
-    obs = checker.obs
-    shown = None                # the observation on the payload lines
-    valid = False               # what obs.valid is driven to
-    readies = (True, True)      # what action.ready and trace.ready are driven to
-    pending = True              # the observation is yet to be taken by the core
-    hold = 0                    # clocks the environment still holds it back
-    refused = None              # the cycle the bad observation was first offered
-    in_reset = False            # rst is high for this clock
-    done = 0                    # records checked by the finished checkers
-    cycles = 0
-    model_s = 0.0               # time spent in the model, the world and the checker
-    last_step_cycle = 0
-    mismatch = error = crash = None
-    falling = FallingEdge(dut.clk)
-    settle = Timer(1, unit="ns")
     start = time.perf_counter()
     try:
-        while done + checker.steps < cfg.steps:
-            await falling
-            cycles += 1
-            if window is not None:
-                window.clock(done + checker.actions, done + checker.steps)
-            if in_reset:        # the reset is over: a new run from the same seeds
-                dut.rst.value = 0
-                in_reset = False
-                finished.append(checker)
-                done += checker.steps
-                checker = new_checker(False)
-                obs, shown, pending, hold, refused = checker.obs, None, True, 0, None
-                action_mon.reset()
-                trace_mon.reset()
-                last_step_cycle = cycles
-            elif resets and checker.actions >= resets[0]["after"] \
-                    and _aimed(dut, resets[0], codes):
-                fired.append(resets.pop(0)["in"])
-                dut.rst.value = 1
-                obs_valid.value = 0
-                valid = False
-                await settle
-                if 1 in (action_valid.value, trace_valid.value, obs_ready.value):
-                    raise AssertionError(f"step {done + checker.steps}: a valid or ready is "
-                                         f"high while rst is")
-                in_reset = True
-                continue
-            if refused is None and cycles - last_step_cycle > timeout:
-                raise AssertionError(
-                    f"no step completed for {timeout} clocks at step {checker.steps} "
-                    f"(controller state {dut.fsm_state.value})")
-            if refused is not None:
-                if dut.error.value != 1 or dut.error_code.value != ErrorCode.STATE.value:
-                    raise AssertionError(f"the observation with state {obs[0]} was refused "
-                                         f"but error is {dut.error.value}, code "
-                                         f"{dut.error_code.value}")
-                if cycles > refused + timeout:
-                    error = ErrorCode.STATE.name
-                    break       # refused for good; no step came of it
-            elif dut.error.value == 1:
-                raise AssertionError(f"error rose (code {dut.error_code.value}) with no bad "
-                                     f"input")
-            if xcheck is not None:
-                xcheck.clock(done + checker.steps)
-            now = (action_rx.ready(), trace_rx.ready())
-            # obs.ready depends on action.ready and, for a bad state, on the payload: after
-            # writing either, let the core's logic settle before reading it
-            wait = now[0] != readies[0]
-            if now != readies:
-                action_ready.value, trace_ready.value = readies = now
-            # `== 1`: before the first clocks after power-up some outputs are still X.
-            a_valid = action_valid.value == 1
-            a_payload = int(action_payload.value) if a_valid else None
-            a_moved = action_mon.clock(a_valid, readies[0], a_payload)
-            action_rx.clock(a_valid, a_moved)
-            if a_moved:
-                t0 = time.perf_counter()
-                obs = checker.act(a_payload)
-                model_s += time.perf_counter() - t0
-                pending = done + checker.actions < cfg.steps or bool(resets)
-                hold = rng.randrange(4) if cfg.stalls else 0
-                if checker.actions == cfg.bad_state_at:
-                    obs = (_bad_state(params, cfg.seed), obs[1], obs[2])
-            t_valid = trace_valid.value == 1
-            raw = trace_payload.value if t_valid else None
-            if t_valid and not raw.is_resolvable:
-                raise AssertionError(f"step {checker.steps}: the trace record has X or Z "
-                                     f"bits: {raw}")
-            t_payload = raw.to_unsigned() if t_valid else None
-            t_moved = trace_mon.clock(t_valid, readies[1], t_payload)
-            trace_rx.clock(t_valid, t_moved)
-            if t_moved:
-                t0 = time.perf_counter()
-                checker.record(codec.unpack_trace(t_payload))
-                model_s += time.perf_counter() - t0
-                last_step_cycle = cycles
-                if (done + checker.steps) % 5000 == 0:
-                    dut._log.info(f"{done + checker.steps} of {cfg.steps} steps checked")
-            offered = pending and hold == 0
-            if offered and shown is not obs:
-                wait |= obs[0] >= params.n_states
-                obs_payload.value = codec.pack_obs(*obs)
-                shown = obs
-            if offered != valid:
-                obs_valid.value = int(offered)
-                valid = offered
-            if offered:
-                if wait:
-                    await settle
-                if obs_ready.value == 1:
-                    if obs[0] >= params.n_states:
-                        raise AssertionError(f"the core took an observation with state "
-                                             f"{obs[0]}, outside the grid")
-                    pending = False
-                elif obs[0] >= params.n_states and refused is None:
-                    if checker.actions != cfg.bad_state_at:
-                        raise AssertionError(f"the environment gave state {obs[0]}, outside "
-                                             f"the {params.rows}x{params.cols} grid")
-                    refused = cycles
-                    try:
-                        checker.model.step(*obs)
-                    except ObservationError:
-                        pass
-                    else:
-                        raise AssertionError(f"the model took the observation with state "
-                                             f"{obs[0]}, outside the grid")
-            if hold:
-                hold -= 1
+        while bench.done + bench.checker.steps < cfg.steps:
+            await bench.falling
+            if not await bench.clock():
+                break
     except AssertionError as e:     # a mismatch, a broken stream rule, X on an output, or
-        mismatch = e                # the core stopped
+        bench.mismatch = e          # the core stopped
     except Exception as e:          # the testbench or the model broke: neither the core's
-        crash = e                   # fault nor a pass
+        bench.crash = e             # fault nor a pass
     wall = time.perf_counter() - start
     dut.rst.value = 0
-    finished.append(checker)
-    os.makedirs(cfg.out_dir, exist_ok=True)
-    hw = [r for c in finished for r in c.hw_records]
-    model = [r for c in finished for r in c.model_records]
-    write_trace(os.path.join(cfg.out_dir, "trace_core.tsv"), hw)
-    write_trace(os.path.join(cfg.out_dir, "trace_model.tsv"), model)
-    summary = _summary(cfg, hw, sum(c.world.total_reward for c in finished), cycles, wall,
-                       mismatch, error)
-    summary["testbench_error"] = f"{type(crash).__name__}: {crash}" if crash else None
-    summary["model_and_checker_s"] = round(model_s, 3)
-    summary["resets_fired"] = fired
-    summary["coverage"] = dict(sorted((coverage.counts + run_bins(cfg, params, fired))
-                                      .items()))
-    write_atomic(os.path.join(cfg.out_dir, "summary.json"),
-                 json.dumps(summary, indent=1) + "\n")
-    return mismatch or crash
+    bench.write_outputs(wall)
+    return bench.mismatch or bench.crash
 
 
 @cocotb.test()
