@@ -5,23 +5,16 @@ In the quick tier the runs are shorter, each chosen to reach what its test asser
 those whose point is the streams, the stalls, a reset or a refusal run in a small world
 (:func:`busy`); the long tier runs them at full size."""
 
-import copy
 import random
 
 import pytest
 from amaranth.back import verilog
-from amaranth.hdl import ClockDomain, Module, Value
-from amaranth.sim import Simulator
 
-from hdl.core.learner_core import LEARNER_CODES, ErrorCode, LearnerCore, step_burst_cycles
-from model.learner import ObservationError
-from model.lfsr import seed_state
+from core_bench import cosimulate, extra_clocks, simulate, with_reset
+from hdl.core.learner_core import LEARNER_CODES, ErrorCode, LearnerCore
 from model.params import Params, ParamError
-from model.trace import CORE_FIELDS, FIELD_NAMES, Event
-from model.world import World
-from sim.checker import Checker
-from sim.streams import Receiver, StreamMonitor
-from step_reference import SMALL, SMALL_MAZES, Inputs
+from model.trace import Event
+from step_reference import SMALL, SMALL_MAZES
 
 # Short trials and short success runs make every RP event happen in a short run.
 BUSY = Params(trial_limit=30, success_run=2, rp_slots=2)
@@ -36,209 +29,6 @@ def busy(tier):
     long tier), or SMALL's seed 52 in SMALL_MAZES (the quick tier), which has had every RP
     event by step 70."""
     return tier.pick(quick=(SMALL, 8, 52, SMALL_MAZES), long=(BUSY, 200, 2, None))
-
-
-def with_reset(dut):
-    """``dut`` in a module whose sync domain's reset a testbench can drive."""
-    top = Module()
-    top.domains.sync = domain = ClockDomain("sync")
-    top.submodules.dut = dut
-    return top, domain
-
-
-def simulate(top, bench):
-    sim = Simulator(top)
-    sim.add_clock(1e-8, domain="sync")
-    sim.add_testbench(bench)
-    sim.run()
-
-
-def outcomes(world):
-    """``(state, reward, end)`` for each of the four actions, from copies of ``world``. The
-    copies share its mazes and transition tables, which a step only reads, start with
-    empty histories (``trials``, ``switches``), which a step only appends to, and take the
-    maze draws' state through ``getstate``: deep copies of those would cost more than the
-    core's whole step."""
-    state = world.rng.getstate()
-    copies = []
-    for b in range(4):
-        rng = random.Random()
-        rng.setstate(state)
-        copies.append(copy.deepcopy(world, {id(world.mazes): world.mazes,
-                                            id(world._next): world._next,
-                                            id(world.trials): [], id(world.switches): [],
-                                            id(world.rng): rng}))
-    return [w.step(b) for b, w in enumerate(copies)]
-
-
-def cosimulate(params, kind, nc, seed, steps, stalls=None, lookahead=False,
-               receivers=("ready", "ready"), trace=True, bad_state_at=None, reset_in=None,
-               mazes=None):
-    """Run the core and the model side by side in the model's world (of ``mazes``, by
-    default the six); check every step's action and record
-    (:class:`sim.checker.Checker`) and the stream rules (:class:`sim.streams.StreamMonitor`),
-    then the Q-table and the RP memory. Return the clocks taken (to the last record) and
-    the model.
-
-    With ``stalls`` (a :class:`random.Random`), the environment holds each observation back
-    for 0 to 3 clocks. ``receivers`` are the modes (:data:`sim.streams.RECEIVER_MODES`) of
-    the action's and the trace's receivers. With ``lookahead``, the core is built so and is
-    given the state each action leads to. With ``bad_state_at``, that step's observation
-    names a state outside the grid: the core must refuse it and raise ``error``. With
-    ``reset_in`` (a state of the core's controller), the reset is raised for one clock the
-    first time the controller is two clocks into that state (``RUN``: with an action
-    offered), and a new run starts: ``steps`` records from then on must be its own."""
-    dut = LearnerCore(params, lookahead=lookahead, trace=trace)
-
-    def new_checker():
-        return Checker(params, kind, nc, seed,
-                       world=World(nc, seed, params.trial_limit, mazes))
-
-    checker = new_checker()
-    action_rx = Receiver(receivers[0], random.Random(seed * 2 + 1))
-    trace_rx = Receiver(receivers[1], random.Random(seed * 2 + 2))
-    action_mon, trace_mon = StreamMonitor("action"), StreamMonitor("trace")
-    out = {}
-    top, domain = with_reset(dut)
-    if trace:
-        # the record's raw bits are what the monitor compares; decoded when transferred
-        record_layout = dut.trace.payload.shape()
-        record_bits = Value.cast(dut.trace.payload)
-
-    def done():
-        return checker.steps if trace else checker.actions
-
-    bad_state = params.n_states + seed % ((1 << params.state_bits) - params.n_states or 1)
-
-    def reset_now(ctx, clocks):
-        internals = dut.internals
-        if ctx.get(internals.fsm_state) != internals.fsm_encoding[reset_in]:
-            return False
-        if reset_in == "RUN":
-            return clocks > 100 and ctx.get(dut.action.valid)
-        return ctx.get(internals.scan) == 2
-
-    async def bench(ctx):
-        nonlocal checker
-        ctx.set(dut.learner, LEARNER_CODES[kind])
-        ctx.set(dut.seed, seed_state(seed))
-        # what the environment drives on a clock, set in one go
-        obs_fields = dut.obs.payload
-        drive = {"valid": dut.obs.valid, "state": obs_fields.state,
-                 "reward": obs_fields.reward, "end": obs_fields.end,
-                 "action_ready": dut.action.ready}
-        if trace:
-            drive["trace_ready"] = dut.trace.ready
-        if lookahead:
-            drive.update({f"preview{b}": dut.preview[b] for b in range(4)},
-                         preview_end=dut.preview_end)
-        inputs = Inputs(ctx, **drive)
-
-        def offer(obs, on, **more):
-            if on:
-                more.update(state=obs[0], reward=obs[1], end=obs[2])
-            inputs.set(valid=on, **more)
-
-        clocks = hold = progress = 0
-        obs = checker.obs
-        moved = True
-        pending = True                   # an observation waits to be taken
-        refused = None                   # the clock the bad observation was first offered
-        reset_done = reset_in is None
-        while done() < steps or not reset_done:
-            if not reset_done and reset_now(ctx, clocks):
-                ctx.set(domain.rst, 1)
-                # in reset, no valid and no ready: nothing is transferred
-                assert not (ctx.get(dut.action.valid) or ctx.get(dut.obs.ready)
-                            or trace and ctx.get(dut.trace.valid))
-                await ctx.tick()
-                clocks += 1
-                ctx.set(domain.rst, 0)
-                checker = new_checker()
-                action_mon.reset()
-                trace_mon.reset()
-                obs, moved, pending, hold, reset_done = checker.obs, True, True, 0, True
-                continue
-            more = {}
-            if moved and lookahead:
-                # the state each action leads to, for the step after a transfer, from the
-                # next clock on
-                ahead = outcomes(checker.world)
-                more = {f"preview{b}": s for b, (s, _, _) in enumerate(ahead)}
-                more["preview_end"] = sum(end << b for b, (_, _, end) in enumerate(ahead))
-            moved = False
-            if checker.actions == bad_state_at and pending:
-                obs = (bad_state, obs[1], obs[2])
-            a_ready, t_ready = action_rx.ready(), trace_rx.ready()
-            more["action_ready"] = a_ready
-            if trace:
-                more["trace_ready"] = t_ready
-            offer(obs, pending and hold == 0, **more)
-            a_valid = ctx.get(dut.action.valid)
-            a_payload = ctx.get(dut.action.payload) if a_valid else None
-            a_moved = action_mon.clock(a_valid, a_ready, a_payload)
-            action_rx.clock(a_valid, a_moved)
-            if a_moved:         # the step commits; the environment answers in the same cycle
-                obs = checker.act(a_payload)
-                if checker.actions == bad_state_at:
-                    obs = (bad_state, obs[1], obs[2])
-                moved = True
-                pending = checker.actions < steps or not reset_done
-                hold = stalls.randrange(4) if stalls else 0
-                offer(obs, pending and hold == 0)
-            if pending and hold == 0:
-                if ctx.get(dut.obs.ready):
-                    assert refused is None, "the core took an observation outside the grid"
-                    pending = False
-                elif refused is None and obs[0] >= params.n_states:
-                    refused = clocks
-                    with pytest.raises(ObservationError, match="outside the grid"):
-                        checker.model.step(*obs)
-            if trace:
-                t_valid = ctx.get(dut.trace.valid)
-                bits = ctx.get(record_bits) if t_valid else None
-                t_moved = trace_mon.clock(t_valid, t_ready, bits)
-                trace_rx.clock(t_valid, t_moved)
-                if t_moved:
-                    rec = record_layout.from_bits(bits)
-                    checker.record(tuple(getattr(rec, f) for f in CORE_FIELDS))
-            await ctx.tick()
-            clocks += 1
-            hold = max(0, hold - 1)
-            if refused is not None:
-                assert ctx.get(dut.error) and ctx.get(dut.error_code) == ErrorCode.STATE
-                if clocks > refused + 2 * params.n_states + 100:
-                    break       # no step came of it
-            else:
-                assert not ctx.get(dut.error)
-            if a_moved:
-                progress = clocks
-            elif clocks - progress > 1000:
-                raise AssertionError(f"the core stopped answering at step {checker.steps}")
-        out["clocks"] = clocks
-        assert reset_done
-        offer(obs, False)
-        model = checker.model
-        for s in range(params.n_states):
-            ctx.set(dut.q_rb_addr, s)
-            ctx.set(dut.rp_rb_addr, s)
-            await ctx.tick()
-            assert list(ctx.get(dut.q_rb_data)) == model.q[4 * s:4 * s + 4], s
-            rp_word = list(ctx.get(dut.rp_rb_data))
-            for i in range(model.n_rps):
-                assert rp_word[i] == model.rp[i][s], (s, i)
-        assert ctx.get(dut.n_rps) == model.n_rps
-        assert ctx.get(dut.cursor) == model.cursor
-        assert ctx.get(dut.mode) == model.mode
-
-    simulate(top, bench)
-    return out["clocks"], checker.model
-
-
-def extra_clocks(params, model, lookahead=False):
-    """Clocks the bursts of a run add, from the events the model recorded."""
-    events = FIELD_NAMES.index("events")
-    return sum(step_burst_cycles(params, rec[events], lookahead) for rec in model.records)
 
 
 def first_clocks(lookahead):
