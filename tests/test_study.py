@@ -11,7 +11,7 @@ from model.params import READINGS, ParamError
 from model.studies.experiments import ci95
 from model.studies.plots import study_figure
 from model.studies.study import JUDGED, combinations, main_effects, study
-from test_cli import refused
+from cli_support import refused
 
 SMALL = {"ppc_trigger": ("episode", "failure"), "rp_load": ("replace", "raise")}
 
