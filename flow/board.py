@@ -22,6 +22,7 @@ import time
 
 from hdl.link.board_top import BOARDS, CLOCK_DIVIDE, BoardTop, check_board, platform_for
 from hdl.link.uart import divisor_for
+from model.output import OutputError, check_writable, manifest, write_atomic
 from model.params import Params, ParamError
 
 __all__ = ["timing", "bitstream", "program_command", "main"]
@@ -50,7 +51,6 @@ def bitstream(board, out="build/bitstream", baud=115200, params=None, report=pri
     """Build ``board``'s bitstream into ``out/board``; returns its timing dict. With
     ``report_only``, only read the timing of the build already in that folder."""
     from eda.fpga_tools import amaranth_tool_env
-    from model.output import manifest, write_atomic
     params = Params() if params is None else params
     platform = platform_for(board)
     clock_hz = platform.default_clk_frequency
@@ -141,11 +141,12 @@ def main(argv=None):
         if args.what == "bitstream":
             platform = platform_for(args.board)
             divisor_for(platform.default_clk_frequency / CLOCK_DIVIDE[args.board], args.baud)
+            check_writable(os.path.join(args.out, args.board), folder=True)
             bitstream(args.board, args.out, args.baud, report=lambda s: print(s, flush=True),
                       report_only=args.report_only)
             return 0
         cmd = program_command(args.board, args.out)
-    except ParamError as e:
+    except (ParamError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except RuntimeError as e:

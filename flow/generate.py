@@ -30,7 +30,7 @@ from amaranth.back import verilog
 
 from eda.verilator import verilator_bin, verilator_env
 from hdl.core.learner_core import LearnerCore
-from model.output import write_atomic
+from model.output import OutputError, check_writable, write_atomic
 from model.params import Params, ParamError
 
 from .portmap import core_params, instance_template, port_map, port_map_json, verilog_ports
@@ -204,12 +204,12 @@ def main(argv=None):
     command = command_line(args.name, args.set, args.lookahead, args.trace)
     try:
         params = Params().replace(**dict(Params.parse_assignment(a) for a in args.set))
+        check_writable(args.out, folder=True)
         out = build(params, args.name, lookahead=args.lookahead, trace=args.trace,
                     command=command)
-    except ParamError as e:
+    except (ParamError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    os.makedirs(args.out, exist_ok=True)
     paths = {kind: os.path.join(args.out, f"{args.name}{suffix}")
              for kind, suffix in (("verilog", ".v"), ("ports", ".ports.json"),
                                   ("template", "_inst.v"))}

@@ -1,6 +1,7 @@
 """Bad input to the board commands is one error line, never a traceback: python -m host
 (a port that cannot be opened, an output that cannot be written), python -m flow.board
-(an unknown board, a baud the clock cannot make, programming without a bitstream or without
+(an unknown board, a baud the clock cannot make, an output folder that cannot be made,
+programming without a bitstream or without
 a board: the openFPGALoader command checked by a dry run), python -m sim.board_sim; and the
 board tops' LED map and timing reader, and a failed build leaving no stale bitstream."""
 
@@ -47,6 +48,13 @@ def test_board_unknown_and_bad_baud():
     rc, _, err = cli("-m", "flow.board", "bitstream", "--board", "icebreaker", "--baud",
                      "5000000")
     assert rc == 2 and "too fast" in one_error(err)
+
+
+def test_bitstream_refuses_an_output_folder_it_cannot_make(tmp_path):
+    (tmp_path / "f").write_text("")
+    rc, _, err = cli("-m", "flow.board", "bitstream", "--board", "icebreaker", "--out",
+                     str(tmp_path / "f"))
+    assert rc == 2 and "is a file, not a folder" in one_error(err)
 
 
 def test_program_without_bitstream(tmp_path):

@@ -1,5 +1,6 @@
 import os
 import subprocess
+import sys
 
 from eda.verilator import verilator_bin, verilator_env
 from flow.generate import CACHE_ENV, WAIVERS, core_verilog, main
@@ -39,6 +40,20 @@ def test_generate_command(tmp_path, capsys):
     assert main(["--out", str(tmp_path), "--lint"]) == 0
     assert main(["--out", str(tmp_path), "--set", "rp_slots=0"]) == 2
     assert "rp_slots=0" in capsys.readouterr().err
+
+
+def test_generate_refuses_an_output_folder_it_cannot_make(tmp_path):
+    """One ``error:`` line and exit code 2 from a real process, before any work: a folder
+    under /proc, a folder under a file."""
+    (tmp_path / "f").write_text("")
+    for out, part in (("/proc/x", "cannot write /proc/x"),
+                      (str(tmp_path / "f" / "v"), "is a file, not a folder")):
+        r = subprocess.run([sys.executable, "-m", "flow.generate", "--out", out],
+                           capture_output=True, text=True, timeout=120)
+        lines = r.stderr.strip().splitlines()
+        assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith("error: "), \
+            r.stderr
+        assert part in lines[0] and not r.stdout
 
 
 def test_state_bits_read_off_the_netlist():
