@@ -128,8 +128,9 @@ def main(argv=None):
                                   file=sys.stderr, flush=True)
                     print(file=sys.stderr)
             s = link.status()
+            rps = f"{s['n_rps']} RP{'' if s['n_rps'] == 1 else 's'}"
             print(f"{args.learner}, Nc = {args.nc}, seed {args.seed}, world {where}: "
-                  f"{s['steps']:,} steps, total reward {s['reward']:,}, {s['n_rps']} RPs, "
+                  f"{s['steps']:,} steps, total reward {s['reward']:,}, {rps}, "
                   f"mode {MODE_NAMES[s['mode']] if s['mode'] < 3 else s['mode']}; "
                   f"{s['frames_ok']} frames answered, {s['frames_bad']} refused")
             if args.command == "trace":

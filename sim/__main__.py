@@ -101,9 +101,10 @@ def summary_lines(s, out, wrote):
     (``summary.json`` has everything)."""
     verdict = (f"{s['mismatches']} mismatches" if not s["testbench_error"]
                else "testbench error")
+    rps = f"{s['rps']} RP{'' if s['rps'] == 1 else 's'}"
     lines = [f"{s['learner']}, Nc = {s['nc']}, seed {s['seed']}: {s['steps']:,} steps on "
              f"{s['simulator']}, {verdict}",
-             f"  total reward {s['total_reward']:,}, {s['rps']} RPs, {s['cycles']:,} clocks "
+             f"  total reward {s['total_reward']:,}, {rps}, {s['cycles']:,} clocks "
              f"({s['steps'] / max(s['cycles'], 1):.3f} steps per clock); {s['wall_s']} s "
              f"simulated ({s['steps_per_s']:,} steps/s), build {s['build_s']} s"]
     if s.get("error"):

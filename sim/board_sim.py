@@ -367,9 +367,10 @@ def main(argv=None):
         print(f"error: {e}", file=sys.stderr)
         return 1
     for r in s["boards"]:
+        rps = f"{r['rps']} RP{'' if r['rps'] == 1 else 's'}"
         print(f"{r['board']} ({'world on the chip' if r['world_on_chip'] else 'world on the host'}"
               f"): {r['steps']:,} steps, {r['mismatches']} mismatches, reward {r['reward']}, "
-              f"{r['rps']} RPs, {r['bad_frames_rejected']} of {r['bad_frames_injected']} bad "
+              f"{rps}, {r['bad_frames_rejected']} of {r['bad_frames_injected']} bad "
               f"frames refused, {r['wall_s']:.1f} s")
         for t in r["mismatch_text"]:
             print(f"    {t}")

@@ -355,3 +355,12 @@ def test_make_sim_passes_the_maze_file_and_refuses_bad_flags():
     assert code == 0 and "--config r.json --out build/sim-2" in line
     code, _, err = make_sim("STALLS=on")
     assert code == 2 and "STALLS=on: must be 1, yes or true (on) or 0, no or false" in err
+
+
+def test_the_summary_counts_one_rp_as_one():
+    from sim.__main__ import summary_lines
+    s = {"learner": "rp", "nc": 250, "seed": 1, "steps": 400, "simulator": "icarus",
+         "mismatches": 0, "testbench_error": None, "total_reward": 12, "cycles": 420,
+         "wall_s": 1.0, "steps_per_s": 400, "build_s": 0}
+    for rps, text in ((0, "0 RPs"), (1, "1 RP,"), (2, "2 RPs")):
+        assert f", {text}" in summary_lines({**s, "rps": rps}, "build/sim", ["summary.json"])

@@ -1,9 +1,9 @@
-"""Bad input to the board commands is one error line, never a traceback: python -m host
-(a port that cannot be opened, an output that cannot be written), python -m flow.board
-(an unknown board, a baud the clock cannot make, an output folder that cannot be made,
-programming without a bitstream or without
-a board: the openFPGALoader command checked by a dry run), python -m sim.board_sim; and the
-board tops' LED map and timing reader, and a failed build leaving no stale bitstream."""
+"""Bad input to the board commands is one error line, never a traceback: python -m host (a
+port that cannot be opened, an output that cannot be written), python -m flow.board (an
+unknown board, a baud the clock cannot make, an output folder that cannot be made,
+programming without a bitstream or without a board: the openFPGALoader command checked by
+a dry run), python -m sim.board_sim; and the board tops' LED map and timing reader, and a
+failed build leaving no stale bitstream."""
 
 import subprocess
 import sys
