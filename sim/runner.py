@@ -254,7 +254,8 @@ def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quie
     if waves and dump.exists():
         target = out / "waves.fst"
         os.replace(dump, target)
-        write_atomic(str(out / "waves.gtkw"), (build_dir / "waves.gtkw").read_text())
+        write_atomic(str(out / "waves.gtkw"),
+                     wavefiles.with_view((build_dir / "waves.gtkw").read_text(), target))
         summaries[0]["waves"] = str(target)
     made_by = manifest(params, simulator=simulator)
     for path, summary in zip(paths, summaries):

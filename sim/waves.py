@@ -16,24 +16,27 @@ there a DPI function closes the dump that ``$dumpvars`` opened (:data:`VERILATOR
 only the wrapper's signals are traced (:func:`verilator_control`), since Verilator ignores the
 arguments of ``$dumpvars``; its FST writer compresses with LZ4 (:func:`verilator_lz4`).
 
-The save file (:func:`save_file`) opens GTKWave on the streams and the trace record's fields;
-:func:`fst_signals` and :func:`fst_span` read an FST file's signal names and time span (its
-hierarchy and header blocks), for the tests.
+The save file (:func:`save_file`) opens GTKWave on the streams and the trace record's
+fields; :func:`with_view` adds where the view starts (the dump's first clock), its zoom
+(the first :data:`SHOWN_CLOCKS` clocks) and the window's size.
 """
 
 import json
+import math
 import os
 import re
 import shutil
 import subprocess
-import zlib
 from pathlib import Path
 
 from model.params import ParamError
 
+from .fst import fst_header
+
 __all__ = ["TOP", "CORE", "WINDOW_ENV", "DUMP_FILE", "CORE_NETS", "trace_fields",
            "wrapper_verilog", "verilator_control", "VERILATOR_DPI", "verilator_lz4",
-           "parse_window", "Window", "save_file", "fst_signals", "fst_span"]
+           "parse_window", "Window", "save_file", "SHOWN_CLOCKS", "WINDOW_SIZE",
+           "with_view"]
 
 #: The wrapper's module name (the simulation's top level when waves are on) and the core's.
 TOP = "learner_core_waves"
@@ -268,109 +271,22 @@ def save_file(port_map, scope=TOP):
     return "\n".join(lines) + "\n"
 
 
-def _fst_blocks(path):
-    """The blocks of an FST file as ``(type, body)``."""
-    data = Path(path).read_bytes()
-    i = 0
-    while i + 9 <= len(data):
-        length = int.from_bytes(data[i + 1:i + 9], "big")
-        yield data[i], data[i + 9:i + 1 + length]
-        i += 1 + length
+#: The save file's view: the first this many clocks of the dump, in a window of this size
+#: (pixels), of which the signal names take :data:`SIGNALS_WIDTH`.
+SHOWN_CLOCKS = 300
+WINDOW_SIZE = (1400, 800)
+SIGNALS_WIDTH = 260
 
 
-def fst_span(path):
-    """The first and the last time an FST file holds, in seconds (from its header)."""
-    for kind, body in _fst_blocks(path):
-        if kind == 0:                       # FST_BL_HDR
-            start, end = (int.from_bytes(body[k:k + 8], "big") for k in (0, 8))
-            exponent = int.from_bytes(body[64:65], "big", signed=True)
-            return start * 10.0 ** exponent, end * 10.0 ** exponent
-    raise ValueError(f"{path}: no FST header")
+def with_view(save_text, dump, period_s=10e-9, clocks=SHOWN_CLOCKS, size=WINDOW_SIZE):
+    """``save_text`` (:func:`save_file`'s) with a view of the FST file ``dump``: from its
+    first time, ``clocks`` clocks of ``period_s`` wide, in a window of ``size`` pixels.
 
-
-def _lz4_block(src, size):
-    """An LZ4 block (the format, without a frame) decompressed to ``size`` bytes."""
-    out = bytearray()
-    i = 0
-    while i < len(src):
-        token = src[i]
-        n, i = _lz4_length(src, i + 1, token >> 4)
-        out += src[i:i + n]
-        i += n
-        if i >= len(src):
-            break
-        offset = src[i] | src[i + 1] << 8
-        n, i = _lz4_length(src, i + 2, token & 15)
-        for _ in range(n + 4):        # a match may overlap what it copies
-            out.append(out[-offset])
-    if len(out) != size:
-        raise ValueError(f"LZ4 block: {len(out)} bytes, expected {size}")
-    return bytes(out)
-
-
-def _lz4_length(src, i, n):
-    """A length from its token's 4 bits ``n`` and, when they are 15, the bytes from ``i``
-    that add to it (each 255 but the last); returns the length and the next index."""
-    if n == 15:
-        while True:
-            n += src[i]
-            i += 1
-            if src[i - 1] != 255:
-                break
-    return n, i
-
-
-def _varint(data, i):
-    value = shift = 0
-    while True:
-        b = data[i]
-        i += 1
-        value |= (b & 0x7F) << shift
-        shift += 7
-        if b < 0x80:
-            return value, i
-
-
-def _cstring(data, i):
-    end = data.index(0, i)
-    return data[i:end].decode(), end + 1
-
-
-def fst_signals(path):
-    """The signals an FST file declares, named as GTKWave names them: scopes joined by
-    ``.``, a vector with its range and no space (``top.a[3:0]``; the writers put one before
-    the range). In the file's order; reads the hierarchy block only (gzip or LZ4)."""
-    hier = None
-    for kind, body in _fst_blocks(path):
-        size = int.from_bytes(body[:8], "big")
-        if kind == 4:                       # FST_BL_HIER: gzip
-            hier = zlib.decompress(body[8:], 16 + zlib.MAX_WBITS)
-        elif kind == 6:                     # FST_BL_HIER_LZ4
-            hier = _lz4_block(body[8:], size)
-        elif kind == 7:                     # FST_BL_HIER_LZ4DUO: LZ4 twice
-            once, j = _varint(body, 8)
-            hier = _lz4_block(_lz4_block(body[j:], once), size)
-    if hier is None:
-        raise ValueError(f"{path}: no hierarchy block (not an FST file, or not closed)")
-    names, scopes = [], []
-    i = 0
-    while i < len(hier):
-        tag = hier[i]
-        i += 1
-        if tag == 254:                      # scope: type, name, component
-            name, i = _cstring(hier, i + 1)
-            _, i = _cstring(hier, i)
-            scopes.append(name)
-        elif tag == 255:                    # upscope
-            scopes.pop()
-        elif tag == 252:                    # attribute: type, subtype, name, argument
-            _, i = _cstring(hier, i + 2)
-            _, i = _varint(hier, i)
-        elif tag == 253:                    # attribute end
-            pass
-        else:                               # a variable: type, direction, name, length, alias
-            name, i = _cstring(hier, i + 1)
-            _, i = _varint(hier, i)
-            _, i = _varint(hier, i)
-            names.append(".".join([*scopes, name.replace(" ", "")]))
-    return names
+    GTKWave's zoom ``z`` puts ``2 ** -z`` time units (the dump's) in 200 pixels."""
+    start, _, exponent = fst_header(dump)
+    span = clocks * period_s / 10.0 ** exponent
+    zoom = -math.log2(200 * span / (size[0] - SIGNALS_WIDTH - 20))
+    first, rest = save_text.split("\n", 1)
+    view = [f"[timestart] {start}", f"[size] {size[0]} {size[1]}", "[pos] -1 -1",
+            f"*{zoom:.6f} -1", f"[signals_width] {SIGNALS_WIDTH}"]
+    return "\n".join([first, *view, rest])

@@ -11,7 +11,7 @@ import pytest
 from flow import generate
 from hdl.core.interface import trace_layout
 from model import Params
-from sim import waves
+from sim import fst, waves
 from sim.__main__ import main as sim_main
 from sim.config import CosimConfig
 from sim.runner import cosimulate
@@ -57,7 +57,7 @@ def test_make_sim_passes_the_window():
 def test_the_lz4_reader_copies_overlapping_matches():
     # "abc", then 9 bytes from 3 back (the match overlaps what it copies), then "x"
     block = bytes([0x35]) + b"abc" + bytes([3, 0]) + bytes([0x10]) + b"x"
-    assert waves._lz4_block(block, 13) == b"abcabcabcabcx"
+    assert fst._lz4_block(block, 13) == b"abcabcabcabcx"
 
 
 @pytest.fixture(scope="module", params=["icarus", pytest.param("verilator",
@@ -76,7 +76,7 @@ def runs(request, tmp_path_factory):
 
 
 def test_the_dump_holds_the_wrappers_level_with_the_named_fields(runs):
-    names = waves.fst_signals(runs["full"] / "waves.fst")
+    names = fst.fst_signals(runs["full"] / "waves.fst")
     top = waves.TOP
     for field, f in trace_layout(P):
         assert f"{top}.trace_{field}" + (f"[{f.width - 1}:0]" if f.width > 1 else "") in names
@@ -90,9 +90,9 @@ def test_the_dump_holds_the_wrappers_level_with_the_named_fields(runs):
 
 
 def test_the_save_file_names_signals_of_the_dump(runs):
-    names = set(waves.fst_signals(runs["full"] / "waves.fst"))
+    names = set(fst.fst_signals(runs["full"] / "waves.fst"))
     lines = (runs["full"] / "waves.gtkw").read_text().splitlines()
-    shown = [line for line in lines if line and line[0] not in "[@-"]
+    shown = [line for line in lines if line and line[0] not in "[@-*"]
     assert set(shown) <= names, set(shown) - names
     wanted = ["obs__valid", "obs__ready", "obs__payload", "action__valid", "action__ready",
               "action__payload", "trace__valid", "trace__ready", "trace__payload", "mode",
@@ -103,8 +103,24 @@ def test_the_save_file_names_signals_of_the_dump(runs):
 
 def test_a_window_starts_later_ends_sooner_and_is_smaller(runs):
     full, part = (runs[k] / "waves.fst" for k in ("full", "window"))
-    (t0, t1), (w0, w1) = waves.fst_span(full), waves.fst_span(part)
+    (t0, t1), (w0, w1) = fst.fst_span(full), fst.fst_span(part)
     assert t0 == 0 and t0 < w0 < w1 < t1
     # about 50 of 300 steps, at about one step a clock (10 ns)
     assert 40 * 10e-9 < w1 - w0 < 80 * 10e-9
     assert part.stat().st_size < full.stat().st_size / 2
+
+
+def test_the_save_file_opens_on_the_first_few_hundred_clocks_of_its_dump(runs):
+    """The view starts where the dump does (later for a window) and its zoom puts about
+    SHOWN_CLOCKS clocks of 10 ns in the window's wave area (GTKWave: 2 ** -zoom time units
+    in 200 pixels), in a window of WINDOW_SIZE."""
+    for kind in ("full", "window"):
+        start, _, exponent = fst.fst_header(runs[kind] / "waves.fst")
+        lines = (runs[kind] / "waves.gtkw").read_text().splitlines()
+        assert f"[timestart] {start}" in lines
+        assert "[size] {} {}".format(*waves.WINDOW_SIZE) in lines
+        (zoom,) = [float(line[1:].split()[0]) for line in lines if line.startswith("*")]
+        area = waves.WINDOW_SIZE[0] - waves.SIGNALS_WIDTH - 20
+        clocks = 2 ** -zoom / 200 * area * 10.0 ** exponent / 10e-9
+        assert 200 <= clocks <= 500 and abs(clocks - waves.SHOWN_CLOCKS) < 1
+    assert fst.fst_header(runs["window"] / "waves.fst")[0] > 0
