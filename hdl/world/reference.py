@@ -6,7 +6,7 @@ A draw advances a 31-bit LFSR (:mod:`model.lfsr`, the core's kind, with a seed o
 ``(u * n_mazes) >> DRAW_BITS`` (:func:`scale_draw`). With its draws replaced by
 :class:`model.world.World`'s (``draw=``), :class:`WorldReference` behaves as that world
 does: moves, goal, step limit, switching and relocation (``tests/test_hdl_world.py``).
-Plain Python: the host reads it without Amaranth.
+Plain Python, no Amaranth.
 """
 
 from model.lfsr import Lfsr as RefLfsr

@@ -1,5 +1,4 @@
-"""The learner's random source examined (issue 13): does the LFSR's 8-bit draw change
-anything?
+"""The learner's random source examined: does the LFSR's 8-bit draw change anything?
 
 The core draws ``k = Params.random_bits`` [8] bits per step from a 31-bit Fibonacci LFSR
 (:mod:`model.lfsr`, ``s[n] = s[n-31] XOR s[n-28]``). Drawn 8 bits at a time the draws are
