@@ -29,7 +29,7 @@ from pathlib import Path
 from amaranth.back import verilog
 
 from eda.verilator import verilator_bin, verilator_env
-from hdl.core.learner_core import LearnerCore
+from hdl.core.learner_core import LearnerCore, check_params
 from model.output import OutputError, check_writable, write_atomic
 from model.params import Params, ParamError
 
@@ -204,6 +204,7 @@ def main(argv=None):
     command = command_line(args.name, args.set, args.lookahead, args.trace)
     try:
         params = Params().replace(**dict(Params.parse_assignment(a) for a in args.set))
+        check_params(params)                # refused before the folder is made
         check_writable(args.out, folder=True)
         out = build(params, args.name, lookahead=args.lookahead, trace=args.trace,
                     command=command)
