@@ -1,4 +1,8 @@
-"""Golden model of the module-based learning system of Ono, Sasaki and Iwata."""
+"""Golden model of the module-based learning system of Ono, Sasaki and Iwata.
+
+The model itself is in this package's modules; many runs at once in :mod:`model.engine`,
+the experiments and analyses of it in :mod:`model.studies`, the command line in
+:mod:`model.cli` (``python -m model``)."""
 
 from .params import Params, ParamError, LEARNERS
 from .maze import Maze, MazeError, default_mazes, load_mazes

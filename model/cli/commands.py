@@ -1,4 +1,4 @@
-"""The commands of ``python -m model`` (:mod:`model.__main__` parses their options): one
+"""The commands of ``python -m model`` (:mod:`model.cli.parser` parses their options): one
 ``cmd_NAME(args)`` each, taking the parsed arguments, printing its summary and writing its
 files."""
 
