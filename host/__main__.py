@@ -17,9 +17,9 @@ import argparse
 import json
 import sys
 
-from hdl.controller import LEARNER_CODES
-from hdl.world import WorldReference, world_seed_state
-from model.cli import Parser, positive
+from hdl.core.controller import LEARNER_CODES
+from hdl.world.reference import WorldReference, world_seed_state
+from model.cli.options import Parser, positive
 from model.lfsr import seed_state
 from model.output import OutputError, check_writable, write_atomic
 from model.params import LEARNERS, Params, ParamError
@@ -128,8 +128,9 @@ def main(argv=None):
                                   file=sys.stderr, flush=True)
                     print(file=sys.stderr)
             s = link.status()
+            rps = f"{s['n_rps']} RP{'' if s['n_rps'] == 1 else 's'}"
             print(f"{args.learner}, Nc = {args.nc}, seed {args.seed}, world {where}: "
-                  f"{s['steps']:,} steps, total reward {s['reward']:,}, {s['n_rps']} RPs, "
+                  f"{s['steps']:,} steps, total reward {s['reward']:,}, {rps}, "
                   f"mode {MODE_NAMES[s['mode']] if s['mode'] < 3 else s['mode']}; "
                   f"{s['frames_ok']} frames answered, {s['frames_bad']} refused")
             if args.command == "trace":

@@ -5,8 +5,8 @@ import contextlib
 import dataclasses
 import hashlib
 import json
-import re
 import os
+import re
 import shutil
 import sys
 import time
@@ -16,7 +16,7 @@ from cocotb_tools.runner import VerilatorControlFile, get_runner
 
 from eda.lock import build_lock
 from eda.verilator import verilator_env
-from hdl import generate
+from flow import generate
 from model.output import manifest, write_atomic
 from model.params import ParamError
 
@@ -267,7 +267,8 @@ def cosimulate_many(configs, simulator=None, waves=False, root="build/sim", quie
     if waves and dump.exists():
         target = out / "waves.fst"
         os.replace(dump, target)
-        write_atomic(str(out / "waves.gtkw"), (build_dir / "waves.gtkw").read_text())
+        write_atomic(str(out / "waves.gtkw"),
+                     wavefiles.with_view((build_dir / "waves.gtkw").read_text(), target))
         summaries[0]["waves"] = str(target)
     made_by = manifest(params, simulator=simulator)
     for path, summary in zip(paths, summaries):

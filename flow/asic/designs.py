@@ -11,8 +11,8 @@ the design's own names survive into the netlist and its timing reports.
 import re
 from dataclasses import dataclass
 
-from hdl import generate
-from hdl.portmap import verilog_ports
+from flow import generate
+from flow.portmap import verilog_ports
 from model.params import Params, ParamError
 
 __all__ = ["Design", "DESIGNS", "plain_names", "design_params", "design_verilog"]
@@ -111,11 +111,11 @@ def design_verilog(design, params):
         text = generate.build(params, spec.top).verilog
     elif spec.top == "lfsr":
         from amaranth.back import verilog
-        from hdl.lfsr import Lfsr
+        from hdl.core.lfsr import Lfsr
         text = verilog.convert(Lfsr(params), name="lfsr", emit_src=False,
                                strip_internal_attrs=True)
     else:
-        from hdl.synth_harness import check_design, design_verilog as loop_verilog
+        from flow.synth_harness import check_design, design_verilog as loop_verilog
         check_design("closed_loop", params)
         text = loop_verilog("closed_loop", params, harness=False)
     text = plain_names(text)

@@ -244,7 +244,7 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
     wires = {"sdf_in": sdf_in,
              "rc": Path(folder, f"{top}.rc") if layout else None}
     if not spec.gate_level and top == "closed_loop":
-        from hdl.synth_report import steps_per_clock
+        from flow.synth_report import steps_per_clock
         summary.update(gate_level_runs.power(
             folder, top, ports, constraints, routed or synth_netlist, None, clock_ps,
             power_window(steps), steps_per_clock("closed_loop", params), seconds, **wires))
