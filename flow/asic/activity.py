@@ -10,7 +10,6 @@ the port. A net the dump does not hold falls back to OpenSTA's default and is co
 """
 
 import re
-from pathlib import Path
 
 __all__ = ["toggle_counts", "liberty_outputs", "net_drivers", "wire_loads", "activity_tcl"]
 
@@ -22,8 +21,17 @@ def toggle_counts(vcd_path):
     (``name`` as the netlist writes a bit, ``bus[3]``; ``duty`` the fraction of the dump's
     time it was high), and the time the dump spans in its own units. A toggle is a change
     between 0 and 1; X and Z are neither high nor toggles."""
-    text = Path(vcd_path).read_text()
-    header, _, body = text.partition("$enddefinitions")
+    with open(vcd_path) as vcd:
+        header = []
+        for line in vcd:
+            if line.startswith("$enddefinitions"):
+                break
+            header.append(line)
+        return _count(_codes("".join(header)), vcd)
+
+
+def _codes(header):
+    """The VCD header's identifier codes: ``{code: [bit names, msb first]}``."""
     codes = {}                                  # code -> [bit names, msb first]
     for m in _VAR.finditer(header):
         width, code, name, msb, lsb = int(m.group(1)), m.group(2), m.group(3), m.group(4), \
@@ -37,6 +45,11 @@ def toggle_counts(vcd_path):
             step = -1 if hi >= lo else 1
             names = [f"{name}[{i}]" for i in range(hi, lo + step, step)]
         codes[code] = names
+    return codes
+
+
+def _count(codes, lines):
+    """Each bit's toggles and duty over the value changes in ``lines``."""
     state = {n: "x" for names in codes.values() for n in names}
     since = {n: 0 for n in state}
     toggles = {n: 0 for n in state}
@@ -54,7 +67,7 @@ def toggle_counts(vcd_path):
         since[name] = now
 
     expect_code = False                         # the token after a vector's value
-    for token in body.split():
+    for token in (t for line in lines for t in line.split()):
         c = token[0]
         if expect_code:
             expect_code = False
