@@ -262,6 +262,7 @@ def test_every_design_is_described():
 
 @needs_tools
 def test_small_design_through_the_whole_flow(tmp_path):
+    pytest.importorskip("klayout", reason="KLayout draws the layout (make asic installs it)")
     from flow.asic.run import run
     said = []
     entry = run("lfsr", tmp_path, progress=said.append)
