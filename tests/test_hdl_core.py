@@ -188,6 +188,35 @@ def test_the_clear_after_reset_and_a_configuration_outside_the_contract(learner,
     simulate(top, bench)
 
 
+def test_the_action_payload_is_zero_while_no_action_is_offered():
+    # the environment offers an observation every other clock, so the action's valid is low
+    # between steps, where an ungated payload would show the action being picked
+    p = Params(rows=3, cols=5)
+    dut = LearnerCore(p)
+    top, domain = with_reset(dut)
+    seen = []
+
+    async def bench(ctx):
+        ctx.set(dut.learner, LEARNER_CODES["q"])
+        ctx.set(dut.seed, 12345)
+        ctx.set(dut.action.ready, 1)
+        ctx.set(dut.trace.ready, 1)
+        ctx.set(domain.rst, 1)
+        await ctx.tick()
+        ctx.set(domain.rst, 0)
+        rng = random.Random(3)
+        for clock in range(300):
+            ctx.set(dut.obs.valid, clock % 2)
+            ctx.set(dut.obs.payload, {"state": rng.randrange(p.n_states), "reward": 0,
+                                      "end": 0})
+            await ctx.tick()
+            seen.append((ctx.get(dut.action.valid), ctx.get(dut.action.payload)))
+
+    simulate(top, bench)
+    assert sum(v for v, _ in seen) > 50            # steps were taken
+    assert all(payload == 0 for valid, payload in seen if not valid)
+
+
 def test_core_refuses_parameters_it_cannot_build():
     with pytest.raises(ParamError, match="rp_slots=0"):
         LearnerCore(Params(rp_slots=0))
