@@ -150,7 +150,7 @@ board-sim: $(STAMP)
 # The LSI flow (docs/lsi.md): make asic [DESIGN=core-small|core|closed-loop|lfsr]
 # [CLOCK_NS=n] [STEPS=n] [SET="NAME=VALUE ..."] [LAYOUT=0] [FAST=f] [PLACE_SEED=s]
 # [DENSITY=d] [ABC_DELAY=ps] (LAYOUT=0: synthesis, its timing, gate-level run and power
-# only; ABC_DELAY: ABC's timing-driven mapping and sizing to that target):
+# only; ABC_DELAY: ABC's area mapping under that delay target, and sizing):
 # build/asic/DESIGN/ and build/asic/summary.json. Installs Debian's qflow,
 # qflow-tech-osu018 and opensta first when they are missing (as root; else it says how).
 asic: $(STAMP)

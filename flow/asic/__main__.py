@@ -48,8 +48,8 @@ def main(argv=None):
                     help="graywolf's effort divided by this (1: its default, hours)")
     ap.add_argument("--seed", type=int, default=12345, help="graywolf's random seed")
     ap.add_argument("--abc-delay", type=_positive(int), default=None, metavar="PS",
-                    help="synthesize with ABC's timing-driven mapping and cell sizing to this "
-                         "delay target in ps (default: qflow's script, for area)")
+                    help="synthesize with ABC's area mapping under this delay target in ps and "
+                         "cell sizing (default: qflow's script, which maps for delay)")
     ap.add_argument("--no-layout", dest="layout", action="store_false",
                     help="stop after the synthesis: its timing, its gate-level run and the "
                          "power from it (no placement or routing)")

@@ -66,9 +66,10 @@ def _par_text(template, options):
 
 
 def abc_script(delay_ps):
-    """ABC's script for a timing-driven mapping onto the cells with a delay target of
-    ``delay_ps``, then sizing: the cells on late paths made stronger (``upsize``), the others
-    weaker (``dnsize``). qflow's own script maps for area with no target."""
+    """ABC's script for an area-oriented mapping onto the cells under a delay target of
+    ``delay_ps`` (``&nf -D``), then buffering and sizing: the cells on late paths made
+    stronger (``upsize``), the others weaker (``dnsize``). qflow's own script maps for delay
+    (``map``) with no target and sizes nothing."""
     return "\n".join(["strash", "ifraig", "scorr", "dc2", "dretime", "strash", "&get -n",
                       "&dch -f", f"&nf -D {delay_ps}", "&put", "buffer -p",
                       f"upsize -D {delay_ps}", f"dnsize -D {delay_ps}"]) + "\n"
@@ -76,8 +77,8 @@ def abc_script(delay_ps):
 
 def write_project(folder, top, verilog, place, route_options="", abc_delay_ps=None):
     """The project's inputs in ``folder``: ``source/TOP.v``, ``project_vars.sh`` (the
-    placement's density, qrouter's options, with ``abc_delay_ps`` ABC's timing-driven
-    script :func:`abc_script`) and ``TOP.par`` (graywolf's effort and seed). Files whose
+    placement's density, qrouter's options, with ``abc_delay_ps`` ABC's area-oriented
+    script under a delay target, :func:`abc_script`) and ``TOP.par`` (graywolf's effort and seed). Files whose
     content is unchanged are left as they are (qflow compares times)."""
     folder = Path(folder)
     (folder / "source").mkdir(parents=True, exist_ok=True)

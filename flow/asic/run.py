@@ -102,7 +102,8 @@ def memory_estimate(design, params, census):
 def synthesize(folder, design, params, place, versions, seconds, progress=print,
                abc_delay_ps=None):
     """The design's Verilog into ``folder`` and qflow's synthesis of it (with
-    ``abc_delay_ps``, ABC's timing-driven mapping and sizing: :func:`.project.abc_script`),
+    ``abc_delay_ps``, ABC's area mapping under a delay target and sizing:
+    :func:`.project.abc_script`),
     checked whole (:func:`flow.asic.reports.check_netlist`). Returns the stage's key, the
     netlist's census, the synthesized netlist (``gates_synthesized.v``, kept apart: the
     placement writes its own beside it) and whether the stage was read back."""
@@ -177,7 +178,7 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
     routed gate-level simulation and the power at that period instead of the one the
     timing found. Without ``layout`` the flow stops after the synthesis: timing of the
     synthesized netlist, its gate-level run and the power from it. ``abc_delay_ps``
-    synthesizes with ABC's timing-driven mapping and sizing to that delay target."""
+    synthesizes with ABC's area mapping under that delay target, and sizing."""
     params = design_params(design, assignments)
     spec = DESIGNS[design]
     place = place or PlaceOptions()
@@ -207,8 +208,8 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
         "fanout_buffers": census["fanout_buffers"],
         "memory_estimate": memory_estimate(design, params, census),
         "constraints": constraints.as_dict(),
-        "synthesis": {"abc": "qflow's script (area, no delay target)" if abc_delay_ps is None
-                      else f"timing-driven mapping and sizing to {abc_delay_ps} ps"},
+        "synthesis": {"abc": "qflow's script (map: for delay, no target)" if abc_delay_ps is None
+                      else f"&nf under a {abc_delay_ps} ps target, then sizing"},
     }
     if layout:
         entries, pre, post = _layout(folder, top, key, place, versions, constraints, seconds,
