@@ -241,6 +241,8 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
     period_ns = clock_ns or timed["period_ns"]
     clock_ps = int(math.ceil(period_ns * 100 - 1e-9)) * 10    # the cells' step is 10 ps
     summary["period_ns"]["simulated"] = clock_ps / 1000
+    # what is known before the gate-level runs, which take the longest
+    _write(folder, summary, seconds, reused, made_by, t0, complete=False)
     routed = Path(folder, f"{top}.rtlnopwr.v") if layout else None
     wires = {"sdf_in": sdf_in,
              "rc": Path(folder, f"{top}.rc") if layout else None}
@@ -259,8 +261,15 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
             folder, top, ports, constraints, routed or synth_netlist,
             "routed" if layout else "synthesized", clock_ps, power_window(steps),
             plain["steps"] / plain["cycles"], seconds, **wires))
-    summary.update({"seconds": {k: round(v, 1) for k, v in seconds.items()},
-                    "reused": reused, "manifest": made_by})
+    return _write(folder, summary, seconds, reused, made_by, t0, complete=True)
+
+
+def _write(folder, summary, seconds, reused, made_by, t0, complete):
+    """The summary with the stages' times, as far as the flow has come (``complete``
+    False: the gate-level runs and the power are still to come)."""
+    summary.update({"complete": complete,
+                    "seconds": {k: round(v, 1) for k, v in seconds.items()},
+                    "reused": list(reused), "manifest": made_by})
     summary["seconds"]["total"] = round(time.perf_counter() - t0, 1)
-    write_atomic(str(folder / "summary.json"), json.dumps(summary, indent=1) + "\n")
+    write_atomic(str(Path(folder, "summary.json")), json.dumps(summary, indent=1) + "\n")
     return summary
