@@ -32,7 +32,12 @@ def _file_sha(path):
     return hashlib.sha256(Path(path).read_bytes()).hexdigest() if path else None
 
 
-def gate_level_run(folder, name, params, netlist, steps, sdf=None, clock_ps=10_000,
+#: The clock of a run without delays (any period gives the same run; 10 ns as make sim's).
+ZERO_DELAY_CLOCK_PS = 10_000
+
+
+def gate_level_run(folder, name, params, netlist, steps, sdf=None,
+                   clock_ps=ZERO_DELAY_CLOCK_PS,
                    window=None, progress=print):
     """One gate-level run of the Fig. 3 run (``steps`` steps) on ``netlist``, with the
     delays of ``sdf`` at ``clock_ps``, dumping ``window`` (first and last step) as VCD.
@@ -55,6 +60,7 @@ def gate_level_run(folder, name, params, netlist, steps, sdf=None, clock_ps=10_0
     summary = cosimulate_many([cfg], "icarus", prebuilt=prebuilt, log_dir=str(out),
                               wave_steps=window)[0]
     summary.pop("manifest", None)
+    summary["clock_ps"] = clock_ps
     write_atomic(str(done), json.dumps({"key": key, "summary": summary}, indent=1) + "\n")
     return summary
 
@@ -103,15 +109,18 @@ DEFAULT_ACTIVITY = (0.1, 0.5)
 
 def power(folder, top, ports, constraints, netlist, dumped, clock_ps, window,
           steps_per_clock, seconds, sdf_in=None, rc=None):
-    """Power and energy per step from the VCD of run ``dumped`` (``gls/NAME/``) on
-    ``netlist`` at ``clock_ps``, or with ``dumped`` None from :data:`DEFAULT_ACTIVITY` on
-    every net: with ``sdf_in`` and ``rc`` (the routed delays and qrouter's RC file) the
-    wires' delays and loads, else the cells' own."""
+    """Power and energy per step at ``clock_ps`` from the VCD of run ``dumped``
+    (``gls/NAME/``: its transitions per clock of its own clock, which for a run without
+    delays is :data:`ZERO_DELAY_CLOCK_PS`) on ``netlist``, or with ``dumped`` None from
+    :data:`DEFAULT_ACTIVITY` on every net: with ``sdf_in`` and ``rc`` (the routed delays and
+    qrouter's RC file) the wires' delays and loads, else the cells' own."""
     t = time.perf_counter()
     drivers = net_drivers(Path(netlist).read_text(), liberty_outputs(LIBERTY.read_text()))
     if dumped is not None:
         bits, span_ps = toggle_counts(Path(folder, "gls", dumped, gate_level.DUMP_FILE))
-        clocks = span_ps / clock_ps if span_ps else 0
+        kept = json.loads(Path(folder, "gls", dumped, "result.json").read_text())["summary"]
+        dump_clock_ps = kept.get("clock_ps", ZERO_DELAY_CLOCK_PS if rc is None else clock_ps)
+        clocks = span_ps / dump_clock_ps if span_ps else 0
         if not clocks:
             raise FlowError(f"the {dumped} run's dump holds no clocks")
         inputs = [n for n, (d, w, _) in ports.items() if d == "input"]
