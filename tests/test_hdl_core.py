@@ -188,9 +188,10 @@ def test_the_clear_after_reset_and_a_configuration_outside_the_contract(learner,
     simulate(top, bench)
 
 
-def test_the_action_payload_is_zero_while_no_action_is_offered():
-    # the environment offers an observation every other clock, so the action's valid is low
-    # between steps, where an ungated payload would show the action being picked
+def test_the_action_payload_is_zero_while_no_observation_is_held():
+    # the environment offers an observation every other clock, so between steps the core
+    # holds none (and offers no action: a Q-learner has no bursts, the trace is always
+    # taken), where an ungated payload would show the action being picked
     p = Params(rows=3, cols=5)
     dut = LearnerCore(p)
     top, domain = with_reset(dut)

@@ -168,6 +168,10 @@ class LearnerCore(wiring.Component):
         self._td_write(m, net)
         self._commit(m, net)
         state_machine(m, self, net)
+        # 0 while stage 2 holds no observation: after a reset the registers the action is
+        # picked from are unknown until the first one is taken (no output is ever
+        # undefined); gated by a register, as the stream proof needs
+        m.d.comb += self.action.payload.eq(Mux(net.full, net.action, 0))
         self._internals(m, net)
         return m
 
@@ -297,9 +301,6 @@ class LearnerCore(wiring.Component):
         net.accept = Signal()
         net.room = Signal()
         m.d.comb += [
-            # 0 while no action is offered: the row it is picked from may be unknown then
-            # (during the clear), and no output is ever undefined
-            self.action.payload.eq(Mux(self.action.valid, net.action, 0)),
             self.action.valid.eq(net.offer & net.room & ~net.in_reset),
             net.commit.eq(self.action.valid & self.action.ready),
             net.apply.eq(net.td & (net.commit | net.burst)),
