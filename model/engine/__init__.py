@@ -1,0 +1,2 @@
+"""The model's engines: ways of running the golden model's learners and worlds that give the
+scalar model's (:mod:`model.learner`, :mod:`model.world`) results bit for bit, faster."""

@@ -1,0 +1,372 @@
+"""The compiled engine: the learners of :mod:`model.learner` in the worlds of
+:mod:`model.world` (and :class:`hdl.world.WorldReference`,
+:class:`sim.stimulus.RandomObservations`) as numba kernels, bit for bit the scalar model's.
+
+A run here gives what :func:`model.run.run` gives for the same learner, Nc, seed, mode and
+parameters: the same trace record at every step, the same Q-table, RP memory, registers,
+LFSR state and event counts after it, the same trials and maze switches
+(``tests/test_compiled.py`` holds it, record by record, over the regression's random
+configurations). The scalar model stays the readable reference; this is the fast one.
+
+- :func:`run`: one run, :func:`model.run.run`'s interface (``learner="mmrl"`` included);
+- :class:`CompiledRun`: a learner and its world, stepped in chunks, from any fresh world
+  object of the three kinds (:meth:`CompiledRun.from_world`);
+- :func:`run_many`: many runs' totals, for the sweeps;
+- :func:`model.engine.compiled_mmrl.run_batch`: MMRL's runs in lockstep.
+
+The kernels are :mod:`model.engine.compiled_kernel` (the learner) and
+:mod:`model.engine.compiled_world` (the worlds and the run loops). They are compiled on
+first use and cached next to their sources (``__pycache__``); :func:`_check_cache` drops
+that cache when any of the kernels' sources changed, since numba checks only the file of
+the function it loads.
+"""
+
+import copy
+import hashlib
+import random
+from pathlib import Path
+
+import numpy as np
+
+from ..lfsr import seed_state
+from ..params import LEARNERS, Params, ParamError, exact
+from ..trace import Event, TraceRecord
+from ..world import World, check_mazes
+
+__all__ = ["CompiledRun", "run", "run_many", "kernel_config", "maze_schedule",
+           "ENGINE_KINDS"]
+
+#: What the compiled engine runs: the core's learners and the oracle.
+ENGINE_KINDS = LEARNERS + ("oracle",)
+
+_HERE = Path(__file__).resolve().parent
+_KERNEL_SOURCES = ("compiled_kernel.py", "compiled_world.py", "compiled_mmrl.py")
+
+
+def _check_cache():
+    """Remove numba's cached kernels if a kernel source changed since they were cached
+    (numba itself checks only the file of the function it loads, not those it calls)."""
+    digest = hashlib.sha256()
+    for name in _KERNEL_SOURCES:
+        path = _HERE / name
+        digest.update(path.read_bytes() if path.exists() else b"")
+    cache = _HERE / "__pycache__"
+    stamp = cache / "compiled_sources.sha256"
+    try:
+        if stamp.read_text() == digest.hexdigest():
+            return
+    except OSError:
+        pass
+    try:
+        cache.mkdir(exist_ok=True)
+        for path in cache.glob("compiled_*.nb[ic]"):
+            path.unlink(missing_ok=True)
+        stamp.write_text(digest.hexdigest())
+    except OSError:             # a read-only tree: numba then caches elsewhere or not
+        pass
+
+
+_check_cache()
+
+from . import compiled_kernel as K                   # noqa: E402  (after the cache check)
+from .compiled_world import run_loop                 # noqa: E402
+
+_KIND_CODES = {"q": K.Q, "ppc": K.PPC, "rp": K.RP, "oracle": K.ORACLE}
+_DOMAIN_CODES = {"all": K.ALL, "visited": K.VISITED, "path": K.PATH}
+
+
+def kernel_config(params, kind, mode, nc=1, env=K.MAZES):
+    """The kernels' constants of a run: ``(cfg, fcfg, qc)``, the integer and float
+    constants (indexed by :mod:`model.engine.compiled_kernel`'s names) and the Q-table's
+    zero and load value in its type (``int64`` in fixed point, ``float64`` in float)."""
+    p = params
+    cfg = np.zeros(K.N_CFG, dtype=np.int64)
+    c_th = exact(p.corr_threshold)
+    values = {
+        K.KIND: _KIND_CODES[kind], K.N_STATES: p.n_states, K.K: p.rate_window,
+        K.R_THRESHOLD: p.rate_count_threshold, K.S_RUN: p.success_run,
+        K.V_THRESHOLD: p.visit_threshold, K.RP_SLOTS: p.rp_slots,
+        K.RANDOM_BITS: p.random_bits, K.EPS_COUNT: p.epsilon_count,
+        K.CORR_DOMAIN: _DOMAIN_CODES[p.corr_domain], K.CORR_NUM: c_th.numerator,
+        K.CORR_DEN: c_th.denominator, K.EVERY_FAILURE: p.ppc_trigger == "failure",
+        K.WINDOW_JUDGE: p.rp_judge == "window", K.REPLACE_LOAD: p.rp_load == "replace",
+        K.TIE_STEP: 1, K.TRIAL_LIMIT: p.trial_limit, K.NC: nc, K.ENV: env}
+    fcfg = np.zeros(K.N_FCFG)
+    if mode == "fixed":
+        p.check_fixed()
+        values.update({
+            K.A: p.fixed_coefficient("alpha"), K.G: p.fixed_coefficient("gamma"),
+            K.CF: p.coef_frac, K.ONE: 1 << p.q_frac,
+            K.HALF: 1 << (2 * p.coef_frac - 1) if p.rounding == "nearest" else 0,
+            K.LO: -(1 << (p.q_width - 1)), K.HI: (1 << (p.q_width - 1)) - 1})
+        qc = np.array([0, p.fixed_q_load()], dtype=np.int64)
+    elif mode == "float":
+        fcfg[K.ALPHA], fcfg[K.GAMMA] = p.alpha, p.gamma
+        qc = np.array([0.0, float(p.q_load)])
+    else:
+        raise ParamError(f"arithmetic mode {mode!r}: must be one of fixed, float")
+    for i, v in values.items():
+        cfg[i] = v
+    return cfg, fcfg, qc
+
+
+def maze_schedule(nc, seed, steps, n_mazes, first=None):
+    """The mazes of :class:`model.world.World` ``(nc, seed)``: ``schedule[k]`` is active
+    from step ``k * nc``, for the ``steps`` steps of a run (and the draw on the last step
+    when ``nc`` divides it). ``first``, a maze index, is the first maze instead of a draw."""
+    rng = random.Random(seed)
+    first = rng.randrange(n_mazes) if first is None else first
+    return np.array([first] + [rng.randrange(n_mazes) for _ in range(steps // nc)],
+                    dtype=np.int64)
+
+
+class _Tables:
+    """The maze world's tables of a set of mazes, as the kernels read them."""
+
+    def __init__(self, mazes):
+        n = mazes[0].n_states
+        self.mazes = mazes
+        self.moves = np.array([m.transitions() for m in mazes], dtype=np.int64).ravel()
+        self.goal = np.array([m.goal for m in mazes], dtype=np.int64)
+        self.start = np.array([m.start for m in mazes], dtype=np.int64)
+        self.blocked = np.zeros(len(mazes) * n, dtype=np.bool_)
+        for i, m in enumerate(mazes):
+            self.blocked[[i * n + w for w in m.walls] + [i * n + m.goal]] = True
+        self.best = np.array([(m.optimal_actions(s) or (0,))[0] for m in mazes
+                              for s in range(n)], dtype=np.int64)
+
+
+_LAST_TABLES = None
+
+
+def _tables(mazes):
+    """:class:`_Tables` of ``mazes``, the last set kept (a sweep asks for one set)."""
+    global _LAST_TABLES
+    if _LAST_TABLES is None or _LAST_TABLES.mazes != mazes:
+        _LAST_TABLES = _Tables(mazes)
+    return _LAST_TABLES
+
+
+class _Draws:
+    """The maze schedule of a fresh maze world, drawn as far as a run needs it: from a
+    copy of a :class:`model.world.World`'s ``random.Random``, or of a
+    :class:`hdl.world.WorldReference`'s draw (which has drawn one maze ahead)."""
+
+    def __init__(self, world):
+        if hasattr(world, "next_maze"):             # hdl.world.WorldReference
+            self.draw = copy.deepcopy(world.draw)
+            self.drawn = [world.maze, world.next_maze]
+        else:                                       # model.world.World
+            rng = random.Random()
+            rng.setstate(world.rng.getstate())
+            self.draw = lambda: rng.randrange(len(world.mazes))
+            self.drawn = [world.maze]
+        self.array = np.array(self.drawn, dtype=np.int64)
+
+    def upto(self, k):
+        """The schedule with entries 0 to ``k`` at least."""
+        if len(self.drawn) <= k:
+            self.drawn += [self.draw() for _ in range(k + 1 - len(self.drawn))]
+            self.array = np.array(self.drawn, dtype=np.int64)
+        return self.array
+
+
+_EMPTY = np.zeros(0, dtype=np.int64)
+_NO_TRIALS = np.zeros((0, 4), dtype=np.int64)
+_NO_RECORDS = np.zeros((0, len(TraceRecord._fields)), dtype=np.int64)
+
+
+class CompiledRun:
+    """A learner (or the oracle) and its world on the compiled kernels, stepped in chunks
+    (:meth:`advance`); the state of :class:`model.learner.Learner` and of the world after
+    the steps taken.
+
+    Parameters
+    ----------
+    params : Params
+    kind : str
+        ``"q"``, ``"ppc"``, ``"rp"`` or ``"oracle"`` (:func:`model.run.oracle_reward`'s
+        walker: the first shortest-path action of the active maze).
+    mode : str
+        ``"fixed"`` or ``"float"``.
+    seed : int
+        The learner's seed (its LFSR starts from :func:`model.lfsr.seed_state` of it).
+    world : object
+        A world that has not stepped yet: a :class:`model.world.World`, a
+        :class:`hdl.world.WorldReference` or a :class:`sim.stimulus.RandomObservations`.
+        It is read, not stepped: the run steps its own copy.
+    keep_trials : bool
+        Keep the trials (:attr:`trials`); a maze world's only.
+
+    Attributes
+    ----------
+    q : ndarray
+        The Q-table, ``q[4*s + a]`` (integers in units of ``2**-q_frac`` in fixed point).
+    rp : ndarray, shape (rp_slots, n_states)
+        The RP memory.
+    reg, wreg : ndarray
+        The learner's and the world's registers (:mod:`model.engine.compiled_kernel`).
+    """
+
+    def __init__(self, params, kind, mode, seed, world, keep_trials=True):
+        if kind not in ENGINE_KINDS:
+            raise ParamError(f"learner {kind!r}: must be one of {', '.join(ENGINE_KINDS)}")
+        n = params.n_states
+        self.params, self.kind, self.mode, self.seed = params, kind, mode, seed
+        randomly = hasattr(world, "p_jump")         # sim.stimulus.RandomObservations
+        nc = 1 if randomly else world.nc
+        self.cfg, self.fcfg, self.qc = kernel_config(
+            params, kind, mode, nc, K.RANDOM_OBS if randomly else K.MAZES)
+        if randomly:
+            self.fcfg[[K.P_JUMP, K.P_REWARD, K.P_END]] = world.p_jump, world.p_reward, \
+                world.p_end
+            self.mt = np.array(world.rng.getstate()[1], dtype=np.int64)
+            self.tables, self.draws = None, None
+            self.cfg[K.TRIAL_LIMIT] = 1
+        else:
+            mazes = check_mazes(world.mazes, params)
+            self.cfg[K.TRIAL_LIMIT] = world.trial_limit
+            self.tables, self.draws = _tables(mazes), _Draws(world)
+            self.mt = _EMPTY
+        self.reg = np.zeros(K.N_REG, dtype=np.int64)
+        self.reg[K.LFSR], self.reg[K.PREV] = seed_state(seed), -1
+        self.q = np.zeros(4 * n, dtype=self.qc.dtype)
+        self.rp = np.zeros((params.rp_slots, n), dtype=np.int64)
+        self.visits = np.zeros(n, dtype=np.int64)
+        self.seen = np.zeros(n, dtype=np.int64)
+        self.counts = np.zeros(Event.WIDTH, dtype=np.int64)
+        self.wreg = np.zeros(K.N_WREG, dtype=np.int64)
+        self.wreg[K.MAZE] = 0 if randomly else world.maze
+        self.wreg[K.STATE] = self.wreg[K.OBS_STATE] = world.state
+        self.wreg[K.GRID_COLS] = params.cols
+        self._log = np.zeros((1024 if keep_trials and not randomly else 0, 4), np.int64)
+
+    def advance(self, steps, trace=False):
+        """Take ``steps`` steps; with ``trace``, return their records (a list of
+        :class:`~model.trace.TraceRecord`, as :func:`model.run.run` gives them)."""
+        t = self.tables
+        if t is None:
+            moves = goal = start = best = schedule = _EMPTY
+            blocked = np.zeros(0, dtype=np.bool_)
+        else:
+            moves, goal, start, blocked, best = t.moves, t.goal, t.start, t.blocked, t.best
+            schedule = self.draws.upto((int(self.wreg[K.W_STEPS]) + steps) // int(self.cfg[K.NC]))
+        if self._log.shape[0]:
+            need = int(self.wreg[K.TRIALS]) + steps
+            if need > self._log.shape[0]:
+                grown = np.zeros((max(need, 2 * self._log.shape[0]), 4), np.int64)
+                grown[:len(self._log)] = self._log
+                self._log = grown
+        args = (self.cfg, self.fcfg, self.qc, self.reg, self.q, self.rp, self.visits,
+                self.seen, self.counts, self.wreg, moves, goal, start, blocked, schedule,
+                best, self.mt, self._log if self._log.shape[0] else _NO_TRIALS)
+        if not trace:
+            run_loop(*args, _NO_RECORDS, self.qc[:0], steps)
+            return None
+        records = np.zeros((steps, len(TraceRecord._fields)), dtype=np.int64)
+        values = np.zeros(steps, dtype=self.qc.dtype)
+        run_loop(*args, records, values, steps)
+        rows = records.tolist()
+        for row, v in zip(rows, values.tolist()):
+            row[13] = v
+        return [TraceRecord._make(row) for row in rows]
+
+    # -- what the scalar objects hold -------------------------------------------------------
+
+    @property
+    def total_reward(self):
+        return int(self.wreg[K.TOTAL_REWARD])
+
+    @property
+    def steps(self):
+        return int(self.wreg[K.W_STEPS])
+
+    @property
+    def trials(self):
+        """The trials ended, as :attr:`model.world.World.trials`: ``(step at which it
+        ended, length, success, maze)``."""
+        return [tuple(r) for r in self._log[:int(self.wreg[K.TRIALS])].tolist()]
+
+    @property
+    def switches(self):
+        """:attr:`model.world.World.switches`: ``(step from which the maze is active,
+        maze)``."""
+        nc = int(self.cfg[K.NC])
+        return [(k * nc, m) for k, m in enumerate(self.draws.drawn[:1 + self.steps // nc])]
+
+    @property
+    def maze(self):
+        return int(self.wreg[K.MAZE])
+
+    @property
+    def n_rps(self):
+        return int(self.reg[K.N_RPS])
+
+    @property
+    def rps_built(self):
+        return int(self.reg[K.RPS_BUILT])
+
+    @property
+    def event_counts(self):
+        return self.counts.tolist()
+
+    def snapshot(self):
+        """:meth:`model.learner.Learner.snapshot`'s dictionary."""
+        r = self.reg
+        return {
+            "q": self.q.tolist(), "rp": self.rp[:int(r[K.N_RPS])].tolist(),
+            "n_rps": int(r[K.N_RPS]), "cursor": int(r[K.CURSOR]),
+            "write_slot": int(r[K.WRITE_SLOT]), "window": int(r[K.WINDOW]),
+            "filled": int(r[K.FILLED]), "consec": int(r[K.CONSEC]), "mode": int(r[K.MODE]),
+            "in_episode": bool(r[K.IN_EPISODE]), "tries": int(r[K.TRIES]),
+            "ppc_done": bool(r[K.PPC_DONE]), "visits": self.visits.tolist(),
+            "lfsr": int(r[K.LFSR])}
+
+
+def run(learner="rp", nc=1000, seed=0, steps=20000, mode="fixed", params=None, mazes=None,
+        trace=False, first_maze=None):
+    """:func:`model.run.run` on the compiled engine: the same :class:`model.run.RunResult`
+    (its ``final`` the :class:`CompiledRun`; for ``"mmrl"``, which runs in float only, the
+    :class:`model.engine.compiled_mmrl.MMRLRun`)."""
+    from ..run import RunResult, SOFTWARE_LEARNERS
+    params = Params() if params is None else params
+    if not isinstance(steps, int) or isinstance(steps, bool) or steps < 1:
+        raise ParamError(f"steps={steps!r}: must be a positive integer")
+    if learner in SOFTWARE_LEARNERS and mode != "float":
+        raise ParamError(f"learner {learner!r} with mode={mode!r}: it is a software baseline "
+                         f"in floating point only, use mode='float'")
+    if learner not in LEARNERS + SOFTWARE_LEARNERS:
+        raise ParamError(f"learner {learner!r}: must be one of "
+                         f"{', '.join(LEARNERS + SOFTWARE_LEARNERS)}")
+    world = World(nc, seed, params.trial_limit, check_mazes(mazes, params), first_maze)
+    if learner == "mmrl":
+        from .compiled_mmrl import MMRLRun
+        agent = MMRLRun(params, seed, world, trace)
+    else:
+        agent = CompiledRun(params, learner, mode, seed, world)
+    records = agent.advance(steps, trace) or []
+    return RunResult(
+        learner=learner, mode=mode, nc=nc, seed=seed, steps=steps,
+        total_reward=agent.total_reward, rps_built=agent.rps_built, n_rps=agent.n_rps,
+        trials=agent.trials, switches=agent.switches,
+        events=dict(zip(Event.NAMES, agent.event_counts)), records=records, final=agent)
+
+
+def run_many(tasks, steps=20000, mode="fixed", params=None, mazes=None, report=None):
+    """The totals of runs ``(learner, nc, seed)`` (``learner`` one of
+    :data:`ENGINE_KINDS`): a list of ``(total_reward, rps_built)``, in task order, those of
+    :func:`model.run.run` (and :func:`model.run.oracle_reward`). ``report``, if given, is
+    called with the run-steps of each run as it is done."""
+    params = Params() if params is None else params
+    if not isinstance(steps, int) or isinstance(steps, bool) or steps < 1:
+        raise ParamError(f"steps={steps!r}: must be a positive integer")
+    mazes = check_mazes(mazes, params)
+    out = []
+    for learner, nc, seed in tasks:
+        world = World(nc, seed, params.trial_limit, mazes)
+        agent = CompiledRun(params, learner, mode, seed, world, keep_trials=False)
+        agent.advance(steps)
+        out.append((agent.total_reward, agent.rps_built))
+        if report:
+            report(steps)
+    return out
