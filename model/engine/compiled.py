@@ -132,8 +132,22 @@ class _Tables:
         self.blocked = np.zeros(len(mazes) * n, dtype=np.bool_)
         for i, m in enumerate(mazes):
             self.blocked[[i * n + w for w in m.walls] + [i * n + m.goal]] = True
-        self.best = np.array([(m.optimal_actions(s) or (0,))[0] for m in mazes
-                              for s in range(n)], dtype=np.int64)
+        self._best = None
+
+    @property
+    def best(self):
+        """The oracle's action in each maze and cell: the first that leads one step closer
+        to the goal (:func:`model.run.oracle_reward`), 0 where none does."""
+        if self._best is None:
+            best = []
+            for m in self.mazes:
+                dist = m.distances()
+                for s in range(m.n_states):
+                    d = dist[s]
+                    closer = [a for a in range(4) if d and dist[m.move(s, a)] == d - 1]
+                    best.append(closer[0] if closer else 0)
+            self._best = np.array(best, dtype=np.int64)
+        return self._best
 
 
 _LAST_TABLES = None
@@ -249,7 +263,8 @@ class CompiledRun:
             moves = goal = start = best = schedule = _EMPTY
             blocked = np.zeros(0, dtype=np.bool_)
         else:
-            moves, goal, start, blocked, best = t.moves, t.goal, t.start, t.blocked, t.best
+            moves, goal, start, blocked = t.moves, t.goal, t.start, t.blocked
+            best = t.best if self.kind == "oracle" else _EMPTY
             schedule = self.draws.upto((int(self.wreg[K.W_STEPS]) + steps) // int(self.cfg[K.NC]))
         if self._log.shape[0]:
             need = int(self.wreg[K.TRIALS]) + steps

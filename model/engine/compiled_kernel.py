@@ -89,12 +89,11 @@ def _td_step_typed(value, reward, max_next, end, cfg, fcfg):
 # -- the random source and the decision ---------------------------------------------------
 
 @njit(cache=True)
-def lfsr_draw(reg, k):
-    """:meth:`model.lfsr.Lfsr.draw` of ``k`` bits from the register ``reg[LFSR]``."""
-    r = reg[LFSR]
+def lfsr_draw(r, k):
+    """:meth:`model.lfsr.Lfsr.draw` of ``k`` bits from the register ``r``: returns the
+    register after the draw and the bits drawn."""
     new = ((r >> (LFSR_WIDTH - k)) ^ (r >> (LFSR_TAP - k))) & ((1 << k) - 1)
-    reg[LFSR] = ((r << k) | new) & LFSR_MASK
-    return new
+    return ((r << k) | new) & LFSR_MASK, new
 
 
 @njit(cache=True)
@@ -117,14 +116,25 @@ def greedy_lowest(q, b):
     return a
 
 
+#: ``(_LOWEST_BIT >> 2*v) & 3``: the lowest set bit of a 4-bit ``v`` (0 for 0)
+_LOWEST_BIT = sum((((v & -v).bit_length() - 1) % 4) << (2 * v) for v in range(16))
+
+
 @njit(cache=True)
 def select_action(q, b, draw, eps_count, tie_step):
     """:func:`model.learner.select_action` of the row at ``b``; the tie search goes
-    ``o, o + tie_step, ...`` (mod 4), ``tie_step`` 1 in the model."""
+    ``o, o + tie_step, ...`` (mod 4), ``tie_step`` 1 in the model (any other value is
+    for the tests that must catch a tie broken another way)."""
     if (draw >> 4) < eps_count:
         return draw & 3
     m = row_max(q, b)
-    a = (draw >> 2) & 3
+    o = (draw >> 2) & 3
+    if tie_step == 1:       # without a branch: the first tied action from o on
+        tied = (q[b] == m) | ((q[b + 1] == m) << 1) | ((q[b + 2] == m) << 2) \
+            | ((q[b + 3] == m) << 3)
+        turned = ((tied | (tied << 4)) >> o) & 15
+        return (o + ((_LOWEST_BIT >> (2 * turned)) & 3)) & 3
+    a = o
     while q[b + a] != m:
         a = (a + tie_step) & 3
     return a

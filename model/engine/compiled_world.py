@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit
 
 from .compiled_kernel import (CORR_DOMAIN, CURSOR, ENV, EPS_COUNT, GRID_COLS, KIND, LEARN,
-                              MAZE, MODE, N_RPS, N_STATES, NC, OBS_END, OBS_REWARD,
+                              LFSR, MAZE, MODE, N_RPS, N_STATES, NC, OBS_END, OBS_REWARD,
                               OBS_STATE, ORACLE, PHASE, DRAWN, P_END, P_JUMP, P_REWARD, PREV, R_COUNT,
                               RANDOM_BITS, RANDOM_OBS, STATE, STEPS, TIE_STEP,
                               TOTAL_REWARD, TRIAL_LIMIT, TRIAL_STEPS, TRIALS, V_THRESHOLD,
@@ -21,13 +21,14 @@ _MT_N, _MT_M = 624, 397
 # -- the worlds ---------------------------------------------------------------------------
 
 @njit(cache=True, inline="always")
-def maze_step(cfg, wreg, action, moves, goal, start, blocked, schedule, trial_log):
-    """:meth:`model.world.World.step`: the next observation, into ``wreg[OBS_*]``.
+def maze_step(cfg, wreg, state, action, moves, goal, start, blocked, schedule, trial_log):
+    """:meth:`model.world.World.step` from ``state`` (``wreg[STATE]``): returns the next
+    observation ``(state, reward, end)``.
     ``schedule[k]`` is the maze active from step ``k * nc``; a trial ended is written to
     ``trial_log`` (``(step, length, success, maze)``) if it has room."""
     m = wreg[MAZE]
     n = cfg[N_STATES]
-    s = moves[(m * n + wreg[STATE]) * 4 + action]
+    s = moves[(m * n + state) * 4 + action]
     wreg[W_STEPS] += 1
     wreg[TRIAL_STEPS] += 1
     reward = 0
@@ -58,9 +59,7 @@ def maze_step(cfg, wreg, action, moves, goal, start, blocked, schedule, trial_lo
     if end:
         s = start[m]
     wreg[STATE] = s
-    wreg[OBS_STATE] = s
-    wreg[OBS_REWARD] = reward
-    wreg[OBS_END] = end
+    return s, reward, end
 
 
 @njit(cache=True)
@@ -114,14 +113,14 @@ def mt_below(mt, n):
 
 
 @njit(cache=True)
-def random_obs_step(cfg, fcfg, wreg, action, mt):
-    """:meth:`sim.stimulus.RandomObservations.step`, into ``wreg[OBS_*]``."""
+def random_obs_step(cfg, fcfg, wreg, state, action, mt):
+    """:meth:`sim.stimulus.RandomObservations.step`: returns the next observation."""
     n = cfg[N_STATES]
     if mt_random(mt) < fcfg[P_JUMP]:
         s = mt_below(mt, n)
     else:
         cols = wreg[GRID_COLS]
-        r, c = divmod(wreg[STATE], cols)
+        r, c = divmod(state, cols)
         if action == 0:
             r = max(r - 1, 0)
         elif action == 1:
@@ -136,9 +135,7 @@ def random_obs_step(cfg, fcfg, wreg, action, mt):
     wreg[TOTAL_REWARD] += reward
     wreg[W_STEPS] += 1
     wreg[STATE] = s
-    wreg[OBS_STATE] = s
-    wreg[OBS_REWARD] = reward
-    wreg[OBS_END] = end
+    return s, reward, end
 
 
 # -- the run loop -------------------------------------------------------------------------
@@ -161,20 +158,22 @@ def run_loop(cfg, fcfg, qc, reg, q, rp, visits, seen, counts, wreg, moves, goal,
     random_obs = cfg[ENV] == RANDOM_OBS
     bits, eps_count, tie_step = cfg[RANDOM_BITS], cfg[EPS_COUNT], cfg[TIE_STEP]
     visit_threshold, visited_domain = cfg[V_THRESHOLD], cfg[CORR_DOMAIN] == VISITED
+    zero = qc[0]
+    # the registers a step goes through, kept out of the arrays until the end
+    lfsr, prev = reg[LFSR], reg[PREV]
+    state, reward, end = wreg[OBS_STATE], wreg[OBS_REWARD], wreg[OBS_END]
     for t in range(steps):
-        state, reward, end = wreg[OBS_STATE], wreg[OBS_REWARD], wreg[OBS_END]
-        maze = wreg[MAZE]
         entry = -1
-        value = qc[0]
+        value = zero
         events = 0
         if oracle:
-            action = best[maze * n + state]
+            action = best[wreg[MAZE] * n + state]
         else:
             # the learner: the TD update of the previous decision, the trial end...
-            entry = reg[PREV]
+            entry = prev
             if entry >= 0:
                 if end:
-                    value = td_step(q[entry], reward, qc[0], True, cfg, fcfg)
+                    value = td_step(q[entry], reward, zero, True, cfg, fcfg)
                 else:
                     value = td_step(q[entry], reward, row_max(q, state * 4), False, cfg,
                                     fcfg)
@@ -183,21 +182,25 @@ def run_loop(cfg, fcfg, qc, reg, q, rp, visits, seen, counts, wreg, moves, goal,
                     events = trial_end(cfg, qc, reg, q, rp, visits, seen, counts,
                                        reward > 0)
             # ... and the decision
-            draw = lfsr_draw(reg, bits)
+            lfsr, draw = lfsr_draw(lfsr, bits)
             action = select_action(q, state * 4, draw, eps_count, tie_step)
             if visits[state] < visit_threshold:
                 visits[state] += 1
             if visited_domain and reg[MODE] == LEARN:
                 seen[state] = 1
-            reg[PREV] = state * 4 + action
-            reg[STEPS] += 1
+            prev = state * 4 + action
         if tracing:
             write_record(records[t], reg, wreg, state, reward, end, action, entry, events)
             values[t] = value
         if random_obs:
-            random_obs_step(cfg, fcfg, wreg, action, mt)
+            state, reward, end = random_obs_step(cfg, fcfg, wreg, state, action, mt)
         else:
-            maze_step(cfg, wreg, action, moves, goal, start, blocked, schedule, trial_log)
+            state, reward, end = maze_step(cfg, wreg, state, action, moves, goal, start,
+                                           blocked, schedule, trial_log)
+    reg[LFSR], reg[PREV] = lfsr, prev
+    if not oracle:
+        reg[STEPS] += steps
+    wreg[OBS_STATE], wreg[OBS_REWARD], wreg[OBS_END] = state, reward, end
 
 
 @njit(cache=True)
