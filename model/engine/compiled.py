@@ -185,6 +185,20 @@ class _Draws:
         return self.array
 
 
+class FreshWorld:
+    """The start of :class:`model.world.World` ``(nc, seed, trial_limit, mazes)``, what a
+    run here reads of a world (its first maze, drawn from ``random.Random(seed)``, and that
+    generator for the next draws), without the work of building one."""
+
+    def __init__(self, nc, seed, trial_limit, mazes):
+        if not isinstance(nc, int) or isinstance(nc, bool) or nc < 1:
+            raise ParamError(f"nc={nc!r}: must be a positive integer")
+        self.nc, self.trial_limit, self.mazes = nc, trial_limit, mazes
+        self.rng = random.Random(seed)
+        self.maze = self.rng.randrange(len(mazes))
+        self.state = mazes[self.maze].start
+
+
 _EMPTY = np.zeros(0, dtype=np.int64)
 _NO_TRIALS = np.zeros((0, 4), dtype=np.int64)
 _NO_RECORDS = np.zeros((0, len(TraceRecord._fields)), dtype=np.int64)
@@ -378,7 +392,7 @@ def run_many(tasks, steps=20000, mode="fixed", params=None, mazes=None, report=N
     mazes = check_mazes(mazes, params)
     out = []
     for learner, nc, seed in tasks:
-        world = World(nc, seed, params.trial_limit, mazes)
+        world = FreshWorld(nc, seed, params.trial_limit, mazes)
         agent = CompiledRun(params, learner, mode, seed, world, keep_trials=False)
         agent.advance(steps)
         out.append((agent.total_reward, agent.rps_built))

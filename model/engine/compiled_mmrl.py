@@ -15,7 +15,7 @@ from numba import njit
 from ..mmrl import MMRLBatch, RunOutcome
 from ..params import Params
 from ..trace import Event, TraceRecord
-from ..world import World, check_mazes
+from ..world import check_mazes
 from . import compiled_kernel as K
 from .compiled_kernel import lfsr_draw, row_max, select_action
 from .compiled_world import maze_step
@@ -55,7 +55,8 @@ def sum_modules(e, total):
 def mmrl_step(cfgs, fcfg, pred, qs, lam, log_lam, x, e, total, log_total, lfsr, prev_sa,
               wregs, moves, goal, start, blocked, schedules, trial_logs, lik, records,
               values, t):
-    """Every run's step from the observation in ``wregs[r, OBS_*]`` (``x``, ``e``,
+    """Every run's step from the observation in ``wregs[r, OBS_*]`` (``pred[r, 4*s + a, i,
+    s']`` is module ``i``'s ``P(s'|s, a)``; ``x``, ``e``,
     ``total``, ``log_total``: this observation's shifted log-likelihoods, their
     exponentials, sums and the sums' logarithms): the responsibilities and predictors
     learn the transition (not on a trial end), each module's Q step, the decision and the
@@ -65,31 +66,33 @@ def mmrl_step(cfgs, fcfg, pred, qs, lam, log_lam, x, e, total, log_total, lfsr, 
     n = pred.shape[3]
     alpha, gamma, eta = fcfg[0], fcfg[1], fcfg[2]
     combined = np.empty(4)
+    pf, qf = pred.reshape(-1), qs.reshape(-1)    # flat: no view made per run and module
     for r in range(qs.shape[0]):
         state, reward, end = wregs[r, K.OBS_STATE], wregs[r, K.OBS_REWARD], wregs[r, K.OBS_END]
         sa = prev_sa[r]
+        qbase = r * m * 4 * n                   # module i's Q-table at qbase + i * 4n
         if sa >= 0:
             if not end:             # the transition sa -> state is learned
+                row = ((r * 4 * n + sa) * m) * n      # module i's row at row + i * n
                 for i in range(m):
                     lam[r, i] = e[r, i] / total[r]
                     log_lam[r, i] = x[r, i] - log_total[r]
                     k = eta * lam[r, i]
-                    row = pred[r, i, sa]
-                    for s in range(n):
-                        row[s] *= 1.0 - k
-                    row[state] += k
+                    for s in range(row + i * n, row + (i + 1) * n):
+                        pf[s] *= 1.0 - k
+                    pf[row + i * n + state] += k
             for i in range(m):
                 if end:
                     target = float(reward)
                 else:
-                    target = reward + gamma * row_max(qs[r, i], state * 4)
-                q0 = qs[r, i, sa]
-                qs[r, i, sa] = q0 + alpha * lam[r, i] * (target - q0)
+                    target = reward + gamma * row_max(qf, qbase + i * 4 * n + state * 4)
+                q0 = qf[qbase + i * 4 * n + sa]
+                qf[qbase + i * 4 * n + sa] = q0 + alpha * lam[r, i] * (target - q0)
         b = state * 4
         for a in range(4):
-            c = lam[r, 0] * qs[r, 0, b + a]
+            c = lam[r, 0] * qf[qbase + b + a]
             for i in range(1, m):
-                c += lam[r, i] * qs[r, i, b + a]
+                c += lam[r, i] * qf[qbase + i * 4 * n + b + a]
             combined[a] = c
         lfsr[r], draw = lfsr_draw(lfsr[r], cfgs[r, K.RANDOM_BITS])
         action = select_action(combined, 0, draw, cfgs[r, K.EPS_COUNT], 1)
@@ -102,7 +105,7 @@ def mmrl_step(cfgs, fcfg, pred, qs, lam, log_lam, x, e, total, log_total, lfsr, 
         wregs[r, K.OBS_STATE], wregs[r, K.OBS_REWARD], wregs[r, K.OBS_END] = \
             state, reward, end
         for i in range(m):          # the likelihoods of the next transition
-            lik[r, i] = max(pred[r, i, prev_sa[r], state], fcfg[3])
+            lik[r, i] = max(pf[((r * 4 * n + prev_sa[r]) * m + i) * n + state], fcfg[3])
 
 
 @njit(cache=True)
@@ -130,11 +133,13 @@ class _Lockstep:
     arrays (its initial predictors and LFSRs) and a world per run."""
 
     def __init__(self, params, worlds, seeds, steps, keep_trials):
-        from .compiled import _Draws, _tables, kernel_config
+        from .compiled import _Draws, _tables, kernel_config     # (it imports this)
         self.params, self.steps = params, steps
         batch = MMRLBatch(params, seeds)
-        self.pred, self.qs, self.lam, self.log_lam = batch.pred, batch.qs, batch.lam, \
-            batch.log_lam
+        # the predictors as (run, 4*s + a, module, s'): a step's rows of every module side
+        # by side in memory
+        self.pred_rows = np.ascontiguousarray(batch.pred.transpose(0, 2, 1, 3))
+        self.qs, self.lam, self.log_lam = batch.qs, batch.lam, batch.log_lam
         self.lfsr = batch.lfsr.copy()
         r, m = len(seeds), params.mmrl_modules
         cfg = kernel_config(params, "q", "float")[0]
@@ -172,10 +177,15 @@ class _Lockstep:
                 _exp(self.x, out=self.e)
                 sum_modules(self.e, self.total)
                 _log(self.total, out=self.log_total)
-            mmrl_step(self.cfgs, self.fcfg, self.pred, self.qs, self.lam, self.log_lam,
+            mmrl_step(self.cfgs, self.fcfg, self.pred_rows, self.qs, self.lam, self.log_lam,
                       self.x, self.e, self.total, self.log_total, self.lfsr, self.prev_sa,
                       self.wregs, t.moves, t.goal, t.start, t.blocked, self.schedules,
                       self.trial_logs, self.lik, records, values, step)
+
+    @property
+    def pred(self):
+        """The predictors as :attr:`model.mmrl.MMRLBatch.pred` holds them (a copy)."""
+        return self.pred_rows.transpose(0, 2, 1, 3).copy()
 
     def trials(self, r):
         return [tuple(x) for x in self.trial_logs[r, :self.wregs[r, K.TRIALS]].tolist()]
@@ -185,9 +195,10 @@ def run_batch(tasks, steps=20000, params=None, mazes=None, keep_trials=True):
     """:func:`model.mmrl.run_batch` (without ``by_maze`` and ``sources``) on the compiled
     engine: a :data:`model.mmrl.RunOutcome` per ``(nc, seed)`` of ``tasks``, in task
     order; without ``keep_trials`` the outcomes' trials are empty lists."""
+    from .compiled import FreshWorld
     params = Params() if params is None else params
     mazes = check_mazes(mazes, params)
-    worlds = [World(nc, seed, params.trial_limit, mazes) for nc, seed in tasks]
+    worlds = [FreshWorld(nc, seed, params.trial_limit, mazes) for nc, seed in tasks]
     lockstep = _Lockstep(params, worlds, [seed for _, seed in tasks], steps, keep_trials)
     lockstep.run()
     return [RunOutcome(int(lockstep.wregs[k, K.TOTAL_REWARD]),

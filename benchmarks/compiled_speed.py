@@ -1,0 +1,211 @@
+"""The compiled engine's speed, side by side with the others in one run: learning steps per
+second per core (CPU time of one process) for Q-learning, PPC and the RP system in fixed
+point and float; then the default Fig. 4 sweep per seed (Q, PPC and RP at the seven Nc,
+the oracle and MMRL, 20,000 steps) on the scalar model (one run at a time), the lockstep
+batch, the compiled engine, and a plain-Python float reference of the same learners
+written here (lists and locals, no numpy; its rewards are checked against the model's
+float runs). Every figure is a median; the machine's load is printed with each. Asserts
+nothing.
+
+    python benchmarks/compiled_speed.py [--seeds 100] [--scalar-seeds 1] [--repeats 5]
+"""
+
+import argparse
+import os
+import statistics
+import time
+
+from model import LEARNERS, Params, World, run
+from model.engine import compiled, compiled_mmrl
+from model.experiments import FIG4_NC
+from model.learner import select_action
+from model.lfsr import seed_state
+from model.maze import default_mazes
+from model.run import oracle_reward
+from model.sweep import sweep
+
+
+def load():
+    return "load " + " ".join(f"{x:.1f}" for x in os.getloadavg())
+
+
+def steps_per_core(kind, mode, steps, repeats):
+    """Median learning steps per CPU second of one process, over ``repeats`` runs."""
+    rates = []
+    for r in range(repeats):
+        agent = compiled.CompiledRun(Params(), kind, mode, r, World(1000, r, 100),
+                                     keep_trials=False)
+        agent.advance(100)
+        t = time.process_time()
+        agent.advance(steps)
+        rates.append(steps / (time.process_time() - t))
+    return statistics.median(rates)
+
+
+# -- a plain-Python float reference of the learners, for scale -----------------------------
+
+def reference_run(kind, nc, seed, steps, p):
+    """Q-learning, PPC or the RP system in float, written plainly: the total reward."""
+    mazes = default_mazes()
+    moves = [m.transitions() for m in mazes]
+    world = World(nc, seed, p.trial_limit, mazes)       # only for its maze draws
+    rng, maze = world.rng, world.maze
+    n, alpha, gamma = p.n_states, p.alpha, p.gamma
+    q = [0.0] * (4 * n)
+    rps, cursor, write, window, filled, consec = [], 0, 0, 0, 0, 0
+    mode, episode, tries, ppc_done = 0, False, 0, False
+    visits = [0] * n
+    lfsr, bits, eps = seed_state(seed), p.random_bits, p.epsilon_count
+    mask_k, thr, k = (1 << p.rate_window) - 1, p.rate_count_threshold, p.rate_window
+    state, reward, end, prev, total, trial_steps = mazes[maze].start, 0, False, -1, 0, 0
+    for t in range(1, steps + 1):
+        if prev >= 0:
+            b = state * 4
+            target = reward if end else reward + gamma * max(q[b:b + 4])
+            q[prev] += alpha * (target - q[prev])
+            if end and kind != "q":
+                window = ((window << 1) | reward) & mask_k
+                filled = min(filled + 1, k)
+                below = filled == k and bin(window).count("1") < thr
+                consec = min(consec + 1, p.success_run) if reward else 0
+                if mode == 1:
+                    if reward:
+                        mode = 2
+                    elif tries < len(rps):
+                        cursor, tries, mode = (cursor + 1) % len(rps), tries + 1, 1
+                        q = [0.0] * (4 * n)
+                        for s, a in enumerate(rps[cursor]):
+                            q[4 * s + a] = p.q_load
+                        window = filled = 0
+                    else:
+                        mode = 0
+                elif below:
+                    if not episode:
+                        episode, tries, ppc_done = True, 0, False
+                    if tries < len(rps):
+                        cursor, tries, mode = (cursor + 1) % len(rps), tries + 1, 1
+                        q = [0.0] * (4 * n)
+                        for s, a in enumerate(rps[cursor]):
+                            q[4 * s + a] = p.q_load
+                        window = filled = 0
+                    else:
+                        mode = 0
+                        if not reward and not ppc_done:
+                            for s in range(n):
+                                if visits[s] >= p.visit_threshold:
+                                    row = q[4 * s:4 * s + 4]
+                                    q[4 * s + row.index(max(row))] = 0.0
+                            ppc_done = True
+                if kind == "rp" and mode == 0 and consec >= p.success_run:
+                    pi = [q[b:b + 4].index(max(q[b:b + 4])) for b in range(0, 4 * n, 4)]
+                    if not any(sum(x == y for x, y in zip(pi, r)) >= p.corr_threshold * n
+                               for r in rps):
+                        if len(rps) < p.rp_slots:
+                            rps.append(pi)
+                        else:
+                            rps[write] = pi
+                        cursor, write = write, (write + 1) % p.rp_slots
+                    mode = 2
+                if episode and consec >= p.success_run:
+                    episode = False
+                visits = [0] * n
+        r = lfsr
+        draw = ((r >> (31 - bits)) ^ (r >> (28 - bits))) & ((1 << bits) - 1)
+        lfsr = ((r << bits) | draw) & 0x7FFFFFFF
+        b = state * 4
+        action = select_action(q[b:b + 4], draw, eps)
+        if visits[state] < p.visit_threshold:
+            visits[state] += 1
+        prev = b + action
+        m = mazes[maze]
+        s = moves[maze][b + action]
+        trial_steps += 1
+        reward, end = (1, True) if s == m.goal else (0, trial_steps >= p.trial_limit)
+        if end:
+            total += reward
+            trial_steps = 0
+        if t % nc == 0:
+            maze = rng.randrange(len(mazes))
+            if s in mazes[maze].walls or s == mazes[maze].goal:
+                s = mazes[maze].start
+        state = mazes[maze].start if end else s
+    return total
+
+
+def reference_seed(seed, steps):
+    """Seconds for one seed of the reference's Q, PPC and RP at the seven Nc."""
+    p = Params()
+    t = time.perf_counter()
+    for nc in FIG4_NC:
+        for kind in LEARNERS:
+            reference_run(kind, nc, seed, steps, p)
+    return time.perf_counter() - t
+
+
+# -- one seed of Fig. 4 on each engine ------------------------------------------------------
+
+def scalar_seed(seed, steps):
+    t = time.perf_counter()
+    for nc in FIG4_NC:
+        for learner in LEARNERS:
+            run(learner, nc, seed, steps)
+        run("mmrl", nc, seed, steps, "float")
+        oracle_reward(nc, seed, steps)
+    return time.perf_counter() - t
+
+
+def batch_sweep(seeds, steps):
+    t = time.perf_counter()
+    sweep(LEARNERS + ("mmrl", "oracle"), FIG4_NC, seeds, steps, workers=1, progress=False)
+    return (time.perf_counter() - t) / seeds
+
+
+def compiled_sweep(seeds, steps):
+    t = time.perf_counter()
+    compiled.run_many([(l, nc, s) for l in LEARNERS + ("oracle",) for nc in FIG4_NC
+                       for s in range(seeds)], steps)
+    compiled_mmrl.run_batch([(nc, s) for nc in FIG4_NC for s in range(seeds)], steps,
+                            keep_trials=False)
+    return (time.perf_counter() - t) / seeds
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=100, help="seeds of the compiled sweep")
+    ap.add_argument("--batch-seeds", type=int, default=10, help="seeds of the batch's sweep")
+    ap.add_argument("--scalar-seeds", type=int, default=1,
+                    help="seeds run one run at a time on the scalar model")
+    ap.add_argument("--reference-seeds", type=int, default=3,
+                    help="seeds of the plain-Python reference (median time per seed)")
+    ap.add_argument("--repeats", type=int, default=5, help="runs per steps/s figure")
+    ap.add_argument("--steps", type=int, default=20000)
+    args = ap.parse_args()
+    print(f"{os.cpu_count()} cores, {load()}")
+    compiled.run("rp", 100, 0, 100)                    # compiled (or loaded) before timing
+    compiled.run("q", 100, 0, 100, "float")
+    compiled_mmrl.run_batch([(100, 0)], 100)
+    for mode in ("fixed", "float"):
+        figures = [f"{kind} {steps_per_core(kind, mode, 2_000_000, args.repeats) / 1e6:.1f} M"
+                   for kind in LEARNERS]
+        print(f"compiled engine, {mode}: learning steps/s per core (CPU time, median of "
+              f"{args.repeats}): {', '.join(figures)} ({load()})")
+    ok = all(reference_run(k, nc, 0, 5000, Params()) == run(k, nc, 0, 5000, "float").total_reward
+             for k in LEARNERS for nc in (100, 1000))
+    print(f"plain-Python float reference: its rewards are the model's float runs': "
+          f"{'yes' if ok else 'NO'}")
+    ref = statistics.median(reference_seed(s, args.steps) for s in range(args.reference_seeds))
+    print(f"Fig. 4 per seed, 1 process ({load()}):")
+    print(f"  plain-Python float reference (Q, PPC, RP at 7 Nc): {ref:.3f} s "
+          f"(median of {args.reference_seeds} seeds)")
+    scalar = statistics.median(scalar_seed(s, args.steps) for s in range(args.scalar_seeds))
+    print(f"  scalar model, one run at a time (+ MMRL, oracle): {scalar:.3f} s")
+    batch = batch_sweep(args.batch_seeds, args.steps)
+    print(f"  lockstep batch (+ MMRL, oracle), {args.batch_seeds} seeds: {batch:.3f} s")
+    comp = compiled_sweep(args.seeds, args.steps)
+    print(f"  compiled engine (+ MMRL, oracle), {args.seeds} seeds: {comp:.4f} s")
+    print(f"  compiled vs reference {ref / comp:.1f}x, vs scalar {scalar / comp:.0f}x, "
+          f"vs batch {batch / comp:.1f}x faster per seed ({load()})")
+
+
+if __name__ == "__main__":
+    main()
