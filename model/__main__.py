@@ -14,6 +14,7 @@ from .maze import MazeError
 from .output import OutputError
 from .params import READINGS, Params, ParamError
 from .run import ALL_LEARNERS
+from .sweep import ENGINE, ENGINES, set_engine
 
 #: Width of the help texts written here: argparse's own without a terminal (80 - 2).
 WIDTH = 78
@@ -121,6 +122,10 @@ def build_parser():
         sp.add_argument("--set", action="append", metavar="NAME=VALUE",
                         help="change a parameter (repeatable), e.g. --set rate_window=5 for "
                              "K = 5; the names are listed below")
+        sp.add_argument("--engine", choices=ENGINES, default=ENGINE,
+                        help="how the runs are run, with the same results: compiled "
+                             "(numba, the default), batch (numpy lockstep batches) or "
+                             "scalar (the readable model, one run at a time)")
         if world:
             sp.add_argument("--mazes", metavar="FILE",
                             help="maze file, in model/mazes.txt's format; the grid size comes "
@@ -247,6 +252,7 @@ def build_parser():
 def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
+        set_engine(getattr(args, "engine", ENGINE))
         args.func(args)
     except (ParamError, MazeError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -11,7 +11,7 @@ import time
 from . import experiments
 from .maze import load_mazes
 from .params import READINGS
-from .run import run
+from .sweep import engine_run
 from .output import check_writable, manifest, write_atomic
 from .trace import write_trace
 from .world import world_params
@@ -139,8 +139,8 @@ def cmd_run(args):
     mazes = _mazes(args)
     if args.trace:
         check_writable(args.trace)
-    r = run(args.learner, args.nc, args.seed, args.steps, args.mode, p, mazes,
-            trace=bool(args.trace))
+    r = engine_run(args.learner, args.nc, args.seed, args.steps, args.mode, p, mazes,
+                   trace=bool(args.trace))
     if args.trace:
         write_trace(args.trace, r.records)
         print(f"wrote {args.trace} ({len(r.records)} records)", file=sys.stderr)

@@ -12,8 +12,8 @@ from .learner import Learner
 from .mmrl import MMRL, run_batch
 from .params import LEARNERS, Params, ParamError
 from .run import ALL_LEARNERS, oracle_reward, run
-from .sweep import (FIG4_NC, FIG4_SEEDS, Progress, check_counts, ci95, learner_mode, run_jobs,
-                    sweep, trial_runs)
+from .sweep import (FIG4_NC, FIG4_SEEDS, Progress, check_counts, ci95, engine_run,
+                    learner_mode, run_jobs, sweep, trial_runs)
 from .world import check_mazes
 
 # The sweep's names, used from here by the rest of the project and its users.
@@ -87,7 +87,7 @@ def fig3(nc=1000, seed=0, steps=20000, mode="fixed", params=None, learners=ALL_L
     for l in learners:
         m = learner_mode(l, mode)
         traced = l in ("ppc", "rp")       # the learners with events
-        r = run(l, nc, seed, steps, m, params, mazes, trace=traced)
+        r = engine_run(l, nc, seed, steps, m, params, mazes, trace=traced)
         out["switches"] = [list(sw) for sw in r.switches if sw[0] < steps]
         info = {"mode": m, "trials": r.trials, "total_reward": r.total_reward,
                 "rps_built": r.rps_built, "events": r.events}
@@ -323,7 +323,7 @@ def detection_cost(nc=1000, seeds=20, steps=20000, mode="fixed", params=None, ma
     latencies, missed, switches = [], 0, 0
     loads = accepts = detects = try_steps = total = 0
     for seed in range(seeds):
-        r = run("rp", nc, seed, steps, mode, params, mazes, trace=True)
+        r = engine_run("rp", nc, seed, steps, mode, params, mazes, trace=True)
         recs = r.records
         detect_steps = [x.step for x in recs if x.events & Event.DETECT]
         for (t0, m), (_, prev) in zip(r.switches[1:], r.switches):

@@ -22,7 +22,41 @@ from .run import ALL_LEARNERS, SOFTWARE_LEARNERS, oracle_reward, run
 from .world import check_mazes
 
 __all__ = ["FIG4_NC", "FIG4_SEEDS", "ci95", "Progress", "learner_mode", "check_counts",
-           "run_jobs", "trial_runs", "sweep"]
+           "run_jobs", "trial_runs", "sweep", "ENGINES", "set_engine", "check_engine",
+           "engine_run"]
+
+#: How a sweep runs its runs: ``"compiled"`` (:mod:`model.engine.compiled`, the default),
+#: ``"batch"`` (the lockstep numpy batches, :mod:`model.batch`, :func:`model.mmrl.run_batch`)
+#: or ``"scalar"`` (:func:`model.run.run`, one run at a time); the results are the same.
+ENGINES = ("compiled", "batch", "scalar")
+
+#: The engine of a sweep that names none (:func:`set_engine`; ``--engine`` of the CLI).
+ENGINE = "compiled"
+
+
+def check_engine(engine):
+    """``engine`` (None: :data:`ENGINE`), refused with a :class:`ParamError` if it is not
+    one of :data:`ENGINES`."""
+    engine = ENGINE if engine is None else engine
+    if engine not in ENGINES:
+        raise ParamError(f"engine {engine!r}: must be one of {', '.join(ENGINES)}")
+    return engine
+
+
+def engine_run(*args, **kwargs):
+    """:func:`model.run.run` on the default engine (:data:`ENGINE`): the compiled
+    engine's :func:`model.engine.compiled.run` (no ``source``) for ``"compiled"``."""
+    if ENGINE == "compiled" and kwargs.get("source") is None:
+        from .engine.compiled import run as compiled_run
+        kwargs.pop("source", None)
+        return compiled_run(*args, **kwargs)
+    return run(*args, **kwargs)
+
+
+def set_engine(engine):
+    """Make ``engine`` the default of every sweep (and golden trace) in this process."""
+    global ENGINE
+    ENGINE = check_engine(engine)
 
 FIG4_NC = (100, 250, 500, 1000, 2000, 5000, 10000)
 
@@ -125,6 +159,21 @@ def _job(job, report=None):
     totals."""
     report = report or _report or (lambda n: None)
     kind = job[0]
+    if kind == "compiled":
+        from .engine.compiled import run_many as compiled_many
+        _, tasks, steps, mode, params, mazes = job
+        totals = compiled_many(tasks, steps, mode, params, mazes, report=report)
+        return [(task, reward, rps) for task, (reward, rps) in zip(tasks, totals)]
+    if kind == "compiled-mmrl":
+        from .engine.compiled_mmrl import run_batch as compiled_mmrl
+        _, pairs, steps, params, mazes = job
+        worlds = compiled_mmrl(pairs, steps, params, mazes, keep_trials=False)
+        report(len(pairs) * steps)
+        return [(("mmrl", nc, s), w.total_reward, 0) for (nc, s), w in zip(pairs, worlds)]
+    if kind == "compiled-trials":
+        from .engine.compiled import trial_runs as compiled_trials
+        _, tasks, steps, mode, params, mazes = job
+        return compiled_trials(tasks, steps, mode, params, mazes, report)
     if kind == "batch":
         _, tasks, steps, mode, params, mazes = job
         learners, world, _ = run_many(tasks, steps, mode, params, mazes, report=report)
@@ -202,21 +251,24 @@ def run_jobs(jobs, workers, steps, bar=None, job=None):
 
 
 def trial_runs(tasks, steps=20000, mode="fixed", params=None, mazes=None, workers=None,
-               progress=None):
+               progress=None, engine=None):
     """The trials and maze switches of each run ``(learner, nc, seed)`` of ``tasks`` (the
     core's learners), as :func:`model.run.run` gives them, in lockstep batches over
     ``workers`` processes (default: every core); ``progress``, a :class:`Progress` of
-    ``len(tasks)`` runs, shows them done. Returns ``{task: (trials, switches)}``."""
+    ``len(tasks)`` runs, shows them done. Returns ``{task: (trials, switches)}``. The
+    ``engine`` (:data:`ENGINES`; default :data:`ENGINE`) is the compiled engine's or the
+    lockstep batch's (``"scalar"`` runs the batch too)."""
     params = Params() if params is None else params
     mazes = check_mazes(mazes, params)
     workers = (os.cpu_count() or 1) if workers is None else workers
-    jobs = [("trials", part, steps, mode, params, mazes) for part in _split(list(tasks), workers)]
+    kind = "compiled-trials" if check_engine(engine) == "compiled" else "trials"
+    jobs = [(kind, part, steps, mode, params, mazes) for part in _split(list(tasks), workers)]
     return {task: (trials, switches)
             for task, trials, switches in run_jobs(jobs, workers, steps, progress)}
 
 
 def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed", params=None,
-          workers=None, progress=True, mazes=None):
+          workers=None, progress=True, mazes=None, engine=None):
     """Total reward (and RPs built) of every learner at every Nc over ``seeds`` seeds.
 
     Returns ``{(learner, nc): [(reward, rps), ...]}`` in seed order. ``"oracle"`` may be
@@ -230,8 +282,13 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
     with :func:`model.batch.run_many`, MMRL with :func:`model.mmrl.run_batch`; each run's
     result is that of :func:`model.run.run` for the same learner, Nc and seed. (A
     fixed-point format too wide for the batch's 64-bit integers,
-    :func:`model.batch.batchable`, runs one run at a time.)
+    :func:`model.batch.batchable`, runs one run at a time.) That is the ``"batch"``
+    engine; the default, ``"compiled"`` (:data:`ENGINES`, :data:`ENGINE`), runs each
+    worker's share on :mod:`model.engine.compiled` and MMRL's on
+    :mod:`model.engine.compiled_mmrl`, and ``"scalar"`` runs :func:`model.run.run` one
+    run at a time; the results are the same.
     """
+    engine = check_engine(engine)
     params = Params() if params is None else params
     if mode == "fixed":
         params.check_fixed()
@@ -243,27 +300,34 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
     table = [(l, nc, s) for l in learners if l in LEARNERS for nc in ncs for s in range(seeds)]
     oracle = [("oracle", nc, s) for nc in ncs for s in range(seeds)] \
         if "oracle" in learners else []
-    if batchable(params, mode):
+    if engine == "compiled":
+        jobs = [("compiled", part, steps, mode, params, mazes)
+                for part in _split(table + oracle, workers)]
+    elif engine == "batch" and batchable(params, mode):
         # each worker takes an equal share of the learners' runs, and of the oracle's
         jobs = [("batch", part, steps, mode, params, mazes) for part in _split(table, workers)]
         jobs += [("batch", part, steps, mode, params, mazes) for part in _split(oracle, workers)]
     else:
         jobs = [task + (steps, mode, params, mazes) for task in table + oracle]
     batches = 0
-    if "mmrl" in learners:
+    if "mmrl" in learners and engine == "scalar":
+        jobs += [("mmrl", nc, s, steps, "float", params, mazes) for nc in ncs
+                 for s in range(seeds)]
+    elif "mmrl" in learners:
         pairs = [(nc, s) for nc in ncs for s in range(seeds)]
         size = math.ceil(len(pairs) / max(1, workers))
         batches = math.ceil(len(pairs) / size)
-        jobs += [("mmrl", pairs[i:i + size], steps, params, mazes)
-                 for i in range(0, len(pairs), size)]
+        jobs += [("compiled-mmrl" if engine == "compiled" else "mmrl", pairs[i:i + size],
+                  steps, params, mazes) for i in range(0, len(pairs), size)]
     total = len(learners) * len(ncs) * seeds
     bar = None
     if progress:
         names = ", ".join(l for l in learners if l != "oracle") \
             + (" and the oracle" if "oracle" in learners else "")
+        how = {"compiled": "on the compiled engine", "batch": "in lockstep batches",
+               "scalar": "one run at a time"}[engine]
         intro = (f"{total} runs ({names}; {len(ncs)} Nc x {seeds} seeds, {steps} steps, "
-                 f"{mode}) on {workers} process{'es' if workers > 1 else ''}, in lockstep "
-                 f"batches")
+                 f"{mode}) on {workers} process{'es' if workers > 1 else ''}, {how}")
         if batches:
             intro += f"; MMRL's {len(ncs) * seeds} in {batches}, last and longest"
         bar = Progress(progress if isinstance(progress, str) else f"sweep ({mode})", total,

@@ -23,7 +23,9 @@ import numpy as np
 
 from hdl.closed_loop import loop_trace_layout
 from hdl.world import WorldReference
+from model.engine.compiled import trace_array
 from model.learner import Learner
+from model.sweep import check_engine
 from model.trace import FIELD_NAMES
 
 __all__ = ["FORMAT", "VERSION", "WORD_BITS", "layout_fields", "record_words", "layout_header",
@@ -138,13 +140,18 @@ def encode(records, layout, words):
     return acc[:, :words].astype(np.uint32)
 
 
-def golden_records(params, kind, nc, seed, steps, mazes=None):
+def golden_records(params, kind, nc, seed, steps, mazes=None, engine=None):
     """The golden model's records of a closed-loop run: :class:`model.learner.Learner` in
     fixed point stepping :class:`hdl.world.WorldReference` (the maze column is the one
     active at the step), as the ``int64`` array :func:`read_trace` gives. Also returns the
-    world."""
-    agent = Learner(params, kind, "fixed", seed, trace=True)
+    world (its ``switches``, ``trials``, ``total_reward``). ``engine`` (default
+    :data:`model.sweep.ENGINE`): ``"compiled"`` runs the same on
+    :func:`model.engine.compiled.trace_array` (the world then is its run), any other the
+    scalar model."""
     world = WorldReference(nc, seed, params.trial_limit, mazes)
+    if check_engine(engine) == "compiled":
+        return trace_array(params, kind, seed, steps, world)
+    agent = Learner(params, kind, "fixed", seed, trace=True)
     obs = world.observe()
     mazes_at = []
     step, note = agent.step, mazes_at.append

@@ -33,8 +33,8 @@ from ..params import LEARNERS, Params, ParamError, exact
 from ..trace import Event, TraceRecord
 from ..world import World, check_mazes
 
-__all__ = ["CompiledRun", "run", "run_many", "kernel_config", "maze_schedule",
-           "ENGINE_KINDS"]
+__all__ = ["CompiledRun", "FreshWorld", "run", "run_many", "trial_runs", "trace_array",
+           "kernel_config", "ENGINE_KINDS"]
 
 #: What the compiled engine runs: the core's learners and the oracle.
 ENGINE_KINDS = LEARNERS + ("oracle",)
@@ -108,16 +108,6 @@ def kernel_config(params, kind, mode, nc=1, env=K.MAZES):
     for i, v in values.items():
         cfg[i] = v
     return cfg, fcfg, qc
-
-
-def maze_schedule(nc, seed, steps, n_mazes, first=None):
-    """The mazes of :class:`model.world.World` ``(nc, seed)``: ``schedule[k]`` is active
-    from step ``k * nc``, for the ``steps`` steps of a run (and the draw on the last step
-    when ``nc`` divides it). ``first``, a maze index, is the first maze instead of a draw."""
-    rng = random.Random(seed)
-    first = rng.randrange(n_mazes) if first is None else first
-    return np.array([first] + [rng.randrange(n_mazes) for _ in range(steps // nc)],
-                    dtype=np.int64)
 
 
 class _Tables:
@@ -272,6 +262,22 @@ class CompiledRun:
     def advance(self, steps, trace=False):
         """Take ``steps`` steps; with ``trace``, return their records (a list of
         :class:`~model.trace.TraceRecord`, as :func:`model.run.run` gives them)."""
+        args = self._kernel_args(steps)
+        if not trace:
+            run_loop(*args, _NO_RECORDS, self.qc[:0], steps)
+            return None
+        records = np.zeros((steps, len(TraceRecord._fields)), dtype=np.int64)
+        values = np.zeros(steps, dtype=self.qc.dtype)
+        run_loop(*args, records, values, steps)
+        rows = records.tolist()
+        for row, v in zip(rows, values.tolist()):
+            row[13] = v
+        return [TraceRecord._make(row) for row in rows]
+
+    def _kernel_args(self, steps):
+        """:func:`~model.engine.compiled_world.run_loop`'s arguments but the trace's and
+        the count, for ``steps`` more steps (the maze draws and the trial log made long
+        enough)."""
         t = self.tables
         if t is None:
             moves = goal = start = best = schedule = _EMPTY
@@ -286,19 +292,9 @@ class CompiledRun:
                 grown = np.zeros((max(need, 2 * self._log.shape[0]), 4), np.int64)
                 grown[:len(self._log)] = self._log
                 self._log = grown
-        args = (self.cfg, self.fcfg, self.qc, self.reg, self.q, self.rp, self.visits,
+        return (self.cfg, self.fcfg, self.qc, self.reg, self.q, self.rp, self.visits,
                 self.seen, self.counts, self.wreg, moves, goal, start, blocked, schedule,
                 best, self.mt, self._log if self._log.shape[0] else _NO_TRIALS)
-        if not trace:
-            run_loop(*args, _NO_RECORDS, self.qc[:0], steps)
-            return None
-        records = np.zeros((steps, len(TraceRecord._fields)), dtype=np.int64)
-        values = np.zeros(steps, dtype=self.qc.dtype)
-        run_loop(*args, records, values, steps)
-        rows = records.tolist()
-        for row, v in zip(rows, values.tolist()):
-            row[13] = v
-        return [TraceRecord._make(row) for row in rows]
 
     # -- what the scalar objects hold -------------------------------------------------------
 
@@ -379,6 +375,36 @@ def run(learner="rp", nc=1000, seed=0, steps=20000, mode="fixed", params=None, m
         total_reward=agent.total_reward, rps_built=agent.rps_built, n_rps=agent.n_rps,
         trials=agent.trials, switches=agent.switches,
         events=dict(zip(Event.NAMES, agent.event_counts)), records=records, final=agent)
+
+
+def trial_runs(tasks, steps=20000, mode="fixed", params=None, mazes=None, report=None):
+    """Each run's trials and maze switches, :func:`model.sweep.trial_runs`' batch: a list
+    of ``(task, trials, switches)`` for the runs ``(learner, nc, seed)`` of ``tasks``."""
+    params = Params() if params is None else params
+    mazes = check_mazes(mazes, params)
+    out = []
+    for task in tasks:
+        learner, nc, seed = task
+        agent = CompiledRun(params, learner, mode, seed,
+                            FreshWorld(nc, seed, params.trial_limit, mazes))
+        agent.advance(steps)
+        out.append((task, agent.trials, agent.switches))
+        if report:
+            report(steps)
+    return out
+
+
+def trace_array(params, kind, seed, steps, world):
+    """The records of a fixed-point run in ``world`` (a fresh world, see
+    :class:`CompiledRun`) as an ``int64`` array, one row per step in the order of
+    :data:`model.trace.FIELD_NAMES`, and the :class:`CompiledRun` after it."""
+    agent = CompiledRun(params, kind, "fixed", seed, world)
+    args = agent._kernel_args(steps)
+    records = np.zeros((steps, len(TraceRecord._fields)), dtype=np.int64)
+    values = np.zeros(steps, dtype=np.int64)
+    run_loop(*args, records, values, steps)
+    records[:, 13] = values
+    return records, agent
 
 
 def run_many(tasks, steps=20000, mode="fixed", params=None, mazes=None, report=None):
