@@ -42,6 +42,7 @@ from .run import ALL_LEARNERS
 from .source_report import markdown, paired_rows, print_summary
 from .source_study import MMRL_BATCH, TRAPPED, study
 from .sources import SOURCES, Pcg64Source, make_source
+from .sweep import ENGINE, ENGINES, set_engine
 
 __all__ = ["Pcg64Source", "SOURCES", "make_source", "symbolic_draws", "characterise",
            "study", "main"]
@@ -87,6 +88,9 @@ def build_parser():
                    help="processes [every core]")
     p.add_argument("--out", default=os.path.join("build", "figures"),
                    help="output folder [build/figures]")
+    p.add_argument("--engine", choices=ENGINES, default=ENGINE,
+                   help="the LFSR's runs on: compiled [default], batch or scalar (the "
+                        "strong source's run on the scalar model)")
     return p
 
 
@@ -94,6 +98,7 @@ def main(argv=None):
     """The command line; returns the exit code (2 for bad input, with one ``error:`` line)."""
     args = build_parser().parse_args(argv)
     try:
+        set_engine(args.engine)
         check_writable(args.out, folder=True)
         params = Params()
         start, load_before = time.monotonic(), os.getloadavg()

@@ -8,7 +8,8 @@ import statistics
 from .experiments import FIG4_NC, Progress, check_counts, ci95, run_jobs
 from .mmrl import run_batch
 from .params import Params, ParamError
-from .run import ALL_LEARNERS, SOFTWARE_LEARNERS, run
+from .run import ALL_LEARNERS, SOFTWARE_LEARNERS
+from .sweep import check_engine, engine_run
 from .sources import SOURCES, make_source
 
 __all__ = ["MMRL_BATCH", "TRAPPED", "study"]
@@ -21,11 +22,17 @@ def _job(job, report):
     if job[0] == "mmrl_batch":
         _, pairs, steps, params, name = job
         sources = None if name == "lfsr" else [make_source(name, s) for _, s in pairs]
-        worlds = run_batch(pairs, steps, params, sources=sources)
+        if sources is None and check_engine(None) == "compiled":
+            from .engine.compiled_mmrl import run_batch as compiled_mmrl
+            worlds = compiled_mmrl(pairs, steps, params, keep_trials=False)
+        else:
+            worlds = run_batch(pairs, steps, params, sources=sources)
         report(len(pairs) * steps)
         return [(("mmrl", nc, s, name), w.total_reward, 0) for (nc, s), w in zip(pairs, worlds)]
     learner, nc, seed, steps, mode, params, name = job
-    r = run(learner, nc, seed, steps, mode, params, source=make_source(name, seed))
+    # (the LFSR's runs on the default engine, the compiled one; another source's on the
+    # scalar model)
+    r = engine_run(learner, nc, seed, steps, mode, params, source=make_source(name, seed))
     report(steps)
     return [((learner, nc, seed, name), r.total_reward, r.rps_built)]
 
