@@ -90,8 +90,8 @@ def test_figures_command_writes_the_plots_and_fig4_json(tmp_path, capsys):
     assert re.fullmatch(r"fig3: 4 runs \(q, ppc, rp, mmrl; Nc = 1000, seed 0, 2000 steps, "
                         r"fixed\) \.\.\. \d+\.\d s", err[0]), err[0]
     assert err[2].startswith("fig4: 70 runs (q, ppc, rp, mmrl and the oracle; 7 Nc x 2 "
-                             "seeds, 2000 steps, fixed) on 1 process, in lockstep batches; "
-                             "MMRL's 14 in 1"), err
+                             "seeds, 2000 steps, fixed) on 1 process, on the compiled "
+                             "engine; MMRL's 14 in 1"), err
     assert re.fullmatch(r"fig4: 70/70 runs, \d+\.\d s", err[-2]), err
     # the summary: one row per Nc, mean and interval per learner, the RPs built
     lines = captured.out.splitlines()
