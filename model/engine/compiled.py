@@ -75,7 +75,7 @@ _KIND_CODES = {"q": K.Q, "ppc": K.PPC, "rp": K.RP, "oracle": K.ORACLE}
 _DOMAIN_CODES = {"all": K.ALL, "visited": K.VISITED, "path": K.PATH}
 
 
-def kernel_config(params, kind, mode, nc=1, env=K.MAZES):
+def kernel_config(params, kind, mode, env=K.MAZES):
     """The kernels' constants of a run: ``(cfg, fcfg, qc)``, the integer and float
     constants (indexed by :mod:`model.engine.compiled_kernel`'s names) and the Q-table's
     zero and load value in its type (``int64`` in fixed point, ``float64`` in float)."""
@@ -90,7 +90,7 @@ def kernel_config(params, kind, mode, nc=1, env=K.MAZES):
         K.CORR_DOMAIN: _DOMAIN_CODES[p.corr_domain], K.CORR_NUM: c_th.numerator,
         K.CORR_DEN: c_th.denominator, K.EVERY_FAILURE: p.ppc_trigger == "failure",
         K.WINDOW_JUDGE: p.rp_judge == "window", K.REPLACE_LOAD: p.rp_load == "replace",
-        K.TIE_STEP: 1, K.TRIAL_LIMIT: p.trial_limit, K.NC: nc, K.ENV: env}
+        K.TIE_STEP: 1, K.TRIAL_LIMIT: p.trial_limit, K.ENV: env}
     fcfg = np.zeros(K.N_FCFG)
     if mode == "fixed":
         p.check_fixed()
@@ -190,7 +190,6 @@ class FreshWorld:
 
 
 _EMPTY = np.zeros(0, dtype=np.int64)
-_NO_TRIALS = np.zeros((0, 4), dtype=np.int64)
 _NO_RECORDS = np.zeros((0, len(TraceRecord._fields)), dtype=np.int64)
 
 
@@ -234,7 +233,7 @@ class CompiledRun:
         randomly = hasattr(world, "p_jump")         # sim.stimulus.RandomObservations
         nc = 1 if randomly else world.nc
         self.cfg, self.fcfg, self.qc = kernel_config(
-            params, kind, mode, nc, K.RANDOM_OBS if randomly else K.MAZES)
+            params, kind, mode, K.RANDOM_OBS if randomly else K.MAZES)
         if randomly:
             self.fcfg[[K.P_JUMP, K.P_REWARD, K.P_END]] = world.p_jump, world.p_reward, \
                 world.p_end
@@ -253,11 +252,13 @@ class CompiledRun:
         self.visits = np.zeros(n, dtype=np.int64)
         self.seen = np.zeros(n, dtype=np.int64)
         self.counts = np.zeros(Event.WIDTH, dtype=np.int64)
-        self.wreg = np.zeros(K.N_WREG, dtype=np.int64)
+        self.wregs = np.zeros((1, K.N_WREG), dtype=np.int64)    # the kernels' one run
+        self.wreg = self.wregs[0]
         self.wreg[K.MAZE] = 0 if randomly else world.maze
         self.wreg[K.STATE] = self.wreg[K.OBS_STATE] = world.state
         self.wreg[K.GRID_COLS] = params.cols
-        self._log = np.zeros((1024 if keep_trials and not randomly else 0, 4), np.int64)
+        self.wreg[K.PERIOD] = nc
+        self._log = np.zeros((1, 1024 if keep_trials and not randomly else 0, 4), np.int64)
 
     def advance(self, steps, trace=False):
         """Take ``steps`` steps; with ``trace``, return their records (a list of
@@ -280,21 +281,23 @@ class CompiledRun:
         enough)."""
         t = self.tables
         if t is None:
-            moves = goal = start = best = schedule = _EMPTY
+            moves = goal = start = best = _EMPTY
+            schedule = _EMPTY[None]
             blocked = np.zeros(0, dtype=np.bool_)
         else:
             moves, goal, start, blocked = t.moves, t.goal, t.start, t.blocked
             best = t.best if self.kind == "oracle" else _EMPTY
-            schedule = self.draws.upto((int(self.wreg[K.W_STEPS]) + steps) // int(self.cfg[K.NC]))
-        if self._log.shape[0]:
+            last = (int(self.wreg[K.W_STEPS]) + steps) // int(self.wreg[K.PERIOD])
+            schedule = self.draws.upto(last)[None]
+        if self._log.shape[1]:
             need = int(self.wreg[K.TRIALS]) + steps
-            if need > self._log.shape[0]:
-                grown = np.zeros((max(need, 2 * self._log.shape[0]), 4), np.int64)
-                grown[:len(self._log)] = self._log
+            if need > self._log.shape[1]:
+                grown = np.zeros((1, max(need, 2 * self._log.shape[1]), 4), np.int64)
+                grown[:, :self._log.shape[1]] = self._log
                 self._log = grown
         return (self.cfg, self.fcfg, self.qc, self.reg, self.q, self.rp, self.visits,
-                self.seen, self.counts, self.wreg, moves, goal, start, blocked, schedule,
-                best, self.mt, self._log if self._log.shape[0] else _NO_TRIALS)
+                self.seen, self.counts, self.wregs, moves, goal, start, blocked, schedule,
+                best, self.mt, self._log)
 
     # -- what the scalar objects hold -------------------------------------------------------
 
@@ -310,13 +313,13 @@ class CompiledRun:
     def trials(self):
         """The trials ended, as :attr:`model.world.World.trials`: ``(step at which it
         ended, length, success, maze)``."""
-        return [tuple(r) for r in self._log[:int(self.wreg[K.TRIALS])].tolist()]
+        return [tuple(r) for r in self._log[0, :int(self.wreg[K.TRIALS])].tolist()]
 
     @property
     def switches(self):
         """:attr:`model.world.World.switches`: ``(step from which the maze is active,
         maze)``."""
-        nc = int(self.cfg[K.NC])
+        nc = int(self.wreg[K.PERIOD])
         return [(k * nc, m) for k, m in enumerate(self.draws.drawn[:1 + self.steps // nc])]
 
     @property

@@ -17,15 +17,15 @@ from numba.extending import overload
 # cfg: the run's constants (integers)
 (KIND, N_STATES, K, R_THRESHOLD, S_RUN, V_THRESHOLD, RP_SLOTS, RANDOM_BITS, EPS_COUNT,
  CORR_DOMAIN, CORR_NUM, CORR_DEN, EVERY_FAILURE, WINDOW_JUDGE, REPLACE_LOAD, A, G, CF, ONE,
- HALF, LO, HI, TIE_STEP, TRIAL_LIMIT, NC, ENV, N_CFG) = range(27)
+ HALF, LO, HI, TIE_STEP, TRIAL_LIMIT, ENV, N_CFG) = range(26)
 # fcfg: floating-point constants
 ALPHA, GAMMA, P_JUMP, P_REWARD, P_END, N_FCFG = range(6)
 # reg: the learner's registers
 (LFSR, PREV, N_RPS, WRITE_SLOT, CURSOR, WINDOW, FILLED, R_COUNT, CONSEC, MODE, IN_EPISODE,
  TRIES, PPC_DONE, STEPS, RPS_BUILT, N_REG) = range(16)
-# wreg: the world's registers and the observation it last gave
+# wreg: the world's registers and constants and the observation it last gave
 (MAZE, STATE, W_STEPS, TRIAL_STEPS, TOTAL_REWARD, TRIALS, OBS_STATE, OBS_REWARD, OBS_END,
- GRID_COLS, PHASE, DRAWN, N_WREG) = range(13)
+ GRID_COLS, PHASE, DRAWN, PERIOD, N_WREG) = range(14)
 
 Q, PPC, RP, ORACLE = range(4)               # cfg[KIND]
 ALL, VISITED, PATH = range(3)               # cfg[CORR_DOMAIN]

@@ -52,7 +52,7 @@ def sum_modules(e, total):
 
 
 @njit(cache=True)
-def mmrl_step(cfgs, fcfg, pred, qs, lam, log_lam, x, e, total, log_total, lfsr, prev_sa,
+def mmrl_step(cfg, fcfg, pred, qs, lam, log_lam, x, e, total, log_total, lfsr, prev_sa,
               wregs, moves, goal, start, blocked, schedules, trial_logs, lik, records,
               values, t):
     """Every run's step from the observation in ``wregs[r, OBS_*]`` (``pred[r, 4*s + a, i,
@@ -94,14 +94,14 @@ def mmrl_step(cfgs, fcfg, pred, qs, lam, log_lam, x, e, total, log_total, lfsr, 
             for i in range(1, m):
                 c += lam[r, i] * qf[qbase + i * 4 * n + b + a]
             combined[a] = c
-        lfsr[r], draw = lfsr_draw(lfsr[r], cfgs[r, K.RANDOM_BITS])
-        action = select_action(combined, 0, draw, cfgs[r, K.EPS_COUNT], 1)
+        lfsr[r], draw = lfsr_draw(lfsr[r], cfg[K.RANDOM_BITS])
+        action = select_action(combined, 0, draw, cfg[K.EPS_COUNT], 1)
         prev_sa[r] = b + action
         if r == 0 and records.shape[0] > 0:
             mmrl_record(records[t], values, t, wregs[0], state, reward, end, action, sa,
                         lam[0], qs[0])
-        state, reward, end = maze_step(cfgs[r], wregs[r], state, action, moves, goal, start,
-                                       blocked, schedules[r], trial_logs[r])
+        state, reward, end = maze_step(cfg, wregs, r, state, action, moves, goal, start,
+                                       blocked, schedules, trial_logs)
         wregs[r, K.OBS_STATE], wregs[r, K.OBS_REWARD], wregs[r, K.OBS_END] = \
             state, reward, end
         for i in range(m):          # the likelihoods of the next transition
@@ -142,10 +142,7 @@ class _Lockstep:
         self.qs, self.lam, self.log_lam = batch.qs, batch.lam, batch.log_lam
         self.lfsr = batch.lfsr.copy()
         r, m = len(seeds), params.mmrl_modules
-        cfg = kernel_config(params, "q", "float")[0]
-        self.cfgs = np.tile(cfg, (r, 1))
-        self.cfgs[:, K.NC] = [w.nc for w in worlds]
-        self.cfgs[:, K.TRIAL_LIMIT] = params.trial_limit
+        self.cfg = kernel_config(params, "q", "float")[0]
         self.fcfg = np.array([params.alpha, params.gamma, params.mmrl_eta,
                               params.mmrl_floor], dtype=np.float64)
         self.tables = _tables(check_mazes(worlds[0].mazes, params))
@@ -157,6 +154,7 @@ class _Lockstep:
             self.schedules[k, :len(row)] = row
         self.wregs = np.zeros((r, K.N_WREG), dtype=np.int64)
         self.wregs[:, K.MAZE] = [w.maze for w in worlds]
+        self.wregs[:, K.PERIOD] = [w.nc for w in worlds]
         self.wregs[:, K.STATE] = self.wregs[:, K.OBS_STATE] = [w.state for w in worlds]
         self.trial_logs = np.zeros((r, steps if keep_trials else 0, 4), dtype=np.int64)
         self.prev_sa = np.full(r, -1, dtype=np.int64)
@@ -177,7 +175,7 @@ class _Lockstep:
                 _exp(self.x, out=self.e)
                 sum_modules(self.e, self.total)
                 _log(self.total, out=self.log_total)
-            mmrl_step(self.cfgs, self.fcfg, self.pred_rows, self.qs, self.lam, self.log_lam,
+            mmrl_step(self.cfg, self.fcfg, self.pred_rows, self.qs, self.lam, self.log_lam,
                       self.x, self.e, self.total, self.log_total, self.lfsr, self.prev_sa,
                       self.wregs, t.moves, t.goal, t.start, t.blocked, self.schedules,
                       self.trial_logs, self.lik, records, values, step)
@@ -191,19 +189,31 @@ class _Lockstep:
         return [tuple(x) for x in self.trial_logs[r, :self.wregs[r, K.TRIALS]].tolist()]
 
 
+#: Runs stepped together at most: their predictors (120 kB a run of the six 5x5 mazes'
+#: defaults) should stay in the caches; more runs go in several groups, one after another.
+GROUP = 128
+
+
 def run_batch(tasks, steps=20000, params=None, mazes=None, keep_trials=True):
     """:func:`model.mmrl.run_batch` (without ``by_maze`` and ``sources``) on the compiled
     engine: a :data:`model.mmrl.RunOutcome` per ``(nc, seed)`` of ``tasks``, in task
-    order; without ``keep_trials`` the outcomes' trials are empty lists."""
+    order, the runs in lockstep groups of :data:`GROUP`; without ``keep_trials`` the
+    outcomes' trials are empty lists."""
     from .compiled import FreshWorld
     params = Params() if params is None else params
     mazes = check_mazes(mazes, params)
-    worlds = [FreshWorld(nc, seed, params.trial_limit, mazes) for nc, seed in tasks]
-    lockstep = _Lockstep(params, worlds, [seed for _, seed in tasks], steps, keep_trials)
-    lockstep.run()
-    return [RunOutcome(int(lockstep.wregs[k, K.TOTAL_REWARD]),
-                       lockstep.trials(k) if keep_trials else [])
-            for k in range(len(tasks))]
+    tasks = list(tasks)
+    out = []
+    for first in range(0, len(tasks), GROUP):
+        group = tasks[first:first + GROUP]
+        worlds = [FreshWorld(nc, seed, params.trial_limit, mazes) for nc, seed in group]
+        lockstep = _Lockstep(params, worlds, [seed for _, seed in group], steps,
+                             keep_trials)
+        lockstep.run()
+        out += [RunOutcome(int(lockstep.wregs[k, K.TOTAL_REWARD]),
+                           lockstep.trials(k) if keep_trials else [])
+                for k in range(len(group))]
+    return out
 
 
 class MMRLRun:

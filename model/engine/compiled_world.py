@@ -8,8 +8,9 @@ import numpy as np
 from numba import njit
 
 from .compiled_kernel import (CORR_DOMAIN, CURSOR, ENV, EPS_COUNT, GRID_COLS, KIND, LEARN,
-                              LFSR, MAZE, MODE, N_RPS, N_STATES, NC, OBS_END, OBS_REWARD,
-                              OBS_STATE, ORACLE, PHASE, DRAWN, P_END, P_JUMP, P_REWARD, PREV, R_COUNT,
+                              LFSR, MAZE, MODE, N_RPS, N_STATES, OBS_END, OBS_REWARD,
+                              OBS_STATE, ORACLE, PERIOD, PHASE, DRAWN, P_END, P_JUMP, P_REWARD, PREV,
+                              R_COUNT,
                               RANDOM_BITS, RANDOM_OBS, STATE, STEPS, TIE_STEP,
                               TOTAL_REWARD, TRIAL_LIMIT, TRIAL_STEPS, TRIALS, V_THRESHOLD,
                               VISITED, W_STEPS, lfsr_draw, row_max, select_action,
@@ -20,45 +21,47 @@ _MT_N, _MT_M = 624, 397
 
 # -- the worlds ---------------------------------------------------------------------------
 
-@njit(cache=True, inline="always")
-def maze_step(cfg, wreg, state, action, moves, goal, start, blocked, schedule, trial_log):
-    """:meth:`model.world.World.step` from ``state`` (``wreg[STATE]``): returns the next
-    observation ``(state, reward, end)``.
-    ``schedule[k]`` is the maze active from step ``k * nc``; a trial ended is written to
-    ``trial_log`` (``(step, length, success, maze)``) if it has room."""
-    m = wreg[MAZE]
+@njit(cache=True, _nrt=False)
+def maze_step(cfg, wregs, r, state, action, moves, goal, start, blocked, schedules,
+              trial_logs):
+    """:meth:`model.world.World.step` of run ``r`` (its registers ``wregs[r]``) from
+    ``state``: returns the next observation ``(state, reward, end)``. ``schedules[r, k]``
+    is the maze active from step ``k * wregs[r, PERIOD]``; a trial ended is written to
+    ``trial_logs[r]`` (``(step, length, success, maze)``) if it has room. (The run is
+    an index, not a row of the arrays: a view a step costs more than the step.)"""
+    m = wregs[r, MAZE]
     n = cfg[N_STATES]
     s = moves[(m * n + state) * 4 + action]
-    wreg[W_STEPS] += 1
-    wreg[TRIAL_STEPS] += 1
+    wregs[r, W_STEPS] += 1
+    wregs[r, TRIAL_STEPS] += 1
     reward = 0
     end = 0
     if s == goal[m]:
         reward = 1
         end = 1
-    elif wreg[TRIAL_STEPS] >= cfg[TRIAL_LIMIT]:
+    elif wregs[r, TRIAL_STEPS] >= cfg[TRIAL_LIMIT]:
         end = 1
     if end:
-        t = wreg[TRIALS]
-        if t < trial_log.shape[0]:
-            trial_log[t, 0] = wreg[W_STEPS]
-            trial_log[t, 1] = wreg[TRIAL_STEPS]
-            trial_log[t, 2] = reward
-            trial_log[t, 3] = m
-        wreg[TRIALS] = t + 1
-        wreg[TOTAL_REWARD] += reward
-        wreg[TRIAL_STEPS] = 0
-    wreg[PHASE] += 1                        # steps since the last maze draw
-    if wreg[PHASE] == cfg[NC]:
-        wreg[PHASE] = 0
-        wreg[DRAWN] += 1
-        m = schedule[wreg[DRAWN]]
-        wreg[MAZE] = m
+        t = wregs[r, TRIALS]
+        if t < trial_logs.shape[1]:
+            trial_logs[r, t, 0] = wregs[r, W_STEPS]
+            trial_logs[r, t, 1] = wregs[r, TRIAL_STEPS]
+            trial_logs[r, t, 2] = reward
+            trial_logs[r, t, 3] = m
+        wregs[r, TRIALS] = t + 1
+        wregs[r, TOTAL_REWARD] += reward
+        wregs[r, TRIAL_STEPS] = 0
+    wregs[r, PHASE] += 1                    # steps since the last maze draw
+    if wregs[r, PHASE] == wregs[r, PERIOD]:
+        wregs[r, PHASE] = 0
+        wregs[r, DRAWN] += 1
+        m = schedules[r, wregs[r, DRAWN]]
+        wregs[r, MAZE] = m
         if blocked[m * n + s]:
             s = start[m]
     if end:
         s = start[m]
-    wreg[STATE] = s
+    wregs[r, STATE] = s
     return s, reward, end
 
 
@@ -113,13 +116,14 @@ def mt_below(mt, n):
 
 
 @njit(cache=True)
-def random_obs_step(cfg, fcfg, wreg, state, action, mt):
-    """:meth:`sim.stimulus.RandomObservations.step`: returns the next observation."""
+def random_obs_step(cfg, fcfg, wregs, state, action, mt):
+    """:meth:`sim.stimulus.RandomObservations.step` (of the one run of ``wregs``): returns
+    the next observation."""
     n = cfg[N_STATES]
     if mt_random(mt) < fcfg[P_JUMP]:
         s = mt_below(mt, n)
     else:
-        cols = wreg[GRID_COLS]
+        cols = wregs[0, GRID_COLS]
         r, c = divmod(state, cols)
         if action == 0:
             r = max(r - 1, 0)
@@ -132,20 +136,21 @@ def random_obs_step(cfg, fcfg, wreg, state, action, mt):
         s = r * cols + c
     reward = 1 if mt_random(mt) < fcfg[P_REWARD] else 0
     end = 1 if mt_random(mt) < fcfg[P_END] else 0
-    wreg[TOTAL_REWARD] += reward
-    wreg[W_STEPS] += 1
-    wreg[STATE] = s
+    wregs[0, TOTAL_REWARD] += reward
+    wregs[0, W_STEPS] += 1
+    wregs[0, STATE] = s
     return s, reward, end
 
 
 # -- the run loop -------------------------------------------------------------------------
 
 @njit(cache=True)
-def run_loop(cfg, fcfg, qc, reg, q, rp, visits, seen, counts, wreg, moves, goal, start,
-             blocked, schedule, best, mt, trial_log, records, values, steps):
+def run_loop(cfg, fcfg, qc, reg, q, rp, visits, seen, counts, wregs, moves, goal, start,
+             blocked, schedules, best, mt, trial_logs, records, values, steps):
     """``steps`` steps of a learner (or of the oracle, ``cfg[KIND] == ORACLE``: it takes
-    ``best[maze * n_states + state]``) in its world, from the observation in
-    ``wreg[OBS_*]``. With ``records`` of ``steps`` rows, each step's trace record goes
+    ``best[maze * n_states + state]``) in its world (``wregs``, ``schedules`` and
+    ``trial_logs`` of one row, :func:`maze_step`'s), from the observation in
+    ``wregs[0, OBS_*]``. With ``records`` of ``steps`` rows, each step's trace record goes
     there (the fields of :data:`model.trace.FIELDS`; ``q_value`` in ``values``, of the
     Q-table's type); with none, no trace.
 
@@ -161,13 +166,13 @@ def run_loop(cfg, fcfg, qc, reg, q, rp, visits, seen, counts, wreg, moves, goal,
     zero = qc[0]
     # the registers a step goes through, kept out of the arrays until the end
     lfsr, prev = reg[LFSR], reg[PREV]
-    state, reward, end = wreg[OBS_STATE], wreg[OBS_REWARD], wreg[OBS_END]
+    state, reward, end = wregs[0, OBS_STATE], wregs[0, OBS_REWARD], wregs[0, OBS_END]
     for t in range(steps):
         entry = -1
         value = zero
         events = 0
         if oracle:
-            action = best[wreg[MAZE] * n + state]
+            action = best[wregs[0, MAZE] * n + state]
         else:
             # the learner: the TD update of the previous decision, the trial end...
             entry = prev
@@ -190,35 +195,36 @@ def run_loop(cfg, fcfg, qc, reg, q, rp, visits, seen, counts, wreg, moves, goal,
                 seen[state] = 1
             prev = state * 4 + action
         if tracing:
-            write_record(records[t], reg, wreg, state, reward, end, action, entry, events)
+            write_record(records, t, reg, wregs, state, reward, end, action, entry, events)
             values[t] = value
         if random_obs:
-            state, reward, end = random_obs_step(cfg, fcfg, wreg, state, action, mt)
+            state, reward, end = random_obs_step(cfg, fcfg, wregs, state, action, mt)
         else:
-            state, reward, end = maze_step(cfg, wreg, state, action, moves, goal, start,
-                                           blocked, schedule, trial_log)
+            state, reward, end = maze_step(cfg, wregs, 0, state, action, moves, goal, start,
+                                           blocked, schedules, trial_logs)
     reg[LFSR], reg[PREV] = lfsr, prev
     if not oracle:
         reg[STEPS] += steps
-    wreg[OBS_STATE], wreg[OBS_REWARD], wreg[OBS_END] = state, reward, end
+    wregs[0, OBS_STATE], wregs[0, OBS_REWARD], wregs[0, OBS_END] = state, reward, end
 
 
 @njit(cache=True)
-def write_record(rec, reg, wreg, state, reward, end, action, entry, events):
-    """A step's trace record (:meth:`model.learner.Learner._record`) into ``rec``, but its
-    ``q_value``: ``entry`` is the Q entry the step wrote, -1 for none."""
-    rec[0] = wreg[W_STEPS]
-    rec[1] = wreg[MAZE]
-    rec[2] = state
-    rec[3] = reward
-    rec[4] = end
-    rec[5] = action
-    rec[6] = reg[R_COUNT]
-    rec[7] = reg[MODE]
-    rec[8] = reg[CURSOR]
-    rec[9] = reg[N_RPS]
+def write_record(records, t, reg, wregs, state, reward, end, action, entry, events):
+    """Step ``t``'s trace record (:meth:`model.learner.Learner._record`) into
+    ``records[t]``, but its ``q_value``: ``entry`` is the Q entry the step wrote, -1 for
+    none."""
+    records[t, 0] = wregs[0, W_STEPS]
+    records[t, 1] = wregs[0, MAZE]
+    records[t, 2] = state
+    records[t, 3] = reward
+    records[t, 4] = end
+    records[t, 5] = action
+    records[t, 6] = reg[R_COUNT]
+    records[t, 7] = reg[MODE]
+    records[t, 8] = reg[CURSOR]
+    records[t, 9] = reg[N_RPS]
     if entry >= 0:
-        rec[10] = 1
-        rec[11] = entry // 4
-        rec[12] = entry % 4
-    rec[14] = events
+        records[t, 10] = 1
+        records[t, 11] = entry // 4
+        records[t, 12] = entry % 4
+    records[t, 14] = events
