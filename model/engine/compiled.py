@@ -157,6 +157,7 @@ class _Draws:
     :class:`hdl.world.WorldReference`'s draw (which has drawn one maze ahead)."""
 
     def __init__(self, world):
+        self.world = world
         if hasattr(world, "next_maze"):             # hdl.world.WorldReference
             self.draw = copy.deepcopy(world.draw)
             self.drawn = [world.maze, world.next_maze]
@@ -214,6 +215,11 @@ class CompiledRun:
         It is read, not stepped: the run steps its own copy.
     keep_trials : bool
         Keep the trials (:attr:`trials`); a maze world's only.
+    config : tuple, optional
+        :func:`kernel_config` of the run's parameters, kind, mode and world, when the
+        caller has it (the kernels do not change it).
+    draws : _Draws, optional
+        The world's maze draws, when another run of the same world has them.
 
     Attributes
     ----------
@@ -225,14 +231,15 @@ class CompiledRun:
         The learner's and the world's registers (:mod:`model.engine.compiled_kernel`).
     """
 
-    def __init__(self, params, kind, mode, seed, world, keep_trials=True):
+    def __init__(self, params, kind, mode, seed, world, keep_trials=True, config=None,
+                 draws=None):
         if kind not in ENGINE_KINDS:
             raise ParamError(f"learner {kind!r}: must be one of {', '.join(ENGINE_KINDS)}")
         n = params.n_states
         self.params, self.kind, self.mode, self.seed = params, kind, mode, seed
         randomly = hasattr(world, "p_jump")         # sim.stimulus.RandomObservations
         nc = 1 if randomly else world.nc
-        self.cfg, self.fcfg, self.qc = kernel_config(
+        self.cfg, self.fcfg, self.qc = config or kernel_config(
             params, kind, mode, K.RANDOM_OBS if randomly else K.MAZES)
         if randomly:
             self.fcfg[[K.P_JUMP, K.P_REWARD, K.P_END]] = world.p_jump, world.p_reward, \
@@ -243,7 +250,7 @@ class CompiledRun:
         else:
             mazes = check_mazes(world.mazes, params)
             self.cfg[K.TRIAL_LIMIT] = world.trial_limit
-            self.tables, self.draws = _tables(mazes), _Draws(world)
+            self.tables, self.draws = _tables(mazes), draws or _Draws(world)
             self.mt = _EMPTY
         self.reg = np.zeros(K.N_REG, dtype=np.int64)
         self.reg[K.LFSR], self.reg[K.PREV] = seed_state(seed), -1
@@ -419,10 +426,16 @@ def run_many(tasks, steps=20000, mode="fixed", params=None, mazes=None, report=N
     if not isinstance(steps, int) or isinstance(steps, bool) or steps < 1:
         raise ParamError(f"steps={steps!r}: must be a positive integer")
     mazes = check_mazes(mazes, params)
-    out = []
+    out, configs, draws = [], {}, {}
     for learner, nc, seed in tasks:
-        world = FreshWorld(nc, seed, params.trial_limit, mazes)
-        agent = CompiledRun(params, learner, mode, seed, world, keep_trials=False)
+        if learner not in configs:
+            configs[learner] = kernel_config(params, learner, mode) \
+                if learner in ENGINE_KINDS else None
+        if (nc, seed) not in draws:     # the learners of a world meet the same mazes
+            draws[nc, seed] = _Draws(FreshWorld(nc, seed, params.trial_limit, mazes))
+        agent = CompiledRun(params, learner, mode, seed, draws[nc, seed].world,
+                            keep_trials=False, config=configs[learner],
+                            draws=draws[nc, seed])
         agent.advance(steps)
         out.append((agent.total_reward, agent.rps_built))
         if report:
