@@ -11,8 +11,10 @@ two arithmetics are the one overloaded :func:`td_step`. The driver is
 """
 
 import numpy as np
+from llvmlite import ir
 from numba import njit, types
-from numba.extending import overload
+from numba.core import cgutils
+from numba.extending import intrinsic, overload
 
 # cfg: the run's constants (integers)
 (KIND, N_STATES, K, R_THRESHOLD, S_RUN, V_THRESHOLD, RP_SLOTS, RANDOM_BITS, EPS_COUNT,
@@ -84,6 +86,22 @@ def _td_step_typed(value, reward, max_next, end, cfg, fcfg):
             td_fixed(value, reward, max_next, end, cfg)
     return lambda value, reward, max_next, end, cfg, fcfg: \
         td_float(value, reward, max_next, end, fcfg)
+
+
+@intrinsic
+def prefetch(typingctx, array, index):
+    """Ask the processor to bring ``array[index]`` (a 1-D array) into its caches
+    (``llvm.prefetch``: a read, kept at every level); it changes nothing."""
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, sig.args[0], ary, [args[1]])
+        i32 = ir.IntType(32)
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.VoidType(), [ptr.type, i32, i32, i32]),
+            "llvm.prefetch.p0")
+        builder.call(fn, [ptr, i32(0), i32(3), i32(1)])
+        return context.get_dummy_value()
+    return types.void(array, index), codegen
 
 
 # -- the random source and the decision ---------------------------------------------------

@@ -17,7 +17,7 @@ from ..params import Params
 from ..trace import Event, TraceRecord
 from ..world import check_mazes
 from . import compiled_kernel as K
-from .compiled_kernel import lfsr_draw, row_max, select_action
+from .compiled_kernel import lfsr_draw, prefetch, select_action
 from .compiled_world import maze_step
 
 __all__ = ["run_batch", "MMRLRun"]
@@ -60,39 +60,39 @@ def mmrl_step(cfg, fcfg, pred, qs, lam, log_lam, x, e, total, log_total, lfsr, p
     ``total``, ``log_total``: this observation's shifted log-likelihoods, their
     exponentials, sums and the sums' logarithms): the responsibilities and predictors
     learn the transition (not on a trial end), each module's Q step, the decision and the
-    world's step; then ``lik``, the next observation's likelihoods. Run 0's trace record
+    world's step; then ``lik``, the next observation's likelihoods. Run 0's record
     goes to ``records[t]`` if ``records`` has rows."""
     m = qs.shape[1]
     n = pred.shape[3]
     alpha, gamma, eta = fcfg[0], fcfg[1], fcfg[2]
     combined = np.empty(4)
-    pf, qf = pred.reshape(-1), qs.reshape(-1)    # flat: no view made per run and module
+    pf, qf = pred.reshape(-1), qs.reshape(-1)
     for r in range(qs.shape[0]):
         state, reward, end = wregs[r, K.OBS_STATE], wregs[r, K.OBS_REWARD], wregs[r, K.OBS_END]
         sa = prev_sa[r]
-        qbase = r * m * 4 * n                   # module i's Q-table at qbase + i * 4n
         if sa >= 0:
             if not end:             # the transition sa -> state is learned
-                row = ((r * 4 * n + sa) * m) * n      # module i's row at row + i * n
                 for i in range(m):
                     lam[r, i] = e[r, i] / total[r]
                     log_lam[r, i] = x[r, i] - log_total[r]
                     k = eta * lam[r, i]
-                    for s in range(row + i * n, row + (i + 1) * n):
-                        pf[s] *= 1.0 - k
-                    pf[row + i * n + state] += k
+                    keep = 1.0 - k
+                    for s in range(n):      # (indices from 0 up: the loop is vectorised)
+                        pred[r, sa, i, s] *= keep
+                    pred[r, sa, i, state] += k
             for i in range(m):
                 if end:
                     target = float(reward)
                 else:
-                    target = reward + gamma * row_max(qf, qbase + i * 4 * n + state * 4)
-                q0 = qf[qbase + i * 4 * n + sa]
-                qf[qbase + i * 4 * n + sa] = q0 + alpha * lam[r, i] * (target - q0)
+                    target = reward + gamma * max(max(qs[r, i, state * 4], qs[r, i, state * 4 + 1]),
+                                                  max(qs[r, i, state * 4 + 2], qs[r, i, state * 4 + 3]))
+                q0 = qs[r, i, sa]
+                qs[r, i, sa] = q0 + alpha * lam[r, i] * (target - q0)
         b = state * 4
         for a in range(4):
-            c = lam[r, 0] * qf[qbase + b + a]
+            c = lam[r, 0] * qs[r, 0, b + a]
             for i in range(1, m):
-                c += lam[r, i] * qf[qbase + i * 4 * n + b + a]
+                c += lam[r, i] * qs[r, i, b + a]
             combined[a] = c
         lfsr[r], draw = lfsr_draw(lfsr[r], cfg[K.RANDOM_BITS])
         action = select_action(combined, 0, draw, cfg[K.EPS_COUNT], 1)
@@ -104,8 +104,17 @@ def mmrl_step(cfg, fcfg, pred, qs, lam, log_lam, x, e, total, log_total, lfsr, p
                                        blocked, schedules, trial_logs)
         wregs[r, K.OBS_STATE], wregs[r, K.OBS_REWARD], wregs[r, K.OBS_END] = \
             state, reward, end
-        for i in range(m):          # the likelihoods of the next transition
-            lik[r, i] = max(pf[((r * 4 * n + prev_sa[r]) * m + i) * n + state], fcfg[3])
+        # what the run's next step reads, on its way while the other runs step (the
+        # predictors of every run do not fit the caches): its decision's predictor rows
+        # and the next state's Q rows
+        block = ((r * 4 * n + prev_sa[r]) * m) * n
+        for j in range(block, block + m * n, 8):
+            prefetch(pf, j)
+        for i in range(m):
+            prefetch(qf, (r * m + i) * 4 * n + state * 4)
+    for r in range(qs.shape[0]):    # the likelihoods of the transitions just made
+        for i in range(m):
+            lik[r, i] = max(pred[r, prev_sa[r], i, wregs[r, K.OBS_STATE]], fcfg[3])
 
 
 @njit(cache=True)
