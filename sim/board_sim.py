@@ -232,7 +232,7 @@ def run_board(binary, params, board, learner, nc, seed, steps, chunks, report=pr
             sizes = [steps // chunks + (i < steps % chunks) for i in range(chunks)]
             done = 0
             if chip:
-                want, _ = golden_records(params, learner, nc, seed, steps, mazes)
+                want, golden = golden_records(params, learner, nc, seed, steps, mazes)
                 want = [tuple(int(v) for v in r) for r in want]
             else:
                 agent = Learner(params, learner, "fixed", seed, trace=True)
@@ -266,18 +266,22 @@ def run_board(binary, params, board, learner, nc, seed, steps, chunks, report=pr
                             [bads[(i % (len(bads) - 1)) + 1]]:
                         if not _inject(link, frame, reason, counts):
                             mismatches.append(f"bad frame '{name}' not refused as expected")
-            # the memories, read back, against the model's
-            if chip:
+            # the memories, read back, against the model's (the compiled engine's run of the
+            # golden records holds them; else the scalar learner runs again)
+            if chip and hasattr(golden, "snapshot"):
+                agent = golden
+            elif chip:
                 agent = Learner(params, learner, "fixed", seed)
                 world = WorldReference(nc, seed, params.trial_limit, mazes)
                 o = world.observe()
                 for _ in range(steps):
                     o = world.step(agent.step(*o))
             q, rp = link.dump()
-            want_q = [agent.q[s * 4:s * 4 + 4] for s in range(params.n_states)]
+            want_q = [[int(v) for v in agent.q[s * 4:s * 4 + 4]]
+                      for s in range(params.n_states)]
             if q != want_q:
                 mismatches.append("the Q-table read back differs from the model's")
-            want_rp = [[agent.rp[i][s] if i < agent.n_rps else 0
+            want_rp = [[int(agent.rp[i][s]) if i < agent.n_rps else 0
                         for i in range(params.rp_slots)] for s in range(params.n_states)]
             if rp != want_rp:
                 mismatches.append("the RP memory read back differs from the model's")
