@@ -5,6 +5,7 @@ goal ``G``. States are numbered ``s = cols*row + col``, row 0 at the top. Action
 0 up, 1 down, 2 left, 3 right.
 """
 
+import functools
 from collections import deque
 from dataclasses import dataclass
 from importlib import resources
@@ -261,6 +262,12 @@ def load_mazes(path, rows=None, cols=None):
 
 
 def default_mazes():
-    """The project's six mazes a to f, from ``model/mazes.txt``."""
+    """The project's six mazes a to f, from ``model/mazes.txt`` (read and checked once a
+    process: a maze is immutable; the list is new each call)."""
+    return list(_default_mazes())
+
+
+@functools.lru_cache(maxsize=1)
+def _default_mazes():
     text = resources.files(__package__).joinpath("mazes.txt").read_text(encoding="utf-8")
-    return parse_mazes(text, source="model/mazes.txt")
+    return tuple(parse_mazes(text, source="model/mazes.txt"))
