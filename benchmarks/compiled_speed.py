@@ -7,7 +7,7 @@ written here (lists and locals, no numpy; its rewards are checked against the mo
 float runs). Every figure is a median; the machine's load is printed with each. Asserts
 nothing.
 
-    python benchmarks/compiled_speed.py [--seeds 100] [--scalar-seeds 1] [--repeats 5]
+    python benchmarks/compiled_speed.py [--seeds 100] [--rounds 3] [--scalar-seeds 1]
 """
 
 import argparse
@@ -132,51 +132,55 @@ def reference_run(kind, nc, seed, steps, p):
     return total
 
 
-def reference_seed(seed, steps):
-    """Seconds for one seed of the reference's Q, PPC and RP at the seven Nc."""
-    p = Params()
-    t = time.perf_counter()
-    for nc in FIG4_NC:
-        for kind in LEARNERS:
-            reference_run(kind, nc, seed, steps, p)
-    return time.perf_counter() - t
-
-
 # -- one seed of Fig. 4 on each engine ------------------------------------------------------
 
+def timed(call):
+    """``(wall seconds, CPU seconds of this process)`` of ``call()``."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    call()
+    return time.perf_counter() - wall, time.process_time() - cpu
+
+
 def scalar_seed(seed, steps):
-    t = time.perf_counter()
     for nc in FIG4_NC:
         for learner in LEARNERS:
             run(learner, nc, seed, steps)
         run("mmrl", nc, seed, steps, "float")
         oracle_reward(nc, seed, steps)
-    return time.perf_counter() - t
 
 
-def batch_sweep(seeds, steps):
-    t = time.perf_counter()
-    sweep(LEARNERS + ("mmrl", "oracle"), FIG4_NC, seeds, steps, workers=1, progress=False)
-    return (time.perf_counter() - t) / seeds
-
-
-def compiled_sweep(seeds, steps):
-    t = time.perf_counter()
+def engine_sweep(engine, first, seeds, steps):
+    """Fig. 4's runs of ``seeds`` seeds from ``first`` on, one process."""
+    if engine == "learners":        # the reference's sweep only: Q, PPC and RP
+        compiled.run_many([(l, nc, s) for l in LEARNERS for nc in FIG4_NC
+                           for s in range(first, first + seeds)], steps)
+        return
+    if engine == "batch":
+        sweep(LEARNERS + ("mmrl", "oracle"), FIG4_NC, seeds, steps, workers=1,
+              progress=False, engine="batch")
+        return
+    span = range(first, first + seeds)
     compiled.run_many([(l, nc, s) for l in LEARNERS + ("oracle",) for nc in FIG4_NC
-                       for s in range(seeds)], steps)
-    compiled_mmrl.run_batch([(nc, s) for nc in FIG4_NC for s in range(seeds)], steps,
+                       for s in span], steps)
+    compiled_mmrl.run_batch([(nc, s) for nc in FIG4_NC for s in span], steps,
                             keep_trials=False)
-    return (time.perf_counter() - t) / seeds
+
+
+def per_seed(rounds):
+    """Each engine's median wall and CPU seconds per seed over its rounds."""
+    return {name: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v))
+            for name, v in rounds.items()}
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=100, help="seeds of the compiled sweep")
-    ap.add_argument("--batch-seeds", type=int, default=10, help="seeds of the batch's sweep")
+    ap.add_argument("--seeds", type=int, default=100,
+                    help="seeds of the whole Fig. 4 sweep on every core")
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="rounds of the side-by-side per-seed figures (one seed of the "
+                         "reference, 20 of the compiled engine, 5 of the batch a round)")
     ap.add_argument("--scalar-seeds", type=int, default=1,
                     help="seeds run one run at a time on the scalar model")
-    ap.add_argument("--reference-seeds", type=int, default=3,
-                    help="seeds of the plain-Python reference (median time per seed)")
     ap.add_argument("--repeats", type=int, default=5, help="runs per steps/s figure")
     ap.add_argument("--steps", type=int, default=20000)
     args = ap.parse_args()
@@ -193,18 +197,39 @@ def main():
              for k in LEARNERS for nc in (100, 1000))
     print(f"plain-Python float reference: its rewards are the model's float runs': "
           f"{'yes' if ok else 'NO'}")
-    ref = statistics.median(reference_seed(s, args.steps) for s in range(args.reference_seeds))
-    print(f"Fig. 4 per seed, 1 process ({load()}):")
-    print(f"  plain-Python float reference (Q, PPC, RP at 7 Nc): {ref:.3f} s "
-          f"(median of {args.reference_seeds} seeds)")
-    scalar = statistics.median(scalar_seed(s, args.steps) for s in range(args.scalar_seeds))
-    print(f"  scalar model, one run at a time (+ MMRL, oracle): {scalar:.3f} s")
-    batch = batch_sweep(args.batch_seeds, args.steps)
-    print(f"  lockstep batch (+ MMRL, oracle), {args.batch_seeds} seeds: {batch:.3f} s")
-    comp = compiled_sweep(args.seeds, args.steps)
-    print(f"  compiled engine (+ MMRL, oracle), {args.seeds} seeds: {comp:.4f} s")
-    print(f"  compiled vs reference {ref / comp:.1f}x, vs scalar {scalar / comp:.0f}x, "
-          f"vs batch {batch / comp:.1f}x faster per seed ({load()})")
+    print(f"Fig. 4 per seed, one process, the engines in turn in each of {args.rounds} "
+          f"rounds ({load()}):")
+    rounds = {"reference": [], "compiled": [], "learners": [], "batch": []}
+    for r in range(args.rounds):
+        rounds["reference"].append(timed(lambda: [reference_run(k, nc, r, args.steps, Params())
+                                                  for nc in FIG4_NC for k in LEARNERS]))
+        w, c = timed(lambda: engine_sweep("compiled", 20 * r, 20, args.steps))
+        rounds["compiled"].append((w / 20, c / 20))
+        w, c = timed(lambda: engine_sweep("learners", 20 * r, 20, args.steps))
+        rounds["learners"].append((w / 20, c / 20))
+        w, c = timed(lambda: engine_sweep("batch", 0, 5, args.steps))
+        rounds["batch"].append((w / 5, c / 5))
+    rounds["scalar"] = [timed(lambda: scalar_seed(s, args.steps))
+                        for s in range(args.scalar_seeds)]
+    med = per_seed(rounds)
+    names = {"reference": "plain-Python float reference (Q, PPC, RP at 7 Nc; no MMRL, "
+                          "no oracle)",
+             "scalar": "scalar model, one run at a time (+ MMRL, oracle)",
+             "batch": "lockstep batch (+ MMRL, oracle), 5 seeds a round",
+             "compiled": "compiled engine (+ MMRL, oracle), 20 seeds a round",
+             "learners": "compiled engine, the reference's sweep (Q, PPC, RP at 7 Nc)"}
+    for name in ("reference", "scalar", "batch", "compiled", "learners"):
+        print(f"  {names[name]}: {med[name][0]:.4f} s wall, {med[name][1]:.4f} s CPU")
+    ref, comp = med["reference"], med["compiled"]
+    print(f"  compiled vs reference: {ref[0] / comp[0]:.1f}x wall, {ref[1] / comp[1]:.1f}x "
+          f"CPU; vs scalar {med['scalar'][1] / comp[1]:.0f}x, vs batch "
+          f"{med['batch'][1] / comp[1]:.1f}x CPU; the reference's sweep alone "
+          f"{ref[1] / med['learners'][1]:.1f}x CPU ({load()})")
+    from model.experiments import fig4
+    wall, _ = timed(lambda: fig4(seeds=args.seeds, steps=args.steps, progress=False))
+    print(f"the default Fig. 4 ({args.seeds} seeds, MMRL included, {os.cpu_count()} "
+          f"processes, compiled engine): {wall:.1f} s wall, {wall / args.seeds:.4f} s a seed, "
+          f"{ref[0] * args.seeds / wall:.1f}x the reference's wall per seed ({load()})")
 
 
 if __name__ == "__main__":
