@@ -297,3 +297,26 @@ def test_an_injected_fault_is_caught(name, fault, learner, mode, params, world,
     assert _difference(learner, mode, params, world) is None
     _faulty(monkeypatch, fault)
     assert _difference(learner, mode, params, world) is not None, name
+
+
+def test_a_world_that_has_stepped_is_refused():
+    world = World(100, 0)
+    world.step(0)
+    with pytest.raises(ParamError, match="stepped already"):
+        compiled.CompiledRun(Params(), "q", "fixed", 0, world)
+
+
+def test_the_kernel_cache_is_dropped_when_a_kernel_source_changes(tmp_path, monkeypatch):
+    """numba checks only a kernel's own file; a change in any kernel file drops them all."""
+    for name in K._KERNEL_SOURCES:
+        (tmp_path / name).write_text(f"# {name}\n")
+    cache = tmp_path / "__pycache__"
+    monkeypatch.setattr(K, "_HERE", tmp_path)
+    K._check_cache()
+    kept = cache / "compiled_world.run_loop-1.py311.nbi"
+    kept.write_text("index")
+    K._check_cache()                     # nothing changed: the cache stays
+    assert kept.exists()
+    (tmp_path / "compiled_kernel.py").write_text("# changed\n")
+    K._check_cache()
+    assert not kept.exists() and (cache / "compiled_sources.sha256").exists()

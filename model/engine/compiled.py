@@ -21,174 +21,21 @@ that cache when any of the kernels' sources changed, since numba checks only the
 the function it loads.
 """
 
-import copy
-import hashlib
-import random
-from pathlib import Path
-
 import numpy as np
 
 from ..lfsr import seed_state
-from ..params import LEARNERS, Params, ParamError, exact
+from ..params import LEARNERS, Params, ParamError
 from ..trace import Event, TraceRecord
 from ..world import World, check_mazes
+from . import compiled_kernel as K
+from .compiled_config import Draws, FreshWorld, kernel_config, tables
+from .compiled_world import run_loop
 
 __all__ = ["CompiledRun", "FreshWorld", "run", "run_many", "trial_runs", "trace_array",
            "kernel_config", "ENGINE_KINDS"]
 
 #: What the compiled engine runs: the core's learners and the oracle.
 ENGINE_KINDS = LEARNERS + ("oracle",)
-
-_HERE = Path(__file__).resolve().parent
-_KERNEL_SOURCES = ("compiled_kernel.py", "compiled_world.py", "compiled_mmrl.py")
-
-
-def _check_cache():
-    """Remove numba's cached kernels if a kernel source changed since they were cached
-    (numba itself checks only the file of the function it loads, not those it calls)."""
-    digest = hashlib.sha256()
-    for name in _KERNEL_SOURCES:
-        path = _HERE / name
-        digest.update(path.read_bytes() if path.exists() else b"")
-    cache = _HERE / "__pycache__"
-    stamp = cache / "compiled_sources.sha256"
-    try:
-        if stamp.read_text() == digest.hexdigest():
-            return
-    except OSError:
-        pass
-    try:
-        cache.mkdir(exist_ok=True)
-        for path in cache.glob("compiled_*.nb[ic]"):
-            path.unlink(missing_ok=True)
-        stamp.write_text(digest.hexdigest())
-    except OSError:             # a read-only tree: numba then caches elsewhere or not
-        pass
-
-
-_check_cache()
-
-from . import compiled_kernel as K                   # noqa: E402  (after the cache check)
-from .compiled_world import run_loop                 # noqa: E402
-
-_KIND_CODES = {"q": K.Q, "ppc": K.PPC, "rp": K.RP, "oracle": K.ORACLE}
-_DOMAIN_CODES = {"all": K.ALL, "visited": K.VISITED, "path": K.PATH}
-
-
-def kernel_config(params, kind, mode, env=K.MAZES):
-    """The kernels' constants of a run: ``(cfg, fcfg, qc)``, the integer and float
-    constants (indexed by :mod:`model.engine.compiled_kernel`'s names) and the Q-table's
-    zero and load value in its type (``int64`` in fixed point, ``float64`` in float)."""
-    p = params
-    cfg = np.zeros(K.N_CFG, dtype=np.int64)
-    c_th = exact(p.corr_threshold)
-    values = {
-        K.KIND: _KIND_CODES[kind], K.N_STATES: p.n_states, K.K: p.rate_window,
-        K.R_THRESHOLD: p.rate_count_threshold, K.S_RUN: p.success_run,
-        K.V_THRESHOLD: p.visit_threshold, K.RP_SLOTS: p.rp_slots,
-        K.RANDOM_BITS: p.random_bits, K.EPS_COUNT: p.epsilon_count,
-        K.CORR_DOMAIN: _DOMAIN_CODES[p.corr_domain], K.CORR_NUM: c_th.numerator,
-        K.CORR_DEN: c_th.denominator, K.EVERY_FAILURE: p.ppc_trigger == "failure",
-        K.WINDOW_JUDGE: p.rp_judge == "window", K.REPLACE_LOAD: p.rp_load == "replace",
-        K.TIE_STEP: 1, K.TRIAL_LIMIT: p.trial_limit, K.ENV: env}
-    fcfg = np.zeros(K.N_FCFG)
-    if mode == "fixed":
-        p.check_fixed()
-        values.update({
-            K.A: p.fixed_coefficient("alpha"), K.G: p.fixed_coefficient("gamma"),
-            K.CF: p.coef_frac, K.ONE: 1 << p.q_frac,
-            K.HALF: 1 << (2 * p.coef_frac - 1) if p.rounding == "nearest" else 0,
-            K.LO: -(1 << (p.q_width - 1)), K.HI: (1 << (p.q_width - 1)) - 1})
-        qc = np.array([0, p.fixed_q_load()], dtype=np.int64)
-    elif mode == "float":
-        fcfg[K.ALPHA], fcfg[K.GAMMA] = p.alpha, p.gamma
-        qc = np.array([0.0, float(p.q_load)])
-    else:
-        raise ParamError(f"arithmetic mode {mode!r}: must be one of fixed, float")
-    for i, v in values.items():
-        cfg[i] = v
-    return cfg, fcfg, qc
-
-
-class _Tables:
-    """The maze world's tables of a set of mazes, as the kernels read them."""
-
-    def __init__(self, mazes):
-        n = mazes[0].n_states
-        self.mazes = mazes
-        self.moves = np.array([m.transitions() for m in mazes], dtype=np.int64).ravel()
-        self.goal = np.array([m.goal for m in mazes], dtype=np.int64)
-        self.start = np.array([m.start for m in mazes], dtype=np.int64)
-        self.blocked = np.zeros(len(mazes) * n, dtype=np.bool_)
-        for i, m in enumerate(mazes):
-            self.blocked[[i * n + w for w in m.walls] + [i * n + m.goal]] = True
-        self._best = None
-
-    @property
-    def best(self):
-        """The oracle's action in each maze and cell: the first that leads one step closer
-        to the goal (:func:`model.run.oracle_reward`), 0 where none does."""
-        if self._best is None:
-            best = []
-            for m in self.mazes:
-                dist = m.distances()
-                for s in range(m.n_states):
-                    d = dist[s]
-                    closer = [a for a in range(4) if d and dist[m.move(s, a)] == d - 1]
-                    best.append(closer[0] if closer else 0)
-            self._best = np.array(best, dtype=np.int64)
-        return self._best
-
-
-_LAST_TABLES = None
-
-
-def _tables(mazes):
-    """:class:`_Tables` of ``mazes``, the last set kept (a sweep asks for one set)."""
-    global _LAST_TABLES
-    if _LAST_TABLES is None or _LAST_TABLES.mazes != mazes:
-        _LAST_TABLES = _Tables(mazes)
-    return _LAST_TABLES
-
-
-class _Draws:
-    """The maze schedule of a fresh maze world, drawn as far as a run needs it: from a
-    copy of a :class:`model.world.World`'s ``random.Random``, or of a
-    :class:`hdl.world.WorldReference`'s draw (which has drawn one maze ahead)."""
-
-    def __init__(self, world):
-        self.world = world
-        if hasattr(world, "next_maze"):             # hdl.world.WorldReference
-            self.draw = copy.deepcopy(world.draw)
-            self.drawn = [world.maze, world.next_maze]
-        else:                                       # model.world.World
-            rng = random.Random()
-            rng.setstate(world.rng.getstate())
-            self.draw = lambda: rng.randrange(len(world.mazes))
-            self.drawn = [world.maze]
-        self.array = np.array(self.drawn, dtype=np.int64)
-
-    def upto(self, k):
-        """The schedule with entries 0 to ``k`` at least."""
-        if len(self.drawn) <= k:
-            self.drawn += [self.draw() for _ in range(k + 1 - len(self.drawn))]
-            self.array = np.array(self.drawn, dtype=np.int64)
-        return self.array
-
-
-class FreshWorld:
-    """The start of :class:`model.world.World` ``(nc, seed, trial_limit, mazes)``, what a
-    run here reads of a world (its first maze, drawn from ``random.Random(seed)``, and that
-    generator for the next draws), without the work of building one."""
-
-    def __init__(self, nc, seed, trial_limit, mazes):
-        if not isinstance(nc, int) or isinstance(nc, bool) or nc < 1:
-            raise ParamError(f"nc={nc!r}: must be a positive integer")
-        self.nc, self.trial_limit, self.mazes = nc, trial_limit, mazes
-        self.rng = random.Random(seed)
-        self.maze = self.rng.randrange(len(mazes))
-        self.state = mazes[self.maze].start
-
 
 _EMPTY = np.zeros(0, dtype=np.int64)
 _NO_RECORDS = np.zeros((0, len(TraceRecord._fields)), dtype=np.int64)
@@ -218,7 +65,7 @@ class CompiledRun:
     config : tuple, optional
         :func:`kernel_config` of the run's parameters, kind, mode and world, when the
         caller has it (the kernels do not change it).
-    draws : _Draws, optional
+    draws : Draws, optional
         The world's maze draws, when another run of the same world has them.
 
     Attributes
@@ -235,6 +82,8 @@ class CompiledRun:
                  draws=None):
         if kind not in ENGINE_KINDS:
             raise ParamError(f"learner {kind!r}: must be one of {', '.join(ENGINE_KINDS)}")
+        if getattr(world, "steps", 0) or getattr(world, "total_reward", 0):
+            raise ParamError("the world has stepped already: a run starts in a fresh one")
         n = params.n_states
         self.params, self.kind, self.mode, self.seed = params, kind, mode, seed
         randomly = hasattr(world, "p_jump")         # sim.stimulus.RandomObservations
@@ -250,7 +99,7 @@ class CompiledRun:
         else:
             mazes = check_mazes(world.mazes, params)
             self.cfg[K.TRIAL_LIMIT] = world.trial_limit
-            self.tables, self.draws = _tables(mazes), draws or _Draws(world)
+            self.tables, self.draws = tables(mazes), draws or Draws(world)
             self.mt = _EMPTY
         self.reg = np.zeros(K.N_REG, dtype=np.int64)
         self.reg[K.LFSR], self.reg[K.PREV] = seed_state(seed), -1
@@ -432,7 +281,7 @@ def run_many(tasks, steps=20000, mode="fixed", params=None, mazes=None, report=N
             configs[learner] = kernel_config(params, learner, mode) \
                 if learner in ENGINE_KINDS else None
         if (nc, seed) not in draws:     # the learners of a world meet the same mazes
-            draws[nc, seed] = _Draws(FreshWorld(nc, seed, params.trial_limit, mazes))
+            draws[nc, seed] = Draws(FreshWorld(nc, seed, params.trial_limit, mazes))
         agent = CompiledRun(params, learner, mode, seed, draws[nc, seed].world,
                             keep_trials=False, config=configs[learner],
                             draws=draws[nc, seed])

@@ -1,6 +1,6 @@
-"""The compiled engine's kernels (numba, ``@njit(cache=True)``): the learners of
-:mod:`model.learner` and the worlds of :mod:`model.world` and
-:class:`sim.stimulus.RandomObservations`, one run at a time, over flat arrays.
+"""The compiled engine's learner kernels (numba, ``@njit(cache=True)``): the learners of
+:mod:`model.learner`, one run at a time, over flat arrays (the worlds and the run loop are
+:mod:`model.engine.compiled_world`'s, MMRL :mod:`model.engine.compiled_mmrl`'s).
 
 Each function here is the scalar model's of the same name, in its order of work; the
 state a scalar object keeps in attributes lives in small integer arrays indexed by the
@@ -8,13 +8,51 @@ constants below (``cfg`` the run's constants, ``reg`` the learner's registers, `
 world's). The Q-table is ``int64`` in fixed point and ``float64`` in floating point; the
 two arithmetics are the one overloaded :func:`td_step`. The driver is
 :mod:`model.engine.compiled`.
+
+numba keeps a compiled kernel next to its source and checks that source alone when it
+loads it; a kernel here is compiled with the others it calls, from all three files, so
+:func:`_check_cache` drops every cached kernel when any of the three changed (on import of
+this module, which the other two import).
 """
+
+import hashlib
+from pathlib import Path
 
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
+
+_HERE = Path(__file__).resolve().parent
+_KERNEL_SOURCES = ("compiled_kernel.py", "compiled_world.py", "compiled_mmrl.py")
+
+
+def _check_cache():
+    """Remove numba's cached kernels if a kernel source changed since they were cached
+    (numba itself checks only the file of the function it loads, not those it calls)."""
+    digest = hashlib.sha256()
+    for name in _KERNEL_SOURCES:
+        path = _HERE / name
+        digest.update(path.read_bytes() if path.exists() else b"")
+    cache = _HERE / "__pycache__"
+    stamp = cache / "compiled_sources.sha256"
+    try:
+        if stamp.read_text() == digest.hexdigest():
+            return
+    except OSError:
+        pass
+    try:
+        cache.mkdir(exist_ok=True)
+        for path in cache.glob("compiled_*.nb[ic]"):
+            path.unlink(missing_ok=True)
+        stamp.write_text(digest.hexdigest())
+    except OSError:             # a read-only tree: numba then caches elsewhere or not
+        pass
+
+
+_check_cache()
+
 
 # cfg: the run's constants (integers)
 (KIND, N_STATES, K, R_THRESHOLD, S_RUN, V_THRESHOLD, RP_SLOTS, RANDOM_BITS, EPS_COUNT,

@@ -17,6 +17,7 @@ from ..params import Params
 from ..trace import Event, TraceRecord
 from ..world import check_mazes
 from . import compiled_kernel as K
+from .compiled_config import Draws, FreshWorld, kernel_config, tables
 from .compiled_kernel import lfsr_draw, prefetch, select_action
 from .compiled_world import maze_step
 
@@ -142,7 +143,6 @@ class _Lockstep:
     arrays (its initial predictors and LFSRs) and a world per run."""
 
     def __init__(self, params, worlds, seeds, steps, keep_trials):
-        from .compiled import _Draws, _tables, kernel_config     # (it imports this)
         self.params, self.steps = params, steps
         batch = MMRLBatch(params, seeds)
         # the predictors as (run, 4*s + a, module, s'): a step's rows of every module side
@@ -154,8 +154,8 @@ class _Lockstep:
         self.cfg = kernel_config(params, "q", "float")[0]
         self.fcfg = np.array([params.alpha, params.gamma, params.mmrl_eta,
                               params.mmrl_floor], dtype=np.float64)
-        self.tables = _tables(check_mazes(worlds[0].mazes, params))
-        self.draws = [_Draws(w) for w in worlds]
+        self.tables = tables(check_mazes(worlds[0].mazes, params))
+        self.draws = [Draws(w) for w in worlds]
         width = 1 + max(steps // w.nc for w in worlds)
         self.schedules = np.zeros((r, width), dtype=np.int64)
         for k, (w, d) in enumerate(zip(worlds, self.draws)):
@@ -208,7 +208,6 @@ def run_batch(tasks, steps=20000, params=None, mazes=None, keep_trials=True):
     engine: a :data:`model.mmrl.RunOutcome` per ``(nc, seed)`` of ``tasks``, in task
     order, the runs in lockstep groups of :data:`GROUP`; without ``keep_trials`` the
     outcomes' trials are empty lists."""
-    from .compiled import FreshWorld
     params = Params() if params is None else params
     mazes = check_mazes(mazes, params)
     tasks = list(tasks)
