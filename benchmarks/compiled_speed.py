@@ -178,7 +178,7 @@ def main():
                     help="seeds of the whole Fig. 4 sweep on every core")
     ap.add_argument("--rounds", type=int, default=3,
                     help="rounds of the side-by-side per-seed figures (one seed of the "
-                         "reference, 20 of the compiled engine, 5 of the batch a round)")
+                         "reference, 20 of the compiled engine and of the batch a round)")
     ap.add_argument("--scalar-seeds", type=int, default=1,
                     help="seeds run one run at a time on the scalar model")
     ap.add_argument("--repeats", type=int, default=5, help="runs per steps/s figure")
@@ -207,15 +207,15 @@ def main():
         rounds["compiled"].append((w / 20, c / 20))
         w, c = timed(lambda: engine_sweep("learners", 20 * r, 20, args.steps))
         rounds["learners"].append((w / 20, c / 20))
-        w, c = timed(lambda: engine_sweep("batch", 0, 5, args.steps))
-        rounds["batch"].append((w / 5, c / 5))
+        w, c = timed(lambda: engine_sweep("batch", 0, 20, args.steps))
+        rounds["batch"].append((w / 20, c / 20))
     rounds["scalar"] = [timed(lambda: scalar_seed(s, args.steps))
                         for s in range(args.scalar_seeds)]
     med = per_seed(rounds)
     names = {"reference": "plain-Python float reference (Q, PPC, RP at 7 Nc; no MMRL, "
                           "no oracle)",
              "scalar": "scalar model, one run at a time (+ MMRL, oracle)",
-             "batch": "lockstep batch (+ MMRL, oracle), 5 seeds a round",
+             "batch": "lockstep batch (+ MMRL, oracle), 20 seeds a round",
              "compiled": "compiled engine (+ MMRL, oracle), 20 seeds a round",
              "learners": "compiled engine, the reference's sweep (Q, PPC, RP at 7 Nc)"}
     for name in ("reference", "scalar", "batch", "compiled", "learners"):
