@@ -177,17 +177,22 @@ class _Lockstep:
         rho = float(self.params.mmrl_rho)
         records = np.zeros((0, K.N_FIELDS), np.int64) if records is None else records
         values = np.zeros(0) if values is None else values
-        for step in range(self.steps):
-            if step:
-                _log(self.lik, out=self.log_lik)
-                shift_responsibilities(rho, self.log_lam, self.log_lik, self.x)
-                _exp(self.x, out=self.e)
-                sum_modules(self.e, self.total)
-                _log(self.total, out=self.log_total)
-            mmrl_step(self.cfg, self.fcfg, self.pred_rows, self.qs, self.lam, self.log_lam,
-                      self.x, self.e, self.total, self.log_total, self.lfsr, self.prev_sa,
-                      self.wregs, t.moves, t.goal, t.start, t.blocked, self.schedules,
-                      self.trial_logs, self.lik, records, values, step)
+        # (names bound once: a step is a few microseconds of calls)
+        lik, log_lik, x, e, total, log_total, log_lam = self.lik, self.log_lik, self.x, \
+            self.e, self.total, self.log_total, self.log_lam
+        log, exp, shift, add = _log, _exp, shift_responsibilities, sum_modules
+        head = (self.cfg, self.fcfg, self.pred_rows, self.qs, self.lam, log_lam, x, e, total,
+                log_total, self.lfsr, self.prev_sa, self.wregs, t.moves, t.goal, t.start,
+                t.blocked, self.schedules, self.trial_logs, lik, records, values)
+        step = mmrl_step
+        step(*head, 0)
+        for k in range(1, self.steps):
+            log(lik, out=log_lik)
+            shift(rho, log_lam, log_lik, x)
+            exp(x, out=e)
+            add(e, total)
+            log(total, out=log_total)
+            step(*head, k)
 
     @property
     def pred(self):
