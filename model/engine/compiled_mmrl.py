@@ -211,14 +211,16 @@ GROUP = 128
 def run_batch(tasks, steps=20000, params=None, mazes=None, keep_trials=True):
     """:func:`model.mmrl.run_batch` (without ``by_maze`` and ``sources``) on the compiled
     engine: a :data:`model.mmrl.RunOutcome` per ``(nc, seed)`` of ``tasks``, in task
-    order, the runs in lockstep groups of :data:`GROUP`; without ``keep_trials`` the
+    order, the runs in lockstep groups of at most :data:`GROUP`, of equal size; without
+    ``keep_trials`` the
     outcomes' trials are empty lists."""
     params = Params() if params is None else params
     mazes = check_mazes(mazes, params)
     tasks = list(tasks)
     out = []
-    for first in range(0, len(tasks), GROUP):
-        group = tasks[first:first + GROUP]
+    size = -(-len(tasks) // max(1, -(-len(tasks) // GROUP)))    # groups of equal size
+    for first in range(0, len(tasks), size):
+        group = tasks[first:first + size]
         worlds = [FreshWorld(nc, seed, params.trial_limit, mazes) for nc, seed in group]
         lockstep = _Lockstep(params, worlds, [seed for _, seed in group], steps,
                              keep_trials)
