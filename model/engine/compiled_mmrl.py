@@ -212,8 +212,7 @@ def run_batch(tasks, steps=20000, params=None, mazes=None, keep_trials=True):
     """:func:`model.mmrl.run_batch` (without ``by_maze`` and ``sources``) on the compiled
     engine: a :data:`model.mmrl.RunOutcome` per ``(nc, seed)`` of ``tasks``, in task
     order, the runs in lockstep groups of at most :data:`GROUP`, of equal size; without
-    ``keep_trials`` the
-    outcomes' trials are empty lists."""
+    ``keep_trials`` the outcomes' trials are empty lists."""
     params = Params() if params is None else params
     mazes = check_mazes(mazes, params)
     tasks = list(tasks)
