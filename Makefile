@@ -20,7 +20,8 @@ help:
 	@echo "make verilog   the core's Verilog, port map and instance template (build/verilog)"
 	@echo "make bench     one table of the figures that matter"
 	@echo "make regress   the constrained-random regression (N=1000 SEED=1 JOBS=n)"
-	@echo "make rtl-fig4  the whole Fig. 4 sweep on the closed loop's Verilog (JOBS=n MAZES=file)"
+	@echo "make rtl-fig4  the whole Fig. 4 sweep on the closed loop's Verilog (JOBS=n MAZES=file"
+	@echo "               ENGINE=compiled|batch|scalar: the golden model's engine)"
 	@echo "make formal    SymbiYosys proofs of the core (build/formal)"
 	@echo "make synth     synthesis and place and route for iCE40 and ECP5 (build/synth;"
 	@echo "               MAZES=file: the closed loop's mazes)"
@@ -116,7 +117,8 @@ synth: $(STAMP)
 rtl-fig4: $(STAMP)
 	$(PY) -m sim.rtl_fig4 --out build/rtl-fig4$(if $(DESIGN),-$(DESIGN)) \
 	    $(if $(JOBS),--jobs $(JOBS)) $(if $(MAZES),--mazes $(MAZES)) \
-	    $(if $(DESIGN),--design $(DESIGN)) $(if $(SLOTS),--slots $(SLOTS))
+	    $(if $(DESIGN),--design $(DESIGN)) $(if $(SLOTS),--slots $(SLOTS)) \
+	    $(if $(ENGINE),--engine $(ENGINE))
 
 # Formal proofs of the core with SymbiYosys from PyPI (YoWASP Yosys and Boolector):
 # build/formal/summary.json; make test runs the quick subset (python -m formal --quick)
@@ -143,4 +145,5 @@ program: $(STAMP)
 	    $(if $(filter 1 yes true,$(DRY_RUN)),--dry-run)
 
 board-sim: $(STAMP)
-	$(PY) -m sim.board_sim --out build/board-sim $(if $(STEPS),--steps $(STEPS))
+	$(PY) -m sim.board_sim --out build/board-sim $(if $(STEPS),--steps $(STEPS)) \
+	    $(if $(ENGINE),--engine $(ENGINE))

@@ -55,6 +55,7 @@ from model.lfsr import seed_state
 from model.maze import MazeError
 from model.output import OutputError, check_writable, manifest, write_atomic
 from model.params import LEARNERS, Params, ParamError
+from model.sweep import ENGINE, ENGINES, set_engine
 from model.trace import FIELD_NAMES
 
 from .native_build import QUICK_MAKE_VARS, VERILATOR_FLAGS, _key
@@ -352,7 +353,11 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--steps", type=positive, default=2000, help="steps per board")
     ap.add_argument("--out", default="build/board-sim", metavar="DIR")
+    ap.add_argument("--engine", choices=ENGINES, default=ENGINE,
+                    help="the golden records' engine: compiled (the default), batch or "
+                         "scalar (the host's step-by-step check runs the scalar learner)")
     args = ap.parse_args(argv)
+    set_engine(args.engine)
     boards = ("chip", "host") if args.board == "both" else (args.board,)
     try:
         params = Params()

@@ -48,6 +48,7 @@ from model.experiments import FIG4_NC, ci95
 from model.maze import MazeError
 from model.output import OutputError, atomic_file, check_writable, manifest, write_atomic
 from model.params import LEARNERS, ParamError
+from model.sweep import ENGINE, ENGINES, check_engine
 from model.world import world_params
 
 from . import fastpath
@@ -71,9 +72,9 @@ def run_batch(task):
     """One learner at one Nc over its seeds: the golden model's runs first (they need no
     build, so they run while it is made), then the native main for the batch's runs once the
     build is announced, then the comparisons. Returns the checks and the seconds spent."""
-    params, mazes, learner, nc, seeds, steps, trace_dir, keep, announce = task
+    params, mazes, learner, nc, seeds, steps, trace_dir, keep, announce, engine = task
     t = time.perf_counter()
-    wants = [golden_records(params, learner, nc, s, steps, mazes)[0] for s in seeds]
+    wants = [golden_records(params, learner, nc, s, steps, mazes, engine)[0] for s in seeds]
     model_s = time.perf_counter() - t
     info = _wait_for_build(announce)
     native = fastpath.NativeBuild(Path(info["folder"]), Path(info["binary"]), info["key"],
@@ -97,21 +98,23 @@ def run_batch(task):
 
 def sweep(params, learners=LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, jobs=None,
           out="build/rtl-fig4", keep=False, mazes=None, report=print,
-          make_vars=fastpath.MAKE_VARS, design="closed_loop", slots=None):
+          make_vars=fastpath.MAKE_VARS, design="closed_loop", slots=None, engine=None):
     """Build the closed loop (``make_vars`` as :func:`sim.fastpath.build` takes them; with
     ``design="multi_loop"`` the multi-learner loop of ``slots`` learners, each slot one run)
     and run every batch on a pool of ``jobs`` processes, the golden model's runs meanwhile;
     ``report`` gets a line per batch. Returns the build and the batches' results in the
-    order they finished."""
+    order they finished. ``engine`` is the golden model's (:func:`sim.tracefile.golden_records`;
+    default :data:`model.sweep.ENGINE`, the compiled engine)."""
     jobs = jobs or os.cpu_count() or 1
+    engine = check_engine(engine)
     trace_dir = os.path.abspath(os.path.join(out, "traces"))
     os.makedirs(trace_dir, exist_ok=True)
     announce = os.path.abspath(os.path.join(out, f".build-{os.getpid()}.json"))
     if os.path.exists(announce):
         os.unlink(announce)
     # the longest batches (the RP system's, the PPC's) first, so that the pool ends together
-    tasks = [(params, mazes, l, nc, list(range(seeds)), steps, trace_dir, keep, announce)
-             for l in sorted(learners, key=lambda l: -LEARNERS.index(l)) for nc in ncs]
+    tasks = [(params, mazes, l, nc, list(range(seeds)), steps, trace_dir, keep, announce,
+              engine) for l in sorted(learners, key=lambda l: -LEARNERS.index(l)) for nc in ncs]
     results = []
     start = time.perf_counter()
     try:
@@ -218,6 +221,9 @@ def main(argv=None):
     ap.add_argument("--keep-traces", action="store_true",
                     help="keep every run's trace file (OUT/traces; default: each is removed "
                          "after its check)")
+    ap.add_argument("--engine", choices=ENGINES, default=ENGINE,
+                    help="the golden model's engine: compiled (the default), batch or "
+                         "scalar (batch and scalar both run the scalar learner)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     load_before = os.getloadavg()
@@ -239,7 +245,7 @@ def main(argv=None):
                                 args.jobs, args.out, args.keep_traces, mazes=mazes,
                                 report=lambda line: print(line, flush=True),
                                 make_vars=fastpath.MAKE_VARS, design=args.design,
-                                slots=args.slots)
+                                slots=args.slots, engine=args.engine)
     except RuntimeError as e:       # the build or the native main failed: not bad input
         print(f"error: {e}", file=sys.stderr)
         return 1
