@@ -11,8 +11,8 @@ import time
 from model.maze import load_mazes
 from model.output import check_writable, manifest, write_atomic
 from model.params import READINGS
-from model.run import run
 from model.studies import experiments
+from model.studies.sweep import engine_run
 from model.trace import write_trace
 from model.world import world_params
 
@@ -139,8 +139,8 @@ def cmd_run(args):
     mazes = _mazes(args)
     if args.trace:
         check_writable(args.trace)
-    r = run(args.learner, args.nc, args.seed, args.steps, args.mode, p, mazes,
-            trace=bool(args.trace))
+    r = engine_run(args.learner, args.nc, args.seed, args.steps, args.mode, p, mazes,
+                   trace=bool(args.trace))
     if args.trace:
         write_trace(args.trace, r.records)
         print(f"wrote {args.trace} ({len(r.records)} records)", file=sys.stderr)

@@ -12,6 +12,7 @@ from model.output import OutputError
 from model.params import READINGS, Params, ParamError
 from model.run import ALL_LEARNERS
 from model.studies import experiments
+from model.studies.sweep import ENGINE, ENGINES, set_engine
 
 from .commands import (cmd_claims, cmd_detection, cmd_fig3, cmd_fig4, cmd_figures, cmd_memory,
                        cmd_mmrl, cmd_run, cmd_sensitivity, cmd_study)
@@ -127,6 +128,10 @@ def _common(sp, out=None, world=True, mode="", mmrl=True):
     sp.add_argument("--set", action="append", metavar="NAME=VALUE",
                     help="change a parameter (repeatable), e.g. --set rate_window=5 for "
                          "K = 5; the names are listed below")
+    sp.add_argument("--engine", choices=ENGINES, default=ENGINE,
+                    help="how the runs are run, with the same results: compiled "
+                         "(numba, the default), batch (numpy lockstep batches) or "
+                         "scalar (the readable model, one run at a time)")
     if world:
         sp.add_argument("--mazes", metavar="FILE",
                         help="maze file, in model/mazes.txt's format; the grid size comes "
@@ -282,6 +287,7 @@ def main(argv=None):
     """Parse ``argv`` and run the command: 0, or 2 after one ``error:`` line."""
     args = build_parser().parse_args(argv)
     try:
+        set_engine(getattr(args, "engine", ENGINE))
         args.func(args)
     except (ParamError, MazeError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
