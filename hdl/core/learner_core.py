@@ -168,9 +168,8 @@ class LearnerCore(wiring.Component):
         self._td_write(m, net)
         self._commit(m, net)
         state_machine(m, self, net)
-        # 0 while stage 2 holds no observation: after a reset the registers the action is
-        # picked from are unknown until the first one is taken (no output is ever
-        # undefined); gated by a register, as the stream proof needs
+        # 0 while stage 2 holds no observation (what it is picked from is unknown until the
+        # first one after a reset); gated by a register, as the stream proof needs
         m.d.comb += self.action.payload.eq(Mux(net.full, net.action, 0))
         self._internals(m, net)
         return m
