@@ -25,6 +25,7 @@ from .tools import CELL_MODELS, LIBERTY, FlowError
 
 __all__ = ["gate_level_run", "simulate", "power", "energy_per_step"]
 
+#: The run the gate-level simulations make: the Fig. 3 run (its length is the caller's).
 FIG3 = {"learner": "rp", "nc": 1000, "seed": 0}
 
 
@@ -51,8 +52,9 @@ def gate_level_run(folder, name, params, netlist, steps, sdf=None,
         kept = json.loads(done.read_text())
         if kept.get("key") == key and (window is None or (out / gate_level.DUMP_FILE).exists()):
             return kept["summary"]
-    progress(f"  gate-level run, {name} netlist: {steps:,} steps under Icarus "
-             f"(about {steps // 60 // 60 + 1} to {steps // 20 // 60 + 1} minutes) ...")
+    progress(f"  gate-level run, {name} netlist: {steps:,} steps under Icarus (the "
+             f"paper-sized core's synthesized netlist ran 70 steps a second on an idle "
+             f"machine, 8 to 13 at a load of 7; with delays it is slower) ...")
     prebuilt = gate_level.build(netlist, CELL_MODELS, Path(folder, "gls"), sdf=sdf,
                                 clock_ps=clock_ps, dump=window is not None)
     cfg = CosimConfig(**FIG3, steps=steps, params=params.to_dict(), out_dir=str(out),

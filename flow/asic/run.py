@@ -29,10 +29,11 @@ from .timing import Constraints, parse_path, parse_results, register_outputs, ru
 from .layout_png import render
 from .tools import LIBERTY, FlowError, ensure_packages, tool_versions
 
-__all__ = ["run", "synthesize", "memory_estimate", "FIG3"]
+__all__ = ["run", "synthesize", "memory_estimate", "FIG3_STEPS"]
 
-#: The gate-level run: the Fig. 3 run (the RP system, Nc = 1000, seed 0, 20,000 steps).
-FIG3 = {"learner": "rp", "nc": 1000, "seed": 0, "steps": 20_000}
+#: The gate-level runs' length: the Fig. 3 run's (the RP system, Nc = 1000, seed 0:
+#: :data:`flow.asic.gate_level_runs.FIG3`).
+FIG3_STEPS = 20_000
 
 
 def power_window(steps):
@@ -171,7 +172,7 @@ def _layout(folder, top, key, place, versions, constraints, seconds, reused, pro
 
 
 def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
-        steps=FIG3["steps"], layout=True, abc_delay_ps=None, progress=print):
+        steps=FIG3_STEPS, layout=True, abc_delay_ps=None, progress=print):
     """Run the flow for ``design`` (:data:`flow.asic.designs.DESIGNS`) and return its
     summary entry (also written to ``OUT/DESIGN/summary.json``, or with ``abc_delay_ps``
     ``OUT/DESIGN-abcPS/``). ``clock_ns`` runs the
