@@ -10,6 +10,7 @@ import json
 import sys
 from pathlib import Path
 
+from model.cli.options import positive
 from model.output import OutputError, check_writable, write_atomic
 from model.params import ParamError
 
@@ -20,16 +21,14 @@ from .summary import merge_summary, summary_markdown
 from .tools import FlowError
 
 
-def _positive(kind):
-    def parse(text):
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-        if value <= 0:
-            raise argparse.ArgumentTypeError(f"{text!r} must be positive")
-        return value
-    return parse
+def _positive_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        value = 0.0
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive number")
+    return value
 
 
 def main(argv=None):
@@ -37,17 +36,17 @@ def main(argv=None):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--design", default="core-small", choices=list(DESIGNS))
     ap.add_argument("--out", default="build/asic")
-    ap.add_argument("--clock-ns", type=_positive(float), default=None,
+    ap.add_argument("--clock-ns", type=_positive_float, default=None,
                     help="run the routed gate-level simulation and the power at this "
                          "period (default: the shortest the routed timing meets)")
     ap.add_argument("--set", action="append", metavar="NAME=VALUE", default=[],
                     help="override a parameter of the design (repeatable)")
-    ap.add_argument("--steps", type=_positive(int), default=20_000,
+    ap.add_argument("--steps", type=positive, default=20_000,
                     help="steps of the gate-level runs (the Fig. 3 run's 20,000)")
-    ap.add_argument("--fast", type=_positive(int), default=8,
+    ap.add_argument("--fast", type=positive, default=8,
                     help="graywolf's effort divided by this (1: its default, hours)")
     ap.add_argument("--seed", type=int, default=12345, help="graywolf's random seed")
-    ap.add_argument("--abc-delay", type=_positive(int), default=None, metavar="PS",
+    ap.add_argument("--abc-delay", type=positive, default=None, metavar="PS",
                     help="synthesize with ABC's area mapping under this delay target in ps and "
                          "cell sizing (default: qflow's script, which maps for delay)")
     ap.add_argument("--no-layout", dest="layout", action="store_false",

@@ -11,6 +11,8 @@ the port. A net the dump does not hold falls back to OpenSTA's default and is co
 
 import re
 
+from .reports import liberty_cells
+
 __all__ = ["toggle_counts", "liberty_outputs", "net_drivers", "wire_loads", "activity_tcl"]
 
 _VAR = re.compile(r"\$var\s+\w+\s+(\d+)\s+(\S+)\s+(\S+)(?:\s+\[(\d+)(?::(\d+))?\])?\s+\$end")
@@ -96,15 +98,10 @@ def _count(codes, lines):
 
 def liberty_outputs(liberty_text):
     """``{cell: {output pins}}`` of a liberty file."""
-    outputs = {}
-    cells = list(re.finditer(r"\bcell\s*\(\s*\"?(\w+)\"?\s*\)\s*\{", liberty_text))
-    for cell, nxt in zip(cells, cells[1:] + [None]):
-        body = liberty_text[cell.end():nxt.start() if nxt else len(liberty_text)]
-        outputs[cell.group(1)] = {
-            pin.group(1) for pin in re.finditer(
-                r"\bpin\s*\(\s*\"?(\w+)\"?\s*\)\s*\{([^{}]*)", body)
-            if re.search(r"direction\s*:\s*output", pin.group(2))}
-    return outputs
+    return {name: {pin.group(1)
+                   for pin in re.finditer(r"\bpin\s*\(\s*\"?(\w+)\"?\s*\)\s*\{([^{}]*)", body)
+                   if re.search(r"direction\s*:\s*output", pin.group(2))}
+            for name, body in liberty_cells(liberty_text)}
 
 
 _INSTANCE = re.compile(r"^\s*(\w+)\s+(\S+)\s*\((.*?)\);", re.MULTILINE | re.DOTALL)

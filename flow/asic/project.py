@@ -78,8 +78,8 @@ def abc_script(delay_ps):
 def write_project(folder, top, verilog, place, route_options="", abc_delay_ps=None):
     """The project's inputs in ``folder``: ``source/TOP.v``, ``project_vars.sh`` (the
     placement's density, qrouter's options, with ``abc_delay_ps`` ABC's area-oriented
-    script under a delay target, :func:`abc_script`) and ``TOP.par`` (graywolf's effort and seed). Files whose
-    content is unchanged are left as they are (qflow compares times)."""
+    script under a delay target, :func:`abc_script`) and ``TOP.par`` (graywolf's effort and
+    seed). Files whose content is unchanged are left as they are (qflow compares times)."""
     folder = Path(folder)
     (folder / "source").mkdir(parents=True, exist_ok=True)
     (folder / "log").mkdir(exist_ok=True)

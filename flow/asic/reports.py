@@ -6,19 +6,26 @@ from collections import Counter
 
 from .tools import FlowError
 
-__all__ = ["liberty_areas", "netlist_census", "yosys_cells", "blif_gates", "die_area_um2",
+__all__ = ["liberty_cells", "liberty_areas", "netlist_census", "yosys_cells", "blif_gates",
+           "die_area_um2",
            "wire_length_um", "route_failures", "drc_errors", "lvs_match", "check_netlist"]
+
+
+def liberty_cells(liberty_text):
+    """``(name, body)`` of each cell of a liberty file, its body the text up to the next
+    cell."""
+    cells = list(re.finditer(r"\bcell\s*\(\s*\"?(\w+)\"?\s*\)\s*\{", liberty_text))
+    for m, nxt in zip(cells, cells[1:] + [None]):
+        yield m.group(1), liberty_text[m.end():nxt.start() if nxt else len(liberty_text)]
 
 
 def liberty_areas(liberty_text):
     """``{cell: area in um^2}`` of a liberty file."""
     areas = {}
-    cells = list(re.finditer(r"\bcell\s*\(\s*\"?(\w+)\"?\s*\)\s*\{", liberty_text))
-    for m, nxt in zip(cells, cells[1:] + [None]):
-        body = liberty_text[m.end():nxt.start() if nxt else len(liberty_text)]
+    for name, body in liberty_cells(liberty_text):
         area = re.search(r"^\s*area\s*:\s*([\d.]+)", body, re.MULTILINE)
         if area:
-            areas[m.group(1)] = float(area.group(1))
+            areas[name] = float(area.group(1))
     return areas
 
 
