@@ -151,7 +151,7 @@ board-sim: $(STAMP)
 	    $(if $(ENGINE),--engine $(ENGINE))
 
 # The LSI flow (docs/lsi.md): make asic [DESIGN=core-small|core|closed-loop|lfsr]
-# [CLOCK_NS=n] [STEPS=n] [SET="NAME=VALUE ..."] [LAYOUT=0] [FAST=f] [PLACE_SEED=s]
+# [CLOCK_NS=n] [STEPS=n] [ROUTED_STEPS=n] [SET="NAME=VALUE ..."] [LAYOUT=0] [FAST=f] [PLACE_SEED=s]
 # [DENSITY=d] [ABC_DELAY=ps] (LAYOUT=0: synthesis, its timing, gate-level run and power
 # only; ABC_DELAY: ABC's area mapping under that delay target, and sizing):
 # build/asic/DESIGN/ and build/asic/summary.json. Installs Debian's qflow,
@@ -160,6 +160,7 @@ asic: $(STAMP)
 	PYTHONWARNINGS=ignore $(PY) -m pip install -q -e '.[asic]'
 	$(PY) -m flow.asic --out build/asic --design $(or $(DESIGN),core-small) \
 	    $(if $(CLOCK_NS),--clock-ns $(CLOCK_NS)) $(if $(STEPS),--steps $(STEPS)) \
+	    $(if $(ROUTED_STEPS),--routed-steps $(ROUTED_STEPS)) \
 	    $(foreach a,$(SET),--set $(a)) $(if $(FAST),--fast $(FAST)) \
 	    $(if $(PLACE_SEED),--seed $(PLACE_SEED)) $(if $(DENSITY),--density $(DENSITY)) \
 	    $(if $(filter 0 no false,$(LAYOUT)),--no-layout) $(if $(ABC_DELAY),--abc-delay $(ABC_DELAY))

@@ -14,6 +14,7 @@ import pytest
 from flow.asic import __main__ as cli
 from flow.asic import activity, reports, timing, tools
 from flow.asic.designs import DESIGNS, design_params, design_verilog, plain_names
+from flow.asic.run import power_window
 from model.params import ParamError
 from sim import gate_level
 
@@ -237,12 +238,20 @@ def test_netlist_ports_and_wrapper():
     (["--design", "core", "--set", "q_width=1"], "q_width"),
     (["--design", "core", "--density", "5"], "--density 5"),
     (["--design", "core", "--out", "/proc/x/y"], "cannot"),
+    (["--design", "core", "--steps", "3000", "--routed-steps", "4000"], "--routed-steps 4000"),
 ])
 def test_cli_refuses_bad_input(args, message, capsys, monkeypatch):
     monkeypatch.setattr(cli, "run", lambda *a, **k: pytest.fail("the flow ran"))
     assert cli.main(args) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ") and message in err[0]
+
+
+def test_the_power_window_lies_in_the_routed_run():
+    assert power_window(20_000) == (2_000, 3_999)
+    assert power_window(20_000, 4_000) == (2_000, 3_999)
+    assert power_window(20_000, 3_000) == (300, 599)
+    assert power_window(2_000, 2_000) == (200, 399)
 
 
 def test_missing_packages_without_root_name_the_command(monkeypatch):

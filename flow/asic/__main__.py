@@ -1,5 +1,5 @@
 """``python -m flow.asic [--design core-small|core|closed-loop|lfsr] [--clock-ns N]
-[--set NAME=VALUE] [--steps N] [--abc-delay PS] [--no-layout] [--fast F] [--seed S] [--density D]
+[--set NAME=VALUE] [--steps N] [--routed-steps N] [--abc-delay PS] [--no-layout] [--fast F] [--seed S] [--density D]
 [--out build/asic]``:
 the LSI flow of a design (see :mod:`flow.asic.run` and docs/lsi.md), its summary in
 ``OUT/DESIGN/summary.json``, and every design's in ``OUT/summary.json`` and
@@ -16,7 +16,7 @@ from model.params import ParamError
 
 from .designs import DESIGNS, design_params
 from .project import PlaceOptions
-from .run import run
+from .run import FIG3_STEPS, ROUTED_STEPS, run
 from .summary import merge_summary, summary_markdown
 from .tools import FlowError
 
@@ -41,8 +41,12 @@ def main(argv=None):
                          "period (default: the shortest the routed timing meets)")
     ap.add_argument("--set", action="append", metavar="NAME=VALUE", default=[],
                     help="override a parameter of the design (repeatable)")
-    ap.add_argument("--steps", type=positive, default=20_000,
-                    help="steps of the gate-level runs (the Fig. 3 run's 20,000)")
+    ap.add_argument("--steps", type=positive, default=FIG3_STEPS,
+                    help="steps of the synthesized netlist's gate-level run (the Fig. 3 "
+                         "run's 20,000)")
+    ap.add_argument("--routed-steps", type=positive, default=ROUTED_STEPS,
+                    help="steps of the routed netlist's run with its delays, the first of "
+                         f"the same run (default {ROUTED_STEPS:,}; at most --steps)")
     ap.add_argument("--fast", type=positive, default=8,
                     help="graywolf's effort divided by this (1: its default, hours)")
     ap.add_argument("--seed", type=int, default=12345, help="graywolf's random seed")
@@ -60,10 +64,14 @@ def main(argv=None):
         design_params(args.design, args.set)
         if args.density is not None and not 0.1 <= args.density <= 1.0:
             raise ParamError(f"--density {args.density}: must be from 0.1 to 1")
+        if args.routed_steps > args.steps:
+            raise ParamError(f"--routed-steps {args.routed_steps}: the routed run is the "
+                             f"first steps of the synthesized run's {args.steps}")
         check_writable(args.out, folder=True)
         place = PlaceOptions(fast=args.fast, seed=args.seed, density=args.density)
         entry = run(args.design, args.out, clock_ns=args.clock_ns, assignments=args.set,
-                    place=place, steps=args.steps, layout=args.layout,
+                    place=place, steps=args.steps, routed_steps=args.routed_steps,
+                    layout=args.layout,
                     abc_delay_ps=args.abc_delay,
                     progress=lambda text: print(text, flush=True))
     except (ParamError, FlowError, OutputError, OSError) as e:

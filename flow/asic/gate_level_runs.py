@@ -79,10 +79,12 @@ def _gls_entry(summary):
 
 
 def simulate(folder, params, synth_netlist, routed_netlist, routed_sdf, clock_ps, steps,
-             window, seconds, progress=print):
-    """The gate-level runs: the synthesized netlist without delays, and the routed one
-    with its SDF at ``clock_ps`` (None: no layout, and the synthesized run dumps the
+             window, seconds, progress=print, routed_steps=None):
+    """The gate-level runs: the synthesized netlist without delays for ``steps`` steps, and
+    the routed one with its SDF at ``clock_ps`` for the first ``routed_steps`` of them
+    (default all; None ``routed_netlist``: no layout, and the synthesized run dumps the
     window instead). Returns the summary's ``gls`` entry and the runs' summaries."""
+    routed_steps = min(routed_steps or steps, steps)
     t = time.perf_counter()
     plain = gate_level_run(folder, "synthesized", params, synth_netlist, steps,
                            window=None if routed_netlist else window, progress=progress)
@@ -91,14 +93,15 @@ def simulate(folder, params, synth_netlist, routed_netlist, routed_sdf, clock_ps
     runs = {"synthesized": plain}
     if routed_netlist is not None:
         t = time.perf_counter()
-        runs["routed"] = gate_level_run(folder, "routed", params, routed_netlist, steps,
+        runs["routed"] = gate_level_run(folder, "routed", params, routed_netlist, routed_steps,
                                         sdf=routed_sdf, clock_ps=clock_ps, window=window,
                                         progress=progress)
         seconds["gls_routed"] = time.perf_counter() - t
         gls["routed"] = {**_gls_entry(runs["routed"]), "delays": "SDF of the routed layout",
                          "clock_ns": clock_ps / 1000}
+    length = {"synthesized": steps, "routed": routed_steps}
     bad = [n for n, s in runs.items()
-           if s["mismatches"] or s["testbench_error"] or s["steps"] != steps]
+           if s["mismatches"] or s["testbench_error"] or s["steps"] != length[n]]
     if bad:
         gls["failed"] = bad         # the summary says what happened; the caller reports it
     return gls, runs

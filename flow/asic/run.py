@@ -36,10 +36,19 @@ __all__ = ["run", "synthesize", "memory_estimate", "FIG3_STEPS"]
 FIG3_STEPS = 20_000
 
 
-def power_window(steps):
+#: Steps of the routed gate-level run (with the routed delays it is the slowest stage):
+#: the first 4,000 of the Fig. 3 run, which hold the power's window.
+ROUTED_STEPS = 4_000
+
+
+def power_window(steps, routed_steps=None):
     """The steps whose switching activity gives the power: from a tenth of the run on, a
-    tenth of it (steps 2,000 to 3,999 of the 20,000)."""
-    return steps // 10, steps // 10 + max(1, steps // 10) - 1
+    tenth of it (steps 2,000 to 3,999 of the 20,000); when the routed run (the first
+    ``routed_steps``) ends before that, the same share of the routed run."""
+    first, last = steps // 10, steps // 10 + max(1, steps // 10) - 1
+    if routed_steps is not None and last >= routed_steps:
+        return power_window(routed_steps)
+    return first, last
 
 
 def _sha(text):
@@ -172,12 +181,15 @@ def _layout(folder, top, key, place, versions, constraints, seconds, reused, pro
 
 
 def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
-        steps=FIG3_STEPS, layout=True, abc_delay_ps=None, progress=print):
+        steps=FIG3_STEPS, layout=True, abc_delay_ps=None, progress=print,
+        routed_steps=ROUTED_STEPS):
     """Run the flow for ``design`` (:data:`flow.asic.designs.DESIGNS`) and return its
     summary entry (also written to ``OUT/DESIGN/summary.json``, or with ``abc_delay_ps``
     ``OUT/DESIGN-abcPS/``). ``clock_ns`` runs the
     routed gate-level simulation and the power at that period instead of the one the
-    timing found. Without ``layout`` the flow stops after the synthesis: timing of the
+    timing found; ``steps`` is the length of the synthesized gate-level run and
+    ``routed_steps`` (at most ``steps``) of the routed one. Without ``layout`` the flow
+    stops after the synthesis: timing of the
     synthesized netlist, its gate-level run and the power from it. ``abc_delay_ps``
     synthesizes with ABC's area mapping under that delay target, and sizing."""
     params = design_params(design, assignments)
@@ -247,20 +259,22 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
     routed = Path(folder, f"{top}.rtlnopwr.v") if layout else None
     wires = {"sdf_in": sdf_in,
              "rc": Path(folder, f"{top}.rc") if layout else None}
+    routed_steps = min(routed_steps, steps) if layout else None
+    window = power_window(steps, routed_steps)
     if not spec.gate_level and top == "closed_loop":
         from flow.synth_report import steps_per_clock
         summary.update(gate_level_runs.power(
             folder, top, ports, constraints, routed or synth_netlist, None, clock_ps,
-            power_window(steps), steps_per_clock("closed_loop", params), seconds, **wires))
+            window, steps_per_clock("closed_loop", params), seconds, **wires))
     if spec.gate_level:
         gls, runs = gate_level_runs.simulate(
             folder, params, synth_netlist, routed, Path(folder, "gates_routed.sdf"),
-            clock_ps, steps, power_window(steps), seconds, progress)
+            clock_ps, steps, window, seconds, progress, routed_steps=routed_steps)
         plain = runs["synthesized"]
         summary["gls"] = gls
         summary.update(gate_level_runs.power(
             folder, top, ports, constraints, routed or synth_netlist,
-            "routed" if layout else "synthesized", clock_ps, power_window(steps),
+            "routed" if layout else "synthesized", clock_ps, window,
             plain["steps"] / plain["cycles"], seconds, **wires))
     return _write(folder, summary, seconds, reused, made_by, t0, complete=True)
 
