@@ -14,7 +14,7 @@ import pytest
 from flow.asic import __main__ as cli
 from flow.asic import activity, reports, timing, tools
 from flow.asic.designs import DESIGNS, design_params, design_verilog, plain_names
-from flow.asic.run import power_window
+from flow.asic.run import internal_timing, power_window
 from model.params import ParamError
 from sim import gate_level
 
@@ -135,6 +135,21 @@ def test_timing_reports():
     assert timing.parse_path(text + "\n" + worse, regs)["slack_ns"] == -1.0
 
 
+def test_registers_only_timing():
+    """The flip-flop-to-flip-flop clock: the path's arrival and the capturing flip-flop's
+    setup time, as the report (made at 1.65 ns) lists them."""
+    text = (DATA / "sta_synthesized_internal.txt").read_text()
+    regs = timing.register_outputs(_netlist())
+    internal = internal_timing(text, 1.65, regs)
+    arrival = float(re.search(r"(-?[\d.]+)\s+data arrival time", text).group(1))
+    setup = -float(re.search(r"(-?[\d.]+)\s+[\d.]+\s+library setup time", text).group(1))
+    assert internal["period_ns"] == pytest.approx(arrival + setup, abs=0.002)
+    assert internal["fmax_mhz"] == pytest.approx(1000 / internal["period_ns"], abs=0.01)
+    start = re.search(r"Startpoint: (\S+)", text).group(1)
+    assert internal["path"]["start"] == regs[start] and internal["path"]["levels"] == 3
+    assert internal_timing("No paths found.\n", 1.65, regs) is None
+
+
 def test_power_report():
     groups = timing.parse_power((DATA / "power.txt").read_text())
     total = groups["total"]
@@ -161,6 +176,7 @@ def test_sta_script_constrains_the_testbench_timing():
            "[get_ports {q_rb_data[*]}]" in script
     assert "set_false_path -from [get_ports {seed[*]}]" in script
     assert "create_clock -name clk -period $period [get_ports clk]" in script
+    assert "-from [all_registers -clock_pins] -to [all_registers -data_pins]" in script
 
 
 # -- activity ---------------------------------------------------------------------------------
@@ -280,6 +296,8 @@ def test_small_design_through_the_whole_flow(tmp_path):
     assert entry["fmax_mhz"]["routed"] > 50 and entry["critical_path"]["routed"]["levels"] >= 1
     assert Path(entry["gds"]).stat().st_size > 0 and Path(entry["layout_png"]).exists()
     assert entry["area_um2"]["die"] > entry["area_um2"]["cells"] > 0
+    # the paths between flip-flops are among those the period met
+    assert entry["registers_only"]["routed"]["fmax_mhz"] >= entry["fmax_mhz"]["routed"]
     again = run("lfsr", tmp_path, progress=said.append)
     assert set(again["reused"]) == {"synthesize", "place", "route", "migrate", "drc", "lvs",
                                     "gdsii"}

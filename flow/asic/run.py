@@ -57,18 +57,33 @@ def _sha(text):
 
 def _timing(folder, top, netlist, ports, constraints, name, sdf_in=None, sdf_out=None,
             activity=None):
-    """OpenSTA on ``netlist``: the period found, the slacks, the critical path."""
+    """OpenSTA on ``netlist``: the period found, the slacks, the critical path, and the
+    flip-flop-to-flip-flop paths' own clock (:func:`internal_timing`)."""
     script = sta_script(netlist, top, ports, constraints, sdf_in=sdf_in, sdf_out=sdf_out,
                         activity=activity, reports=name)
     out = run_sta(folder, script, name)
     if "period_not_met" in out:
         raise FlowError(f"{name}: no clock period up to 200 ns meets the constraints")
     found = parse_results(out)
-    path = parse_path(Path(folder, f"{name}_path.txt").read_text(),
-                      register_outputs(Path(folder, netlist).read_text()))
+    registers = register_outputs(Path(folder, netlist).read_text())
+    path = parse_path(Path(folder, f"{name}_path.txt").read_text(), registers)
     found["fmax_mhz"] = round(1000.0 / found["period_ns"], 2)
     found["critical_path"] = {k: path[k] for k in ("start", "end", "arrival_ns", "levels")}
+    found["internal"] = internal_timing(Path(folder, f"{name}_internal.txt").read_text(),
+                                        found["period_ns"], registers)
     return found
+
+
+def internal_timing(report, period_ns, registers):
+    """The clock the design's flip-flop-to-flip-flop paths alone would allow (no port's
+    budget): the period the report was made at less the worst such path's slack, and that
+    path; None for a design with no such path."""
+    if "Startpoint:" not in report:
+        return None
+    path = parse_path(report, registers)
+    period = round(period_ns - path["slack_ns"], 3)
+    return {"period_ns": period, "fmax_mhz": round(1000.0 / period, 2),
+            "path": {k: path[k] for k in ("start", "end", "arrival_ns", "levels")}}
 
 
 def _routed_sdf(folder, top):
@@ -237,6 +252,7 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
             "hold_slack_ns": post["hold_slack_ns"],
             "critical_path": {"routed": post["critical_path"],
                               "placed": pre["critical_path"]},
+            "registers_only": {"routed": post["internal"], "placed": pre["internal"]},
             "place": place.as_dict(), **entries})
         timed = post
     else:
@@ -250,7 +266,8 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
             "fmax_mhz": {"synthesized": timed["fmax_mhz"]},
             "period_ns": {"synthesized": timed["period_ns"]},
             "hold_slack_ns": timed["hold_slack_ns"],
-            "critical_path": {"synthesized": timed["critical_path"]}})
+            "critical_path": {"synthesized": timed["critical_path"]},
+            "registers_only": {"synthesized": timed["internal"]}})
     period_ns = clock_ns or timed["period_ns"]
     clock_ps = int(math.ceil(period_ns * 100 - 1e-9)) * 10    # the cells' step is 10 ps
     summary["period_ns"]["simulated"] = clock_ps / 1000

@@ -128,6 +128,10 @@ def sta_script(netlist, top, ports, constraints, *, sdf_in=None, search=(1.0, 20
         f"> {reports}_path.txt",
         f"report_checks -path_delay min -format full -fields {{net}} -digits 3 "
         f"> {reports}_hold.txt",
+        # the core's own logic: the worst path from a flip-flop to a flip-flop
+        f"report_checks -path_delay max -from [all_registers -clock_pins] "
+        f"-to [all_registers -data_pins] -format full -fields {{net}} -digits 3 "
+        f"> {reports}_internal.txt",
     ]
     if activity:
         lines += [f"source {activity}", f"report_power -digits 6 > {reports}_power.txt"]
