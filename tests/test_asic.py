@@ -13,6 +13,8 @@ import pytest
 
 from flow.asic import __main__ as cli
 from flow.asic import activity, reports, timing, tools
+from flow.asic import netlist as gates
+from flow.asic import power_parts
 from flow.asic.designs import DESIGNS, design_params, design_verilog, plain_names
 from flow.asic.run import internal_timing, power_window
 from model.params import ParamError
@@ -120,7 +122,7 @@ def test_die_drc_lvs_route():
 
 
 def test_timing_reports():
-    regs = timing.register_outputs(_netlist())
+    regs = gates.register_outputs(gates.instances(_netlist()))
     assert len(regs) == 31 and all(inst.startswith("DFFPOSX1_") for inst in regs)
     placed = timing.parse_path((DATA / "sta_placed_path.txt").read_text(), regs)
     text = (DATA / "sta_placed_path.txt").read_text()
@@ -139,7 +141,7 @@ def test_registers_only_timing():
     """The flip-flop-to-flip-flop clock: the path's arrival and the capturing flip-flop's
     setup time, as the report (made at 1.65 ns) lists them."""
     text = (DATA / "sta_synthesized_internal.txt").read_text()
-    regs = timing.register_outputs(_netlist())
+    regs = gates.register_outputs(gates.instances(_netlist()))
     internal = internal_timing(text, 1.65, regs)
     arrival = float(re.search(r"(-?[\d.]+)\s+data arrival time", text).group(1))
     setup = -float(re.search(r"(-?[\d.]+)\s+[\d.]+\s+library setup time", text).group(1))
@@ -162,6 +164,26 @@ def test_power_report():
         timing.parse_power("no table\n")
 
 
+def test_power_by_part_adds_up_to_the_total():
+    """Every cell's power, summed by part, is OpenSTA's total of the same run; the lfsr's
+    clock buffers are the clock tree and its 31 flip-flops the other flip-flops."""
+    total = timing.parse_power((DATA / "power_default_activity.txt").read_text())["total"]
+    each = power_parts.parse_instance_power(
+        (DATA / "power_default_activity_instances.txt").read_text())
+    cells = gates.instances(_netlist())
+    assert set(each) == {name for _, name, _ in cells}
+    outputs = {"CLKBUF1": {"Y"}, **{c: {"Y"} for c, _, _ in cells if not c.startswith("DFF")},
+               "DFFPOSX1": {"Q"}}
+    parts = power_parts.power_by_part(each, cells, outputs)
+    assert sum(p["total"] for p in parts.values()) == pytest.approx(total["total"], rel=1e-4)
+    assert sum(p["internal"] for p in parts.values()) == pytest.approx(total["internal"],
+                                                                         rel=1e-4)
+    assert parts["other_flip_flops"]["cells"] == 31 and parts["q_table_flip_flops"]["cells"] == 0
+    buffers = {n for c, n, _ in cells if c == "CLKBUF1"}
+    assert parts["clock_tree"]["cells"] == len(buffers) > 0
+    assert sum(p["cells"] for p in parts.values()) == len(cells)
+
+
 def test_sta_script_constrains_the_testbench_timing():
     ports = {"clk": ("input", 1, False), "rst": ("input", 1, False),
              "obs__payload": ("input", 7, False), "seed": ("input", 31, False),
@@ -177,6 +199,9 @@ def test_sta_script_constrains_the_testbench_timing():
     assert "set_false_path -from [get_ports {seed[*]}]" in script
     assert "create_clock -name clk -period $period [get_ports clk]" in script
     assert "-from [all_registers -clock_pins] -to [all_registers -data_pins]" in script
+    powered = timing.sta_script("n.v", "learner_core", ports, timing.Constraints(),
+                                activity="a.tcl", reports="p")
+    assert "report_power -instances [get_cells *] -digits 6 > p_instances.txt" in powered
 
 
 # -- activity ---------------------------------------------------------------------------------
@@ -218,9 +243,9 @@ def test_toggle_counts(tmp_path):
 
 
 def test_activity_tcl_gives_each_net_to_its_driver():
-    netlist = ("INVX1 INVX1_1 ( .A(a), .Y(n1) );\nDFFPOSX1 DFFPOSX1_1 ( .CLK(clk), .D(n1), "
-               ".Q(q) );\n")
-    drivers = activity.net_drivers(netlist, {"INVX1": {"Y"}, "DFFPOSX1": {"Q"}})
+    text = ("INVX1 INVX1_1 ( .A(a), .Y(n1) );\nDFFPOSX1 DFFPOSX1_1 ( .CLK(clk), .D(n1), "
+            ".Q(q) );\n")
+    drivers = gates.net_drivers(gates.instances(text), {"INVX1": {"Y"}, "DFFPOSX1": {"Q"}})
     assert drivers == {"n1": "INVX1_1/Y", "q": "DFFPOSX1_1/Q"}
     text, counts = activity.activity_tcl({"n1": (10, 0.5), "a": (5, 0.25)}, 20, drivers,
                                          ["a", "clk"])

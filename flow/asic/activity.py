@@ -13,7 +13,7 @@ import re
 
 from .reports import liberty_cells
 
-__all__ = ["toggle_counts", "liberty_outputs", "net_drivers", "wire_loads", "activity_tcl"]
+__all__ = ["toggle_counts", "liberty_outputs", "wire_loads", "activity_tcl"]
 
 _VAR = re.compile(r"\$var\s+\w+\s+(\d+)\s+(\S+)\s+(\S+)(?:\s+\[(\d+)(?::(\d+))?\])?\s+\$end")
 
@@ -102,24 +102,6 @@ def liberty_outputs(liberty_text):
                    for pin in re.finditer(r"\bpin\s*\(\s*\"?(\w+)\"?\s*\)\s*\{([^{}]*)", body)
                    if re.search(r"direction\s*:\s*output", pin.group(2))}
             for name, body in liberty_cells(liberty_text)}
-
-
-_INSTANCE = re.compile(r"^\s*(\w+)\s+(\S+)\s*\((.*?)\);", re.MULTILINE | re.DOTALL)
-_CONNECTION = re.compile(r"\.(\w+)\(\s*([^()\s]+)\s*\)")
-
-
-def net_drivers(netlist_text, outputs):
-    """``{net: "instance/pin"}``: the cell output that drives each net of a gate-level
-    netlist (``outputs``: :func:`liberty_outputs`)."""
-    drivers = {}
-    for m in _INSTANCE.finditer(netlist_text):
-        cell, instance, pins = m.groups()
-        if cell not in outputs:
-            continue
-        for pin, net in _CONNECTION.findall(pins):
-            if pin in outputs[cell]:
-                drivers[net] = f"{instance}/{pin}"
-    return drivers
 
 
 def wire_loads(rc_text):

@@ -19,7 +19,9 @@ from sim import gate_level
 from sim.config import CosimConfig
 from sim.runner import cosimulate_many
 
-from .activity import activity_tcl, liberty_outputs, net_drivers, toggle_counts, wire_loads
+from .activity import activity_tcl, liberty_outputs, toggle_counts, wire_loads
+from .netlist import instances, net_drivers
+from .power_parts import parse_instance_power, power_by_part
 from .timing import parse_power, run_sta, sta_script
 from .tools import CELL_MODELS, LIBERTY, FlowError
 
@@ -120,7 +122,8 @@ def power(folder, top, ports, constraints, netlist, dumped, clock_ps, window,
     :data:`DEFAULT_ACTIVITY` on every net: with ``sdf_in`` and ``rc`` (the routed delays and
     qrouter's RC file) the wires' delays and loads, else the cells' own."""
     t = time.perf_counter()
-    drivers = net_drivers(Path(netlist).read_text(), liberty_outputs(LIBERTY.read_text()))
+    cells, outputs = instances(Path(netlist).read_text()), liberty_outputs(LIBERTY.read_text())
+    drivers = net_drivers(cells, outputs)
     if dumped is not None:
         bits, span_ps = toggle_counts(Path(folder, "gls", dumped, gate_level.DUMP_FILE))
         kept = json.loads(Path(folder, "gls", dumped, "result.json").read_text())["summary"]
@@ -152,6 +155,8 @@ def power(folder, top, ports, constraints, netlist, dumped, clock_ps, window,
                         reports="power")
     run_sta(folder, script, "power")
     groups = parse_power(Path(folder, "power_power.txt").read_text())
+    parts = power_by_part(parse_instance_power(Path(folder, "power_instances.txt").read_text()),
+                          cells, outputs)
     seconds["power"] = time.perf_counter() - t
     total = groups["total"]
     source = ("the routed gate-level run (SDF delays, glitches included)" if rc is not None
@@ -171,6 +176,7 @@ def power(folder, top, ports, constraints, netlist, dumped, clock_ps, window,
         "power_mw": {k: round(total[k], 4) for k in ("internal", "switching", "leakage",
                                                     "total")},
         "power_by_group_mw": {g: round(v["total"], 4) for g, v in groups.items()},
+        "power_by_part_mw": parts,
         "activity_source": described,
         "activity_nets": counts,
         "power_clock_ns": period_ns,

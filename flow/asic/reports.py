@@ -4,6 +4,7 @@ the die, the router's failures, magic's DRC count and netgen's LVS verdict."""
 import re
 from collections import Counter
 
+from .netlist import instances
 from .tools import FlowError
 
 __all__ = ["liberty_cells", "liberty_areas", "netlist_census", "yosys_cells", "blif_gates",
@@ -29,15 +30,11 @@ def liberty_areas(liberty_text):
     return areas
 
 
-_INSTANCE = re.compile(r"^\s*([A-Z][A-Z0-9_]*)\s+\S+\s*\(", re.MULTILINE)
-
-
 def netlist_census(netlist_text, areas):
     """The cells of a gate-level netlist: ``cells`` (their number), ``by_kind``
     (``{cell: count}``), ``flip_flops``, ``area_um2`` (the cells' area from the liberty;
     fill cells, which a netlist of this flow does not hold, would count 0)."""
-    kinds = Counter(m.group(1) for m in _INSTANCE.finditer(netlist_text)
-                    if m.group(1) in areas)
+    kinds = Counter(cell for cell, _, _ in instances(netlist_text) if cell in areas)
     return {"cells": sum(kinds.values()), "by_kind": dict(sorted(kinds.items())),
             "flip_flops": sum(n for k, n in kinds.items() if k.startswith("DFF")),
             "area_um2": round(sum(areas[k] * n for k, n in kinds.items()), 1)}

@@ -24,8 +24,8 @@ from model.output import manifest, write_atomic
 from . import gate_level_runs, reports
 from .designs import DESIGNS, design_params, design_verilog
 from .project import PlaceOptions, run_stage, stage_key, write_project
-from .timing import Constraints, parse_path, parse_results, register_outputs, run_sta, \
-    sta_script
+from .netlist import instances, register_outputs
+from .timing import Constraints, parse_path, parse_results, run_sta, sta_script
 from .layout_png import render
 from .tools import LIBERTY, FlowError, ensure_packages, tool_versions
 
@@ -65,7 +65,7 @@ def _timing(folder, top, netlist, ports, constraints, name, sdf_in=None, sdf_out
     if "period_not_met" in out:
         raise FlowError(f"{name}: no clock period up to 200 ns meets the constraints")
     found = parse_results(out)
-    registers = register_outputs(Path(folder, netlist).read_text())
+    registers = register_outputs(instances(Path(folder, netlist).read_text()))
     path = parse_path(Path(folder, f"{name}_path.txt").read_text(), registers)
     found["fmax_mhz"] = round(1000.0 / found["period_ns"], 2)
     found["critical_path"] = {k: path[k] for k in ("start", "end", "arrival_ns", "levels")}

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from .tools import LIBERTY, FlowError
 
-__all__ = ["Constraints", "sta_script", "run_sta", "register_outputs", "parse_path",
+__all__ = ["Constraints", "sta_script", "run_sta", "parse_path",
            "parse_power", "parse_results"]
 
 #: Ports the clock does not time (debug read-back, configuration held through the clear).
@@ -78,9 +78,10 @@ def sta_script(netlist, top, ports, constraints, *, sdf_in=None, search=(1.0, 20
     """OpenSTA's script: read the cells and the netlist (and the routed delays,
     ``sdf_in``), search the shortest period at which every timed path meets the
     constraints (bisection to 1 ps between ``search``), then at that period report the
-    worst setup path, the worst hold slack, and with ``activity`` (a Tcl file of
-    ``set_power_activity`` lines) the power; write ``sdf_out`` at that period.
-    Reports go to ``REPORTS_*.txt`` beside the netlist."""
+    worst setup path, the worst hold slack, the worst path from a flip-flop to a flip-flop
+    (``REPORTS_internal.txt``), and with ``activity`` (a Tcl file of ``set_power_activity``
+    lines) the power, in all and of every cell; write ``sdf_out`` at that period. Reports
+    go to ``REPORTS_*.txt`` beside the netlist."""
     c = constraints
     inputs = _ports(ports, "input", UNTIMED_INPUTS)
     outputs = _ports(ports, "output", UNTIMED_OUTPUTS)
@@ -134,7 +135,8 @@ def sta_script(netlist, top, ports, constraints, *, sdf_in=None, search=(1.0, 20
         f"> {reports}_internal.txt",
     ]
     if activity:
-        lines += [f"source {activity}", f"report_power -digits 6 > {reports}_power.txt"]
+        lines += [f"source {activity}", f"report_power -digits 6 > {reports}_power.txt",
+                  f"report_power -instances [get_cells *] -digits 6 > {reports}_instances.txt"]
     if sdf_out:
         lines.append(f"write_sdf -divider . -digits 4 -no_timestamp {sdf_out}")
     lines.append("exit")
@@ -171,18 +173,6 @@ def parse_results(out):
 _CELL_ROW = re.compile(r"^\s+(-?[\d.]+)\s+(-?[\d.]+)\s+[v^]\s+(\S+)/(\w+)\s+\((\w+)\)\s*$")
 
 
-def register_outputs(netlist_text):
-    """``{instance: net}``: the net each flip-flop of a netlist drives (its register's name
-    in the design, as the synthesis kept it)."""
-    found = {}
-    for m in re.finditer(r"^\s*(DFF\w*)\s+(\S+)\s*\((.*?)\);", netlist_text,
-                         re.MULTILINE | re.DOTALL):
-        q = re.search(r"\.Q\(\s*(\S+?)\s*\)", m.group(3))
-        if q:
-            found[m.group(2)] = q.group(1)
-    return found
-
-
 def parse_path(text, registers=None):
     """The path with the least slack in a ``report_checks -format full -fields {net}``
     report (one path a path group): see :func:`_parse_one`."""
@@ -194,11 +184,11 @@ def parse_path(text, registers=None):
 
 
 def _parse_one(text, registers=None):
-    """One path of a ``report_checks -format full -fields {net}`` report:
-    ``start`` and ``end`` in the design's names (a port, or the net a flip-flop drives,
-    from ``registers``: :func:`register_outputs`), the ``startpoint`` and ``endpoint`` as
-    OpenSTA names them, ``arrival_ns``, ``slack_ns``, ``levels`` (the cells between the
-    two, buffers included) and the cells' kinds along it."""
+    """One path of a ``report_checks -format full -fields {net}`` report: ``start`` and
+    ``end`` in the design's names (a port, or the net a flip-flop drives, from
+    ``registers``: :func:`flow.asic.netlist.register_outputs`), the ``startpoint`` and
+    ``endpoint`` as OpenSTA names them, ``arrival_ns``, ``slack_ns``, ``levels`` (the cells
+    between the two, buffers included) and the cells' kinds along it."""
     registers = registers or {}
 
     def grab(pattern):
