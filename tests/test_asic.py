@@ -3,6 +3,7 @@ design (tests/data/asic: qflow, OpenSTA, magic and netgen on the LFSR alone), th
 pieces, and, where Debian's qflow, OSU cells and OpenSTA are installed, the small design
 through the whole flow and a short gate-level run of the core against the golden model."""
 
+import json
 import re
 import shutil
 import subprocess
@@ -14,7 +15,7 @@ import pytest
 from flow.asic import __main__ as cli
 from flow.asic import activity, reports, timing, tools
 from flow.asic import netlist as gates
-from flow.asic import power_parts
+from flow.asic import power_parts, summary
 from flow.asic.designs import DESIGNS, design_params, design_verilog, plain_names
 from flow.asic.run import internal_timing, power_window
 from model.params import ParamError
@@ -355,3 +356,38 @@ def test_core_gate_level_run_matches_the_model(tmp_path, tier):
                       + faulty[end:])
     bad = gate_level_run(tmp_path, "broken", params, broken, steps, progress=lambda t: None)
     assert bad["mismatches"] == 1
+
+
+# -- the summary the docs quote ---------------------------------------------------------------
+
+def _entry(design, complete=True):
+    return {"design": design, "build": design, "complete": complete, "cells": 1234,
+            "flip_flops": 56, "area_um2": {"cells": 1000.0, "die": 2000.0, "utilisation": 0.5},
+            "fmax_mhz": {"routed": 90.0, "placed": 100.0},
+            "registers_only": {"routed": {"fmax_mhz": 150.0}}, "steps_per_s": 87_000_000,
+            "power_mw": {"total": 12.345}, "nj_per_step": 0.1234, "drc_errors": 0,
+            "lvs_match": True, "gls": {"synthesized": {"steps": 20000, "mismatches": 0},
+                                       "routed": {"steps": 4000, "mismatches": 0}}}
+
+
+def test_publish_writes_the_readme_table_from_the_summary(tmp_path):
+    out = tmp_path / "build"
+    for name in ("core-small", "core"):
+        (out / name).mkdir(parents=True)
+        (out / name / "summary.json").write_text(json.dumps(_entry(name)))
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n\n{summary.TABLE_MARKERS[0]}\nold\n{summary.TABLE_MARKERS[1]}\n"
+                      "after\n")
+    published = summary.publish(out, root=tmp_path)
+    text = readme.read_text()
+    assert text.startswith("# x\n\n") and text.endswith(f"{summary.TABLE_MARKERS[1]}\nafter\n")
+    table = summary.readme_table(text)
+    assert table == summary.summary_markdown(published) and "old" not in text
+    row = table.splitlines()[2]
+    assert row.startswith("| core-small | 1,234 (56) | 1,000 / 2,000 (50%) | 90.0 routed "
+                          "(100.0 placed; registers only 150.0) | 87.0 M | 12.3 | 0.123 | 0 | "
+                          "match | 20,000 steps, 0 mismatches | 4,000 steps, 0 mismatches |")
+    assert json.loads((tmp_path / summary.PUBLISHED["summary"]).read_text()) == published
+    (out / "core" / "summary.json").write_text(json.dumps(_entry("core", complete=False)))
+    with pytest.raises(ValueError, match="core/summary.json: missing or unfinished"):
+        summary.publish(out, root=tmp_path)
