@@ -76,6 +76,10 @@ class CosimConfig:
         seeds; the records after it must be its own. ``steps`` counts the records of all.
     x_check : bool
         Fail if any output of the core is X or Z on a clock after the first reset.
+    read_back : str or int
+        What the X check drives on the read-back addresses: ``"random"`` (a state of the
+        grid, drawn each clock), ``"sweep"`` (every address the ports carry in turn, past
+        the grid too, where the words must read 0) or an address held throughout.
     """
 
     learner: str = "rp"
@@ -95,6 +99,7 @@ class CosimConfig:
     random_observations: dict = None
     resets: list = field(default_factory=list)
     x_check: bool = False
+    read_back: object = "random"
 
     def __post_init__(self):
         if self.learner not in LEARNERS:
@@ -109,6 +114,12 @@ class CosimConfig:
                 raise ParamError(f"{name}={v!r}: must be one of {', '.join(RECEIVER_MODES)}")
         params = self.make_params()
         check_params(params)
+        rb = self.read_back
+        if rb not in ("random", "sweep") and not (
+                isinstance(rb, int) and not isinstance(rb, bool)
+                and 0 <= rb < 1 << params.state_bits):
+            raise ParamError(f"read_back={rb!r}: must be 'random', 'sweep' or an address "
+                             f"from 0 to {(1 << params.state_bits) - 1}")
         if self.bad_state_at is not None and (1 << params.state_bits) == params.n_states:
             raise ParamError(f"bad_state_at={self.bad_state_at!r}: every "
                              f"{params.state_bits}-bit state is in the "

@@ -94,27 +94,39 @@ def _aimed(dut, point, codes):
 
 
 class _XCheck:
-    """Every output of the core, checked for X and Z bits each clock; the Q-table's
-    read-back from the end of the first clear on (before it, rows not yet cleared are
-    undefined). Drives the read-back addresses at random."""
+    """Every output of the core, checked for X and Z bits each clock, and both read-back
+    words 0 one clock after an address past the grid. Drives the read-back addresses as
+    ``read_back`` says (:class:`sim.config.CosimConfig`)."""
 
-    def __init__(self, dut, params, outputs, rng):
+    def __init__(self, dut, params, outputs, rng, read_back="random"):
         self.dut, self.n, self.rng = dut, params.n_states, rng
-        self.outputs = [(name, getattr(dut, name)) for name in outputs if name != "q_rb_data"]
-        self.q_rb = dut.q_rb_data
-        self.cleared = False
+        self.span = 1 << params.state_bits
+        self.read_back = read_back
+        self.outputs = [(name, getattr(dut, name)) for name in outputs]
+        self.words = (("q_rb_data", dut.q_rb_data), ("rp_rb_data", dut.rp_rb_data))
+        self.addresses = None       # the addresses driven on the last clock
+        self.clocks = 0
 
     def clock(self, step):
         dut = self.dut
-        if not self.cleared and dut.obs__ready.value == 1:
-            self.cleared = True
-            self.outputs.append(("q_rb_data", self.q_rb))
         for name, handle in self.outputs:
             value = handle.value
             if not value.is_resolvable:
                 raise AssertionError(f"step {step}: output {name} is {value}")
-        dut.q_rb_addr.value = self.rng.randrange(self.n)
-        dut.rp_rb_addr.value = self.rng.randrange(self.n)
+        for (name, handle), address in zip(self.words, self.addresses or ()):
+            if address >= self.n and handle.value.to_unsigned() != 0:
+                raise AssertionError(f"step {step}: {name} is {handle.value} one clock "
+                                     f"after address {address}, past the grid")
+        if self.read_back == "random":
+            q_addr, rp_addr = self.rng.randrange(self.n), self.rng.randrange(self.n)
+        elif self.read_back == "sweep":
+            q_addr = self.clocks % self.span
+            rp_addr = (self.clocks + self.span // 2) % self.span
+        else:
+            q_addr = rp_addr = self.read_back
+        self.clocks += 1
+        # (set now, they are taken on the next rising edge: the next clock sees the words)
+        dut.q_rb_addr.value, dut.rp_rb_addr.value = self.addresses = (q_addr, rp_addr)
 
 
 class _Run:
@@ -138,7 +150,8 @@ class _Run:
         self.fired = []
         self.codes = debug["fsm"] if self.resets else None
         self.xcheck = (_XCheck(dut, params, debug["outputs"],
-                               random.Random(cfg.stall_seed + 1)) if cfg.x_check else None)
+                               random.Random(cfg.stall_seed + 1), cfg.read_back)
+                       if cfg.x_check else None)
 
         self.obs_valid, self.obs_ready, self.obs_payload = (dut.obs__valid, dut.obs__ready,
                                                             dut.obs__payload)

@@ -134,9 +134,10 @@ def test_strip_initial_values_leaves_only_the_time_zero_trigger():
 
 def test_the_core_without_initial_values_has_no_x_on_its_outputs(tmp_path):
     # Every register and memory word starts as X under Icarus, as in silicon: after the
-    # reset every output is 0 or 1 on every clock (the Q read-back from the end of the
-    # clear), with the read-back addresses at random, and the run is the model's, through
-    # resets inside an add, a load and a PPC burst (random observations: bursts come often)
+    # reset every output is 0 or 1 on every clock (the Q read-back too: rows the clear has
+    # not reached read 0), with the read-back addresses at random, and the run is the
+    # model's, through resets inside an add, a load and a PPC burst (random observations:
+    # bursts come often)
     cfg = CosimConfig(learner="rp", seed=2, steps=1500, stalls=True, x_check=True,
                       params={"trial_limit": 30, "success_run": 2, "rp_slots": 2},
                       random_observations={"seed": 3, "p_reward": 0.5, "p_end": 0.3,
@@ -148,3 +149,27 @@ def test_the_core_without_initial_values_has_no_x_on_its_outputs(tmp_path):
     assert (s["mismatches"], s["steps"]) == (0, 1500), s["first_mismatch"]
     assert s["resets_fired"] == ["ADD", "LOAD", "PPC"]
     assert s["coverage"]["event_add"] and s["coverage"]["event_load"]
+
+
+def test_the_rp_read_back_is_defined_on_the_edge_an_add_writes_its_state(tmp_path):
+    # Initial values stripped, the RP read-back held on the last state: the add of step
+    # 1819 writes that state's word on the edge that raises n_rps, and the lane of the new
+    # slot must not show the word from before the write (X here; stale on silicon)
+    cfg = CosimConfig(learner="rp", nc=1000, seed=0, steps=1830, x_check=True,
+                      read_back=24, out_dir=str(tmp_path))
+    s = cosimulate(cfg, "icarus", root="build/sim", strip=True)
+    assert (s["mismatches"], s["steps"]) == (0, 1830), (s["first_mismatch"], s["testbench_error"])
+    assert s["rps"] >= 1
+
+
+def test_every_read_back_address_the_ports_carry_reads_a_defined_word(tmp_path):
+    # Every address of the ports' 5 bits in turn, 25 to 31 past the 5x5 grid among them
+    # (those read 0), with initial values stripped, through adds and loads
+    cfg = CosimConfig(learner="rp", seed=2, steps=600, stalls=True, x_check=True,
+                      read_back="sweep",
+                      params={"trial_limit": 30, "success_run": 2, "rp_slots": 2},
+                      random_observations={"seed": 3, "p_reward": 0.5, "p_end": 0.3,
+                                           "p_jump": 0.5}, out_dir=str(tmp_path))
+    s = cosimulate(cfg, "icarus", root="build/sim", strip=True)
+    assert (s["mismatches"], s["steps"]) == (0, 600), (s["first_mismatch"], s["testbench_error"])
+    assert s["coverage"]["event_add"]

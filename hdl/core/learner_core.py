@@ -15,13 +15,13 @@ the states and offers the action afterwards.
 
 from types import SimpleNamespace
 
-from amaranth.hdl import Cat, Const, Module, Mux, ResetSignal, Signal, signed, unsigned
-from amaranth.lib import data, fifo, stream, wiring
+from amaranth.hdl import Const, Module, Mux, ResetSignal, Signal, signed, unsigned
+from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from model.lfsr import WIDTH as LFSR_WIDTH
 from model.params import READINGS, ParamError
-from model.trace import CORE_FIELDS, Event
+from model.trace import Event
 
 from .argmax import Argmax
 from .controller import LEARNER_CODES, Controller
@@ -33,10 +33,12 @@ from .lfsr import Lfsr
 from .lookahead import rows_ahead
 from .qtable import QTable, row_layout
 from .rate_counter import RateCounter
+from .readback import ReadBack
 from .row_stats import figures_layout
 from .rp_memory import RpMemory
 from .state_machine import state_machine
 from .step import StepDatapath
+from .trace_buffer import trace_buffer
 from .visits import VisitCounters
 
 __all__ = ["LearnerCore", "check_params", "ErrorCode", "obs_layout", "trace_layout",
@@ -90,8 +92,9 @@ class LearnerCore(wiring.Component):
     idle : Out(1)
         Running and waiting for an observation (no step in flight, no burst).
     q_rb_addr, q_rb_data, rp_rb_addr, rp_rb_data : In, Out
-        Read-back of the Q-table and the RP memory (one clock of latency); the lanes of
-        slots that hold no RP (``n_rps`` and above) read 0.
+        Read-back of the Q-table and the RP memory (one clock of latency, the words as they
+        were before the edge; :class:`hdl.core.readback.ReadBack`): addresses past the grid
+        and the lanes of slots that held no RP read 0.
     cursor, n_rps, mode : Out
         The learner's RP cursor, RPs stored and mode.
     preview, preview_end : In(ArrayLayout(unsigned(state_bits), 4)), In(4)
@@ -163,11 +166,12 @@ class LearnerCore(wiring.Component):
             rows_ahead(m, self, net)
         self._trial_end(m, net)
         self._handshake(m, net)
-        self._trace_buffer(m, net)
+        trace_buffer(m, self, net)
         self._errors(m, net)
         self._td_write(m, net)
         self._commit(m, net)
         state_machine(m, self, net)
+        self._read_back(m, net)
         # 0 while stage 2 holds no observation (what it is picked from is unknown until the
         # first one after a reset); gated by a register, as the stream proof needs
         m.d.comb += self.action.payload.eq(Mux(net.full, net.action, 0))
@@ -191,12 +195,7 @@ class LearnerCore(wiring.Component):
         net.kind = Signal(2)
         net.step = Signal(32)
         net.mode, net.cursor, net.n_rps = ctl.mode, ctl.cursor, ctl.n_rps
-        # A slot that holds no RP (none written since reset) reads back 0, so that no
-        # output is undefined (a memory's words are, until written).
-        m.d.comb += [qt.rb_addr.eq(self.q_rb_addr), self.q_rb_data.eq(qt.rb_data),
-                     rpm.rb_addr.eq(self.rp_rb_addr)]
-        m.d.comb += [self.rp_rb_data[i].eq(Mux(net.n_rps > i, rpm.rb_data[i], 0))
-                     for i in range(p.rp_slots)]
+        m.d.comb += [qt.rb_addr.eq(self.q_rb_addr), rpm.rb_addr.eq(self.rp_rb_addr)]
         m.d.comb += ctl.learner.eq(net.kind)
         m.d.comb += [self.cursor.eq(net.cursor), self.n_rps.eq(net.n_rps),
                      self.mode.eq(net.mode)]
@@ -305,43 +304,6 @@ class LearnerCore(wiring.Component):
             net.apply.eq(net.td & (net.commit | net.burst)),
         ]
 
-    def _trace_buffer(self, m, net):
-        """The trace record, values after the step, into the :data:`TRACE_DEPTH`-record
-        buffer at the commit (or, without a trace, room always)."""
-        p, s_done, trial_end, td = net.p, net.s_done, net.trial_end, net.td
-        rate = net.rate
-        # It is assigned whole (one expression), so that simulators see it driven from the
-        # first clock.
-        after = {
-            "step": net.step, "state": net.s_state, "reward": net.s_reward, "end": net.s_end,
-            "action": net.action, "n_rps": net.n_rps,
-            "r_count": Mux(s_done, rate.count, Mux(trial_end, rate.count_next, rate.count)),
-            "mode": Mux(s_done, net.mode, Mux(trial_end, net.mode_n, net.mode)),
-            "cursor": Mux(s_done, net.cursor, Mux(trial_end, net.cursor_n, net.cursor)),
-            "q_write": Mux(s_done, net.t_write, td),
-            "q_state": Mux(s_done, net.t_qstate, net.prev_state),
-            "q_action": Mux(s_done, net.t_qaction, net.prev_action),
-            "q_value": Mux(s_done, net.t_qvalue, Mux(td, net.q_new, 0)),
-            "events": Mux(s_done, net.t_events, Mux(trial_end, net.events, 0)),
-        }
-        if not self.has_trace:
-            m.d.comb += net.room.eq(1)
-            return
-        layout = trace_layout(p)
-        assert set(layout.members) == set(CORE_FIELDS)
-        m.submodules.trace_buffer = buf = fifo.SyncFIFO(width=layout.size, depth=TRACE_DEPTH)
-        parts = []
-        for name, f in sorted(layout, key=lambda item: item[1].offset):
-            parts.append(Signal(f.shape, name=f"trace_{name}"))
-            m.d.comb += parts[-1].eq(after[name])
-        m.d.comb += [
-            net.room.eq(buf.w_rdy), buf.w_en.eq(net.commit), buf.w_data.eq(Cat(parts)),
-            self.trace.valid.eq(buf.r_rdy & ~net.in_reset),
-            # 0 while no record is offered: the buffer's words are undefined until written
-            self.trace.payload.as_value().eq(Mux(buf.r_rdy, buf.r_data, 0)),
-            buf.r_en.eq(self.trace.ready & ~net.in_reset),
-        ]
-
     def _errors(self, m, net):
         """Inputs outside the contract: the observation is refused and the core stops taking
         observations until reset (the learner and seed checks are ``CLEAR``'s)."""
@@ -381,6 +343,16 @@ class LearnerCore(wiring.Component):
                          net.step.eq(net.step + 1), net.s_done.eq(0)]
             if self.lookahead:
                 m.d.sync += net.take_ahead
+
+    def _read_back(self, m, net):
+        """The read-back words, 0 where the memories hold nothing defined
+        (:class:`ReadBack`)."""
+        m.submodules.read_back = rb = ReadBack(net.p)
+        m.d.comb += [rb.q_addr.eq(self.q_rb_addr), rb.rp_addr.eq(self.rp_rb_addr),
+                     rb.q_word.eq(net.qt.rb_data), rb.rp_word.eq(net.rpm.rb_data),
+                     rb.n_rps.eq(net.n_rps), rb.clearing.eq(net.fsm.ongoing("CLEAR")),
+                     rb.scan.eq(net.scan),
+                     self.q_rb_data.eq(rb.q_data), self.rp_rb_data.eq(rb.rp_data)]
 
     def _internals(self, m, net):
         """:attr:`internals`: the registers a formal harness checks."""
