@@ -98,13 +98,16 @@ def _port(name, direction, shape, member, role=None):
     return port
 
 
-def port_map(core, *, name="learner_core", params=None, options=None, command=None):
+def port_map(core, *, name="learner_core", params=None, options=None, command=None,
+             encodings=None, timing=None):
     """The port map of ``core`` (a :class:`amaranth.lib.wiring.Component`) as a
     JSON-ready ``dict``.
 
     ``params`` (a :class:`model.params.Params`), ``options`` (the constructor's keyword
     options) and ``command`` (the command that regenerates the files) go into the metadata;
     by default they are read off a :class:`hdl.core.learner_core.LearnerCore`.
+    ``encodings`` gives ports of a plain shape the enumeration of their values
+    (``{port: (name, {member: value})}``); ``timing``, a dict, goes in as it is.
     """
     if params is None:
         params = core.params
@@ -119,6 +122,10 @@ def port_map(core, *, name="learner_core", params=None, options=None, command=No
         direction = "input" if member.flow == wiring.In else "output"
         ports.append(_port("__".join(map(str, path)), direction, member.shape,
                            _member_name(path)))
+    for port in ports:
+        if port["name"] in (encodings or {}):
+            kind, members = encodings[port["name"]]
+            port["enum"] = {"name": kind, "members": dict(members)}
     interfaces = []
     for path, member in core.signature.members.flatten():
         if member.is_signature and len(path) == 1:
@@ -145,6 +152,7 @@ def port_map(core, *, name="learner_core", params=None, options=None, command=No
                   "synchronous": not sync.async_reset, "domain": sync.name},
         "interfaces": interfaces,
         "ports": ports,
+        **({"timing": dict(timing)} if timing is not None else {}),
     }
 
 

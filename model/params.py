@@ -10,10 +10,25 @@ import math
 from dataclasses import dataclass
 from fractions import Fraction
 
-__all__ = ["ParamError", "Params", "LEARNERS", "READINGS"]
+__all__ = ["ParamError", "Params", "LEARNERS", "READINGS", "RANGES"]
 
 #: The learners the core runs, chosen at run time (spec 2.1 to 2.3).
 LEARNERS = ("q", "ppc", "rp")
+
+#: The ranges the numeric fields are checked against (:class:`Params`): integers as
+#: ``(low, high)``, both included; numbers as the interval's text, with its bounds' test.
+RANGES = {
+    "rows": (2, 16), "cols": (2, 16), "rate_window": (1, 32), "success_run": (1, 255),
+    "visit_threshold": (1, 255), "rp_slots": (0, 64), "trial_limit": (1, 65535),
+    "q_width": (2, 32), "coef_frac": (1, 16), "eps_bits": (1, 16), "mmrl_modules": (1, 64),
+    "alpha": ("(0, 1)", lambda v: 0 < v < 1), "gamma": ("[0, 1)", lambda v: 0 <= v < 1),
+    "epsilon": ("[0, 1)", lambda v: 0 <= v < 1),
+    "rate_threshold": ("(0, 1]", lambda v: 0 < v <= 1),
+    "corr_threshold": ("(0, 1]", lambda v: 0 < v <= 1),
+    "q_load": ("(0, 1]", lambda v: 0 < v <= 1),
+    "mmrl_rho": ("[0, 1]", lambda v: 0 <= v <= 1), "mmrl_eta": ("(0, 1]", lambda v: 0 < v <= 1),
+    "mmrl_init_noise": ("[0, 1]", lambda v: 0 <= v <= 1),
+}
 
 #: Rounding of the fixed-point TD step.
 ROUNDINGS = ("nearest", "floor")
@@ -163,41 +178,48 @@ class Params:
             if not ok:
                 raise ParamError(f"{name}={getattr(self, name)!r}: {why}")
 
-        need(2 <= self.rows <= 16, "rows", "must be from 2 to 16")
-        need(2 <= self.cols <= 16, "cols", "must be from 2 to 16")
-        need(0 < self.alpha < 1, "alpha", "must be in (0, 1)")
-        need(0 <= self.gamma < 1, "gamma", "must be in [0, 1): a discount of 1 or more "
-             "lets Q grow without bound")
-        need(1 <= self.eps_bits <= 16, "eps_bits", "must be from 1 to 16")
-        need(0 <= self.epsilon < 1, "epsilon", "must be in [0, 1)")
+        def in_range(name, tag="", why=""):
+            bounds = RANGES[name]
+            if isinstance(bounds[0], int):
+                need(bounds[0] <= getattr(self, name) <= bounds[1], name,
+                     f"{tag}must be from {bounds[0]} to {bounds[1]}{why}")
+            else:
+                need(bounds[1](getattr(self, name)), name, f"{tag}must be in {bounds[0]}{why}")
+
+        in_range("rows")
+        in_range("cols")
+        in_range("alpha")
+        in_range("gamma", why=": a discount of 1 or more lets Q grow without bound")
+        in_range("eps_bits")
+        in_range("epsilon")
         need(exact(self.epsilon) * (1 << self.eps_bits) % 1 == 0, "epsilon",
              f"is not a multiple of 2**-{self.eps_bits} (eps_bits={self.eps_bits}), so the "
              f"random source cannot draw it exactly")
-        need(1 <= self.rate_window <= 32, "rate_window", "[K] must be from 1 to 32")
-        need(0 < self.rate_threshold <= 1, "rate_threshold", "[Rg] must be in (0, 1]")
-        need(1 <= self.success_run <= 255, "success_run", "[S] must be from 1 to 255")
-        need(1 <= self.visit_threshold <= 255, "visit_threshold", "[V] must be from 1 to 255")
-        need(0 <= self.rp_slots <= 64, "rp_slots", "[N_max] must be from 0 to 64")
-        need(0 < self.corr_threshold <= 1, "corr_threshold", "[c_th] must be in (0, 1]")
-        need(0 < self.q_load <= 1, "q_load", "must be in (0, 1]")
-        need(1 <= self.trial_limit <= 65535, "trial_limit", "must be from 1 to 65535")
-        need(2 <= self.q_width <= 32, "q_width", "must be from 2 to 32")
+        in_range("rate_window", "[K] ")
+        in_range("rate_threshold", "[Rg] ")
+        in_range("success_run", "[S] ")
+        in_range("visit_threshold", "[V] ")
+        in_range("rp_slots", "[N_max] ")
+        in_range("corr_threshold", "[c_th] ")
+        in_range("q_load")
+        in_range("trial_limit")
+        in_range("q_width")
         need(0 <= self.q_frac, "q_frac", "must not be negative")
         need(self.q_frac <= self.q_width - 2, "q_width",
              f"with q_frac={self.q_frac} cannot hold 1.0 (a signed {self.q_width}-bit word "
              f"holds at most {((1 << (self.q_width - 1)) - 1)}/{1 << self.q_frac}); "
              f"q_width must be at least q_frac + 2")
-        need(1 <= self.coef_frac <= 16, "coef_frac", "must be from 1 to 16")
+        in_range("coef_frac")
         need(self.rounding in ROUNDINGS, "rounding", f"must be one of {', '.join(ROUNDINGS)}")
         for name, values in READINGS.items():
             need(getattr(self, name) in values, name, f"must be one of {', '.join(values)}")
-        need(1 <= self.mmrl_modules <= 64, "mmrl_modules", "[M] must be from 1 to 64")
-        need(0 <= self.mmrl_rho <= 1, "mmrl_rho", "[rho] must be in [0, 1]")
-        need(0 < self.mmrl_eta <= 1, "mmrl_eta", "must be in (0, 1]")
+        in_range("mmrl_modules", "[M] ")
+        in_range("mmrl_rho", "[rho] ")
+        in_range("mmrl_eta")
         need(0 < self.mmrl_floor < 1 / self.n_states, "mmrl_floor",
              f"must be in (0, 1/n_states) = (0, 1/{self.n_states}): above 0 so that no "
              f"likelihood is 0, below a uniform predictor's")
-        need(0 <= self.mmrl_init_noise <= 1, "mmrl_init_noise", "must be in [0, 1]")
+        in_range("mmrl_init_noise")
 
     # Derived sizes and thresholds, the same for model and hardware.
 

@@ -17,13 +17,14 @@ from cocotb_tools.runner import VerilatorControlFile, get_runner
 from eda.lock import build_lock
 from eda.verilator import verilator_env
 from flow import generate
+from flow.generate import icarus_compatible
 from model.output import manifest, write_atomic
 from model.params import ParamError
 
 from . import waves as wavefiles
 from .config import DEBUG_ENV, SIMULATORS, CosimConfig
 
-__all__ = ["default_simulator", "icarus_compatible", "strip_initial_values", "build",
+__all__ = ["default_simulator", "strip_initial_values", "build",
            "cosimulate", "cosimulate_many"]
 
 TOPLEVEL = "learner_core"
@@ -34,7 +35,6 @@ QUICK_MAKE_FLAGS = ("OPT_FAST=-O0", "OPT_SLOW=-O0", "OPT_GLOBAL=-O0")
 #: The files a run writes in its folder, removed before the next run there.
 STALE_OUTPUTS = ("summary.json", "trace_core.tsv", "trace_model.tsv", "fig3_cosim.png",
                  "waves.fst", "waves.gtkw", "waves.vcd", "results.xml")
-_TRIGGER = re.compile(r"^(\s*)reg (\\\$auto\$verilog_backend\S*) += 0;$", re.MULTILINE)
 _INITIAL_BLOCK = re.compile(r"^\s*initial begin\n.*?^\s*end\n", re.MULTILINE | re.DOTALL)
 _REG_INIT = re.compile(r"^(\s*reg\b[^=;]*?)\s*=\s*[^;]+;$", re.MULTILINE)
 
@@ -51,25 +51,12 @@ def default_simulator():
     return "icarus"
 
 
-def icarus_compatible(text):
-    """The generated Verilog with Yosys's time-zero trigger made to fire under Icarus.
-
-    Yosys makes every ``always @*`` block read a dummy register initialised to 0, so that
-    simulators run the block at time zero. Icarus Verilog does not see that initialisation
-    as an event, so a block whose inputs do not change after power-up (the controller's
-    outputs in its first state, say) stays X. Here the register also changes one time unit
-    after time zero, before the first clock edge, which runs every such block once. Only the
-    Icarus build uses this text; what it changes is the dummy register alone.
-    """
-    return _TRIGGER.sub(lambda mo: f"{mo.group(0)}\n{mo.group(1)}initial #1 {mo.group(2)} = 1;",
-                        text)
-
-
 def strip_initial_values(text):
     """The generated Verilog with every initial value taken out: the ``initial`` blocks (the
     memories' contents) and the registers' initialisers, all but Yosys's time-zero trigger
-    (:func:`icarus_compatible`). Under a 4-state simulator every register and memory word
-    then starts as X, as in silicon, and only the reset and the clear give them values."""
+    (:func:`flow.generate.icarus_compatible`). Under a 4-state simulator every register and
+    memory word then starts as X, as in silicon, and only the reset and the clear give them
+    values."""
     text = _INITIAL_BLOCK.sub("", text)
 
     def drop(mo):

@@ -5,14 +5,18 @@ codes, the trace buffer's depth and what each burst costs in clocks.
 from amaranth.hdl import signed, unsigned
 from amaranth.lib import data, enum
 
+from model.maze import ACTION_NAMES
 from model.trace import FIELDS, Event
 
-__all__ = ["ErrorCode", "TRACE_DEPTH", "obs_layout", "outside_grid", "trace_layout",
+__all__ = ["ACTION_ENCODING", "ErrorCode", "TRACE_DEPTH", "timing", "obs_layout", "outside_grid", "trace_layout",
            "burst_cycles", "step_burst_cycles"]
 
 #: Records the trace stream holds while its receiver is not ready; two let the core commit
 #: a step on every clock with no valid depending on a ready.
 TRACE_DEPTH = 2
+
+#: The action stream's payload: each move's code (``model.maze.ACTION_NAMES``' order).
+ACTION_ENCODING = {name.upper(): code for code, name in enumerate(ACTION_NAMES)}
 
 
 class ErrorCode(enum.Enum, shape=2):
@@ -73,3 +77,12 @@ def step_burst_cycles(params, events, lookahead=False):
     if events & Event.ELIMINATE:
         return costs["correlate, eliminate"]
     return 0
+
+
+def timing(params, lookahead=False):
+    """The interface's timing in clocks, for the port map and the datasheet: the clear after
+    reset, the action after its observation, the trace record after its action, the trace
+    buffer's depth, the read-back's latency, and each burst's cost (:func:`burst_cycles`)."""
+    return {"clear_clocks": params.n_states, "action_after_observation_clocks": 1,
+            "record_after_action_clocks": 1, "trace_buffer_records": TRACE_DEPTH,
+            "read_back_latency_clocks": 1, "burst_clocks": burst_cycles(params, lookahead)}
