@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: help test test-long figures bench sim verilog synth clean rtl-fig4 formal regress
+.PHONY: help test test-long figures bench sim verilog ip synth clean rtl-fig4 formal regress
 .PHONY: bitstream program board-sim asic
 .DEFAULT_GOAL := help
 
@@ -18,6 +18,8 @@ help:
 	@echo "make test-long every test at its full size (half an hour or more)"
 	@echo "make figures   Fig. 3, Fig. 4 and the memory table (build/figures)"
 	@echo "make verilog   the core's Verilog, port map and instance template (build/verilog)"
+	@echo "make ip        the core as IP: AXI4-Stream wrapper, FuseSoC core, datasheet (build/ip;"
+	@echo "               SET=\"NAME=VALUE ...\" STEPS=n)"
 	@echo "make bench     one table of the figures that matter"
 	@echo "make regress   the constrained-random regression (N=1000 SEED=1 JOBS=n)"
 	@echo "make rtl-fig4  the whole Fig. 4 sweep on the closed loop's Verilog (JOBS=n MAZES=file"
@@ -61,6 +63,15 @@ bench: $(STAMP)
 
 verilog: $(STAMP)
 	$(PY) -m flow.generate --out build/verilog --lint
+
+# The core as IP (README "Integrating the core"): make ip [SET="NAME=VALUE ..."] [STEPS=n]:
+# build/ip/ with the core's Verilog, port map and template, the AXI4-Stream wrapper (linted),
+# the FuseSoC core file (targets default, sim, lint) with its simulation files (the golden
+# model's run of STEPS steps, 2000), the datasheet with the figures of the last make synth
+# and make asic, and a manifest. Without SET it also rewrites docs/datasheet.md.
+ip: $(STAMP)
+	$(PY) -m flow.ip --out build/ip --lint $(foreach a,$(SET),--set $(a)) \
+	    $(if $(STEPS),--steps $(STEPS)) $(if $(SET),,--datasheet docs/datasheet.md)
 
 # make sim [LEARNER=q|ppc|rp] [NC=1000] [SEED=0] [STEPS=20000] [SIM=verilator|icarus]
 #          [STALLS=1] [ACTION_RX=mode] [TRACE_RX=mode] [WAVES=1] [WAVE_STEPS=a:b]

@@ -18,11 +18,14 @@ ALLOWED = {
     "model": {"eda"},
     "hdl": {"model", "eda"},
     "flow": {"hdl", "model", "eda"},
+    # the core as IP: the wrapper, the FuseSoC core, the datasheet (below sim, which runs
+    # the wrapper's cocotb testbench)
+    "flow.ip": {"flow", "hdl", "model", "eda"},
     "host": {"hdl", "model", "eda"},
-    "sim": {"flow", "hdl", "model", "eda", "host"},
+    "sim": {"flow", "flow.ip", "hdl", "model", "eda", "host"},
     "formal": {"flow", "hdl", "model", "eda"},
     # a flow that simulates its netlists with sim's testbench: a layer of its own on top
-    "flow.asic": {"flow", "sim", "hdl", "model", "eda", "host"},
+    "flow.asic": {"flow", "flow.ip", "sim", "hdl", "model", "eda", "host"},
 }
 
 #: subpackage: the subpackages of the same package it must not import
@@ -135,6 +138,7 @@ def test_every_package_is_covered():
     ("model.studies.sweep", "from model.cli import commands",
      "model.studies may not import model.cli.commands"),
     ("flow.synth", "from sim.runner import cosimulate", "flow may not import sim"),
+    ("flow.ip.build", "from sim.codec import Codec", "flow.ip may not import sim"),
     ("sim.runner", "from flow.asic.run import run", "sim may not import flow.asic"),
 ])
 def test_an_import_that_runs_back_up_is_caught(module, source, rule):
@@ -151,6 +155,7 @@ def test_an_import_that_runs_back_up_is_caught(module, source, rule):
     ("model.mmrl", "from model.engine.batch import WorldBatch"),
     ("flow.asic.gate_level_runs", "from sim.runner import cosimulate_many"),
     ("flow.asic.designs", "from flow.generate import build"),
+    ("sim.axis_run", "from flow.ip.axis import axis_wrapper"),
 ])
 def test_an_import_that_runs_down_is_allowed(module, source):
     assert back_up(module, imported_modules(source, module)) == []

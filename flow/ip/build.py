@@ -54,7 +54,7 @@ def _files(module):
         "core": f"{module}.v", "ports": f"{module}.ports.json", "template": f"{module}_inst.v",
         "wrapper": f"{module}_axis.v", "core_file": f"{module}.core",
         "waivers": f"{module}.vlt", "core_icarus": f"sim/{module}_icarus.v",
-        "testbench": f"sim/{module}_axis_tb.v",
+        "testbench": f"sim/{module}_axis_tb.v", "core_testbench": f"sim/{module}_tb.v",
         "data": ["sim/obs.hex", "sim/action.hex", "sim/trace.hex"],
         "datasheet": "datasheet.md",
     }
@@ -78,6 +78,8 @@ def write_ip(out, params, command, steps=2000, summaries=None, module="learner_c
         "core_icarus": generate.icarus_compatible(built.verilog),
         "testbench": testbench(pmap, params, SIM_RUN["learner"], SIM_RUN["seed"], steps,
                                name=f"{module}_axis"),
+        "core_testbench": testbench(pmap, params, SIM_RUN["learner"], SIM_RUN["seed"], steps,
+                                    bare=True),
         "sim/obs.hex": hex_lines(obs, widths["s_axis_obs_tdata"]),
         "sim/action.hex": hex_lines(actions, widths["m_axis_action_tdata"]),
         "sim/trace.hex": hex_lines(records, widths["m_axis_trace_tdata"]),
@@ -85,7 +87,8 @@ def write_ip(out, params, command, steps=2000, summaries=None, module="learner_c
                                "The module-based learning system of Ono, Sasaki and Iwata "
                                "(Q-learning, PPC, RP): the learner core and its AXI4-Stream "
                                "wrapper"),
-        "datasheet": datasheet(params, pmap, summaries or {}, vlnv(module, version)),
+        "datasheet": datasheet(params, pmap, built.verilog, summaries or {},
+                               vlnv(module, version)),
     }
     written = {}
     for key, text in texts.items():

@@ -14,9 +14,11 @@ from hdl.core.controller import LEARNER_CODES
 from hdl.core.interface import ErrorCode
 from model.params import RANGES
 
+from flow.report import state_bits
+
 from .axis import RESET_SYNC_STAGES, axis_ports
 
-__all__ = ["MEASURED", "datasheet", "sections", "state_bits"]
+__all__ = ["MEASURED", "datasheet", "sections"]
 
 #: The headings of the sections whose figures come from the summaries.
 MEASURED = ("FPGA resources and Fmax", "LSI figures")
@@ -28,12 +30,17 @@ def _table(header, rows):
     return "\n".join(lines)
 
 
-def state_bits(params, pmap):
-    """The core's state in bits: the memories and the trace buffer (from the parameters)."""
-    trace = next((p["width"] for p in pmap["ports"] if p["name"] == "trace__payload"), 0)
-    return {"Q-table": params.n_states * params.n_actions * params.q_width,
-            "RP memory": params.n_states * 2 * params.rp_slots,
-            "trace buffer": pmap["timing"]["trace_buffer_records"] * trace}
+def _state(verilog):
+    """The state section's table: the memories and the registers, per module, as
+    :func:`flow.report.state_bits` reads them off the Verilog."""
+    bits = state_bits(verilog)
+    rows = [(f"memory `{name}`", f"{w} x {d}", w * d)
+            for name, (w, d) in bits["memories"].items()]
+    rows += [(f"registers of `{name}`", "", b) for name, b in bits["registers"].items() if b]
+    mem = sum(w * d for w, d in bits["memories"].values())
+    reg = sum(bits["registers"].values())
+    rows.append(("**total**", f"memories {mem}, registers {reg}", mem + reg))
+    return _table(("what", "width x depth", "bits"), rows)
 
 
 def _ports(pmap):
@@ -76,12 +83,12 @@ def _params(params, core_params):
     return _table(("parameter", "value", "range"), rows)
 
 
-def sections(params, pmap, summaries, vlnv):
-    """The datasheet as ``[(heading, body)]``."""
+def sections(params, pmap, verilog, summaries, vlnv):
+    """The datasheet as ``[(heading, body)]``, for the core of ``verilog`` and its port
+    map ``pmap``."""
     n = params.n_states
     timing = pmap["timing"]
     bursts = timing["burst_clocks"]
-    bits = state_bits(params, pmap)
     enum = {p["name"]: p.get("enum") for p in pmap["ports"]}
     actions = enum["action__payload"]["members"]
     codes = ", ".join(f"{v} {k}" for k, v in LEARNER_CODES.items())
@@ -146,19 +153,17 @@ def sections(params, pmap, summaries, vlnv):
         "address (the word as it was before that edge's write).",
         "- Bursts (clocks a step's action waits; `hdl.core.interface.burst_cycles`):"])
         + "\n\n" + _table(("burst", "clocks"), burst_rows)))
-    out.append(("State bits", _table(("what", "bits"), [(k, v) for k, v in bits.items()]
-                                     + [("total (memories and trace buffer)",
-                                         sum(bits.values()))])
-                + "\n\nRegisters besides these: see the synthesis figures below (flip-flops)."))
+    out.append(("State bits", "Read off the Verilog (`python -m flow.report`):\n\n"
+                + _state(verilog)))
     out.append((MEASURED[0], _synth(summaries.get("synth"))))
     out.append((MEASURED[1], _asic(summaries.get("asic"))))
     return out
 
 
-def _source(summary):
-    made = summary["data"].get("manifest") or {}
-    commit = made.get("commit") or "unknown commit"
-    return f"From `{summary['path']}` (made at {commit})."
+def _commit(made):
+    """The short commit a summary's manifest names."""
+    commit = (made or {}).get("commit")
+    return commit[:10] if commit else "unknown"
 
 
 def _synth(summary):
@@ -169,7 +174,8 @@ def _synth(summary):
              e.get("ffs", ""), e.get("brams", ""), e.get("dsps", ""),
              e.get("fmax_mhz") if e.get("fmax_mhz") is not None else "")
             for e in entries if not e.get("error")]
-    return (_source(summary) + " The core alone.\n\n"
+    return (f"From `{summary['path']}` (made at commit "
+            f"{_commit(summary['data'].get('manifest'))}); the core alone.\n\n"
             + _table(("device", "LUTs (cells)", "FFs", "BRAMs", "DSPs", "Fmax MHz"), rows))
 
 
@@ -184,18 +190,20 @@ def _asic(summary):
                      area.get("cells", ""),
                      fmax.get("routed", fmax.get("synthesized", "")),
                      "routed" if "routed" in fmax else "synthesized",
-                     (d.get("power_mw") or {}).get("total", ""), d.get("nj_per_step", "")))
-    return (_source(summary) + " OSU 0.18 um standard cells (qflow; `docs/lsi.md`).\n\n"
+                     (d.get("power_mw") or {}).get("total", ""), d.get("nj_per_step", ""),
+                     _commit(d.get("manifest"))))
+    return (f"From `{summary['path']}`: OSU 0.18 um standard cells (qflow; `docs/lsi.md`), "
+            "each build at the commit it was made from.\n\n"
             + _table(("build", "design", "cells", "FFs", "cell area um^2", "Fmax MHz", "timing",
-                      "power mW", "nJ/step"), rows))
+                      "power mW", "nJ/step", "commit"), rows))
 
 
-def datasheet(params, pmap, summaries, vlnv):
+def datasheet(params, pmap, verilog, summaries, vlnv):
     """The datasheet's Markdown text. ``summaries`` maps ``synth`` and ``asic`` to
     ``{"path": ..., "data": the summary}`` (each optional)."""
     parts = [f"# Datasheet: {pmap['module']}", "",
              "Generated by `python -m flow.ip` (`make ip`) from the sources and the last "
              "summaries; do not edit.", ""]
-    for heading, body in sections(params, pmap, summaries, vlnv):
+    for heading, body in sections(params, pmap, verilog, summaries, vlnv):
         parts += [f"## {heading}", "", body, ""]
     return "\n".join(parts)
