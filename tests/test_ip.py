@@ -179,3 +179,17 @@ def test_the_checked_in_datasheet_is_the_generators(ip_dir):
             assert f"## {heading}\n" in checked_in
             continue
         assert f"## {heading}\n\n{body}\n" in checked_in, heading
+
+
+def _make_n(*assignments):
+    p = subprocess.run(["make", "-n", "-s", "ip", *assignments], cwd=ROOT, capture_output=True,
+                       text=True)
+    assert p.returncode == 0, p.stderr
+    return p.stdout.strip().splitlines()[-2:]
+
+
+def test_make_ip_passes_set_and_rewrites_the_checked_in_datasheet_only_for_the_defaults():
+    line = " ".join(_make_n('SET=rows=4 cols=4', "STEPS=300"))
+    assert "-m flow.ip --out build/ip --lint --set rows=4 --set cols=4" in line
+    assert "--steps 300" in line and "--datasheet" not in line
+    assert "--datasheet docs/datasheet.md" in " ".join(_make_n())
