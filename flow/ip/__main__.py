@@ -7,8 +7,9 @@ AXI4-Stream wrapper), ``learner_core.core`` (FuseSoC CAPI2: targets ``default``,
 ``lint``), ``learner_core.vlt`` (the core's Verilator waivers), ``sim/`` (the simulation
 target's testbench, the core for Icarus and the golden model's run of ``--steps`` steps),
 ``datasheet.md`` and ``manifest.json``. The datasheet takes its measured figures from
-``--synth`` and ``--asic`` (the last ``make synth`` and ``make asic`` summaries) when they
-exist; ``--datasheet PATH`` writes it there too (``docs/datasheet.md``).
+``--synth`` and ``--asic`` (the last ``make synth`` and ``make asic`` summaries, or the LSI
+summary ``python -m flow.asic.summary`` publishes) when they exist; ``--datasheet PATH``
+writes it there too (``docs/datasheet.md``).
 """
 
 import argparse
@@ -36,6 +37,16 @@ def _summary(path):
         raise ParamError(f"{path}: not a readable summary ({e})") from None
 
 
+#: Where the LSI figures are, in order: the last make asic's, the published copy.
+LSI_SUMMARIES = ("build/asic/summary.json", "docs/data/lsi_summary.json")
+
+
+def _lsi_summary(path):
+    if path is not None:
+        return _summary(path)
+    return next((s for s in map(_summary, LSI_SUMMARIES) if s is not None), None)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m flow.ip", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -45,7 +56,9 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=2000,
                     help="steps of the FuseSoC simulation target's run (default 2000)")
     ap.add_argument("--synth", default="build/synth/summary.json")
-    ap.add_argument("--asic", default="build/asic/summary.json")
+    ap.add_argument("--asic", default=None,
+                    help="the LSI summary (default build/asic/summary.json, else the "
+                         "published docs/data/lsi_summary.json)")
     ap.add_argument("--datasheet", metavar="PATH", help="write the datasheet there too")
     ap.add_argument("--lint", action="store_true",
                     help="Verilator -Wall on the wrapper with the core")
@@ -58,7 +71,7 @@ def main(argv=None):
         params = Params().replace(**dict(Params.parse_assignment(a) for a in args.set))
         check_params(params)
         summaries = {k: s for k, s in (("synth", _summary(args.synth)),
-                                       ("asic", _summary(args.asic))) if s is not None}
+                                       ("asic", _lsi_summary(args.asic))) if s is not None}
         check_writable(args.out, folder=True)
         if args.datasheet:
             check_writable(args.datasheet)

@@ -108,6 +108,9 @@ def sections(params, pmap, verilog, summaries, vlnv):
         "reset is high meanwhile.",
         "- The streams have no `tlast`, `tkeep`, `tstrb`, `tid`, `tdest` or `tuser`: one "
         "transfer is one observation, action or trace record.",
+        "- No `tvalid` depends on a `tready`; `s_axis_obs_tready` depends combinationally "
+        "on `m_axis_action_tready` (the next observation is taken on the clock the action "
+        "goes) and on `s_axis_obs_tdata`'s state bits (a state past the grid is refused).",
         "- The other ports are the core's own (below), passed through.",
         "- `X_INTERFACE_INFO`/`X_INTERFACE_PARAMETER` on the ports name the interfaces "
         "for Vivado (`xilinx.com:interface:axis:1.0`, the clock with `ASSOCIATED_BUSIF` "
