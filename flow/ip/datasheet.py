@@ -158,6 +158,21 @@ def sections(params, pmap, verilog, summaries, vlnv):
         + "\n\n" + _table(("burst", "clocks"), burst_rows)))
     out.append(("State bits", "Read off the Verilog (`python -m flow.report`):\n\n"
                 + _state(verilog)))
+    out.append(("Integration notes", "\n".join([
+        f"- Errors: {errors}; sticky until reset. After one, `obs__ready` and `idle` stay 0 "
+        "(wait for `idle` or `error`); an action already offered and the buffered records "
+        "still go out.",
+        "- The environment may compute the observation combinationally from the action on "
+        "the same clock (a path through it, not a loop: the action comes from registers); "
+        "its `action__ready` must then not depend on `obs__ready`.",
+        "- A reset drops the records still in the trace buffer.",
+        "- Read-back on the edge of a write gives the word from before it; every address "
+        "the ports carry is defined (0 past the grid).",
+        "- Under Icarus Verilog use `sim/learner_core_icarus.v` (Yosys's time-zero trigger "
+        "made to fire); a flow that strips initial values must keep that trigger.",
+        "- The trace's `maze` field (the world's, not the core's) names the maze the step's "
+        "action moved in, before any switch that step makes.",
+        "- The contract: `docs/hardware-contract.md`."])))
     out.append((MEASURED[0], _synth(summaries.get("synth"))))
     out.append((MEASURED[1], _asic(summaries.get("asic"))))
     return out
