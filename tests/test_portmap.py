@@ -20,9 +20,10 @@ from eda.verilator import verilator_bin, verilator_env
 from flow.generate import WAIVERS, build, main
 from flow.portmap import (FORMAT_VERSION, instance_template, port_map, port_map_json,
                           project_version, verilog_ports)
-from hdl.core.learner_core import ErrorCode, obs_layout, trace_layout
+from hdl.core.learner_core import ErrorCode, burst_cycles, obs_layout, trace_layout
 from hdl.core.qtable import row_layout
 from model.output import write_atomic
+from model.maze import ACTIONS
 from model.params import Params
 from model.trace import FIELDS
 
@@ -145,6 +146,23 @@ def test_clock_reset_and_metadata(config_id):
     assert streams["obs"]["signature"] == "amaranth.lib.stream.Signature"
     assert set(streams["obs"]["ports"]) == {"obs__payload", "obs__valid", "obs__ready"}
     assert ("trace" in streams) == trace
+
+
+@pytest.mark.parametrize("config_id", [c[0] for c in CONFIGS])
+def test_the_action_encoding_and_the_interface_timing(config_id):
+    pmap = generated(config_id).port_map
+    p, lookahead, _ = config(config_id)
+    action = ports(pmap)["action__payload"]
+    assert action["enum"] == {"name": "Action",
+                              "members": {"UP": 0, "DOWN": 1, "LEFT": 2, "RIGHT": 3}}
+    # the moves the world makes of them: up is a row up, right a column right
+    assert [ACTIONS[v] for v in action["enum"]["members"].values()] == \
+        [(-1, 0), (1, 0), (0, -1), (0, 1)]
+    timing = pmap["timing"]
+    assert timing["clear_clocks"] == p.n_states
+    assert timing["trace_buffer_records"] == 2
+    assert timing["burst_clocks"] == burst_cycles(p, lookahead)
+    assert "Action: 0 UP, 1 DOWN, 2 LEFT, 3 RIGHT" in generated(config_id).template
 
 
 def test_project_version_is_the_installed_one():
