@@ -62,11 +62,12 @@ def _build(params, root):
 
 
 def axis_cosimulate(params, out_dir, steps, learner="rp", nc=1000, seed=0, pause_seed=1,
-                    root="build/sim", corrupt_step=None):
+                    root="build/sim", corrupt_step=None, reset_after=None):
     """Run ``steps`` steps of the golden model's run of ``learner``, ``nc``, ``seed``
     through the wrapper's streams (:mod:`sim.axis_tb`; ``corrupt_step``: the model's
-    record of that step corrupted); return the summary it wrote (a mismatch is in it),
-    with a manifest."""
+    record of that step corrupted; ``reset_after``: ``aresetn`` pulled low after that many
+    actions, a new run after it); return the summary it wrote (a mismatch is in it), with a
+    manifest."""
     runner, build_dir = _build(params, root)
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
@@ -74,7 +75,7 @@ def axis_cosimulate(params, out_dir, steps, learner="rp", nc=1000, seed=0, pause
     summary_path.unlink(missing_ok=True)
     cfg = {"params": params.to_dict(), "learner": learner,
            "nc": nc, "seed": seed, "steps": steps, "pause_seed": pause_seed, "out": str(out),
-           "corrupt_step": corrupt_step}
+           "corrupt_step": corrupt_step, "reset_after": reset_after}
     try:
         with _environ(**NO_COCOTB_WAVES):
             runner.test(test_module="sim.axis_tb", hdl_toplevel=TOPLEVEL,

@@ -7,8 +7,10 @@ protocol check runs on every clock: no ``tvalid`` or ``tready`` raised while the
 on, and a master's ``tvalid`` and ``tdata`` held until the transfer.
 
 The run's configuration comes in :data:`AXIS_ENV` (JSON: ``params``, ``learner``, ``nc``,
-``seed``, ``steps``, ``pause_seed``, ``out``, and ``corrupt_step``, a step whose model record
-is corrupted to prove the check fails); the summary goes to ``out/summary.json``.
+``seed``, ``steps``, ``pause_seed``, ``out``; ``corrupt_step``, a step whose model record
+is corrupted to prove the check fails; ``reset_after``, actions after which ``aresetn`` is
+pulled low for three clocks and a new run starts, its records its own: ``steps`` counts the
+actions of both); the summary goes to ``out/summary.json``.
 """
 
 import json
@@ -16,6 +18,7 @@ import logging
 import os
 import random
 import time
+import warnings
 
 import cocotb
 from cocotb.clock import Clock
@@ -86,6 +89,8 @@ def _word(frame):
 async def axis_run(dut):
     """The golden model's run through the wrapper's three streams."""
     cfg = json.loads(os.environ[AXIS_ENV])
+    # cocotbext-axi 0.1.28 calls cocotb 2's deprecated APIs (setimmediatevalue, kill, ...)
+    warnings.filterwarnings("ignore", category=DeprecationWarning, module=r"cocotbext\.")
     params = Params().replace(**cfg["params"])
     codec = Codec(params)
     steps = cfg["steps"]
@@ -117,10 +122,11 @@ async def axis_run(dut):
     checker = Checker(params, cfg["learner"], cfg["nc"], cfg["seed"],
                       corrupt_step=cfg.get("corrupt_step"))
     sent = []
+    finished = []           # the checkers of the runs a reset ended
     mismatch = None
     t0 = time.perf_counter()
     try:
-        for t in range(steps):
+        for t in range(cfg["steps"]):
             word = codec.pack_obs(*checker.obs)
             sent.append(word)
             await source.send(_frame(word, widths["s_axis_obs"] // 8))
@@ -132,6 +138,18 @@ async def axis_run(dut):
                 _check_record(checker, records.recv_nowait(), payload["m_axis_trace"], codec)
             if protocol.failure:
                 raise AssertionError(protocol.failure)
+            if t + 1 == cfg.get("reset_after"):
+                # aresetn low mid-run: the records still in the core's buffer are dropped,
+                # and a new run starts from the same seeds
+                dut.aresetn.value = 0
+                await ClockCycles(dut.aclk, 3)
+                while not records.empty():
+                    _check_record(checker, records.recv_nowait(), payload["m_axis_trace"],
+                                  codec)
+                finished.append(checker)
+                steps = cfg["steps"] - (t + 1)     # the new run's records
+                checker = Checker(params, cfg["learner"], cfg["nc"], cfg["seed"])
+                dut.aresetn.value = 1
         while checker.steps < steps:
             frame = await with_timeout(records.recv(), QUIET_LIMIT * 10, "ns")
             _check_record(checker, frame, payload["m_axis_trace"], codec)
@@ -146,11 +164,13 @@ async def axis_run(dut):
     except AssertionError as e:         # a Mismatch too
         mismatch = str(e).splitlines()[0]
     wall = time.perf_counter() - t0
-    summary = {"steps": checker.steps, "steps_requested": steps, "learner": cfg["learner"],
+    runs = finished + [checker]
+    summary = {"steps": sum(c.steps for c in runs), "steps_requested": cfg["steps"],
+               "runs": [c.steps for c in runs], "learner": cfg["learner"],
                "nc": cfg["nc"], "seed": cfg["seed"], "pause": PAUSE,
                "mismatches": int(mismatch is not None), "first_mismatch": mismatch,
                "observations_taken": len(sent), "wall_s": round(wall, 2),
-               "total_reward": sum(r.reward for r in checker.hw_records)}
+               "total_reward": sum(r.reward for c in runs for r in c.hw_records)}
     write_atomic(os.path.join(cfg["out"], "summary.json"), json.dumps(summary, indent=1) + "\n")
     assert mismatch is None, mismatch
 

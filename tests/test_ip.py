@@ -163,6 +163,15 @@ def test_the_wrapper_under_cocotbext_axi_with_pauses_is_the_models_run(tmp_path,
     assert s["total_reward"] == model.total_reward
 
 
+def test_aresetn_in_the_middle_of_a_run_starts_a_new_one(tmp_path):
+    # the records a reset drops are the old run's last ones; the new run is the model's own
+    s = axis_cosimulate(Params(), tmp_path, 1500, "rp", 1000, 0, pause_seed=4,
+                        reset_after=700)
+    assert s["mismatches"] == 0, s["first_mismatch"]
+    first, second = s["runs"]
+    assert 700 - 2 <= first <= 700 and second == 800
+
+
 def test_the_cocotbext_axi_bench_fails_on_a_corrupted_model_record(tmp_path):
     s = axis_cosimulate(Params(), tmp_path, 400, "rp", 1000, 0, corrupt_step=123)
     assert s["mismatches"] == 1
