@@ -37,14 +37,15 @@ def _summary(path):
         raise ParamError(f"{path}: not a readable summary ({e})") from None
 
 
-#: Where the LSI figures are, in order: the last make asic's, the published copy.
+#: Where the figures are, in order: the last run's, then the copy the docs keep.
+SYNTH_SUMMARIES = ("build/synth/summary.json", "docs/data/synth_summary.json")
 LSI_SUMMARIES = ("build/asic/summary.json", "docs/data/lsi_summary.json")
 
 
-def _lsi_summary(path):
+def _first_summary(path, defaults):
     if path is not None:
         return _summary(path)
-    return next((s for s in map(_summary, LSI_SUMMARIES) if s is not None), None)
+    return next((s for s in map(_summary, defaults) if s is not None), None)
 
 
 def main(argv=None):
@@ -55,7 +56,9 @@ def main(argv=None):
                     help="override a parameter (repeatable)")
     ap.add_argument("--steps", type=int, default=2000,
                     help="steps of the FuseSoC simulation target's run (default 2000)")
-    ap.add_argument("--synth", default="build/synth/summary.json")
+    ap.add_argument("--synth", default=None,
+                    help="the FPGA summary (default build/synth/summary.json, else the "
+                         "copy in docs/data/synth_summary.json)")
     ap.add_argument("--asic", default=None,
                     help="the LSI summary (default build/asic/summary.json, else the "
                          "published docs/data/lsi_summary.json)")
@@ -70,8 +73,9 @@ def main(argv=None):
             raise ParamError(f"--steps {args.steps}: must be a positive integer")
         params = Params().replace(**dict(Params.parse_assignment(a) for a in args.set))
         check_params(params)
-        summaries = {k: s for k, s in (("synth", _summary(args.synth)),
-                                       ("asic", _lsi_summary(args.asic))) if s is not None}
+        summaries = {k: s for k, s in (("synth", _first_summary(args.synth, SYNTH_SUMMARIES)),
+                                       ("asic", _first_summary(args.asic, LSI_SUMMARIES)))
+                     if s is not None}
         check_writable(args.out, folder=True)
         if args.datasheet:
             check_writable(args.datasheet)
