@@ -1,11 +1,14 @@
 """What every command line of the project shares: an argument parser whose errors are one
-line, and the option types (a positive integer, a list of Nc, a list of open choices)."""
+line, and the option types (a positive integer, a list of Nc, a list of open choices, a
+Dask scheduler's address), and the ``--scheduler`` option itself."""
 
 import argparse
 
-from model.params import READINGS
+from model.cluster import check_address
+from model.params import READINGS, ParamError
 
-__all__ = ["Parser", "positive", "natural", "nc_list", "reading_list"]
+__all__ = ["Parser", "positive", "natural", "nc_list", "reading_list", "scheduler",
+           "add_scheduler", "SCHEDULER_HELP"]
 
 
 class Parser(argparse.ArgumentParser):
@@ -58,3 +61,24 @@ def nc_list(text):
         raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of "
                                          f"positive integers")
     return values
+
+
+def scheduler(text):
+    """An option's value that must be ``local`` or a Dask scheduler's address
+    (:func:`model.cluster.check_address`)."""
+    try:
+        return check_address(text)
+    except ParamError as e:
+        raise argparse.ArgumentTypeError(str(e).removeprefix("--scheduler ")) from None
+
+
+SCHEDULER_HELP = ("run the independent seeded tasks on the Dask scheduler at ADDRESS "
+                  "([tcp://]HOST:PORT), or with local on a Dask cluster of local processes "
+                  "started for the command (default: local processes, no Dask); the "
+                  "results are the same")
+
+
+def add_scheduler(parser):
+    """``--scheduler ADDRESS`` on ``parser`` (:data:`SCHEDULER_HELP`)."""
+    parser.add_argument("--scheduler", type=scheduler, default=None, metavar="ADDRESS",
+                        help=SCHEDULER_HELP)

@@ -16,7 +16,9 @@ from model.studies.sweep import ENGINE, ENGINES, set_engine
 
 from .commands import (cmd_claims, cmd_detection, cmd_fig3, cmd_fig4, cmd_figures, cmd_memory,
                        cmd_mmrl, cmd_run, cmd_sensitivity, cmd_study)
-from .options import Parser, nc_list, positive, reading_list
+from model.cluster import session
+
+from .options import Parser, add_scheduler, nc_list, positive, reading_list
 
 __all__ = ["HelpFormatter", "parameters_epilog", "build_parser", "main"]
 
@@ -142,7 +144,9 @@ def _common(sp, out=None, world=True, mode="", mmrl=True):
 
 
 def _workers(sp, what="processes (default: one per core)"):
+    """``--workers`` and ``--scheduler`` (the commands that sweep)."""
     sp.add_argument("--workers", type=positive, default=None, help=what)
+    add_scheduler(sp)
 
 
 def _fig4_ncs():
@@ -288,7 +292,8 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         set_engine(getattr(args, "engine", ENGINE))
-        args.func(args)
+        with session(getattr(args, "scheduler", None), getattr(args, "workers", None)):
+            args.func(args)
     except (ParamError, MazeError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

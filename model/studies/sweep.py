@@ -4,17 +4,18 @@ batches over local processes, the progress it shows, and the interval every tabl
 :func:`sweep` (and :func:`trial_runs`) cut the runs into batches, one per worker
 (:func:`model.engine.batch.run_many` for the core's learners and the oracle,
 :func:`model.mmrl.run_batch` for MMRL), and :func:`run_jobs` runs any list of such jobs on a
-``multiprocessing`` pool (fork context), counting the run-steps done as they are done.
+``multiprocessing`` pool (fork context), counting the run-steps done as they are done, or
+in a :func:`model.cluster.session` on its Dask cluster (:func:`model.cluster.run_tasks`).
 """
 
 import functools
 import math
 import multiprocessing
-import os
 import statistics
 import sys
 import time
 
+from model.cluster import active, parts, run_tasks, where
 from model.engine.batch import batchable, run_many
 from model.mmrl import run_batch
 from model.params import LEARNERS, Params, ParamError
@@ -217,7 +218,8 @@ def _reporting(job, task):
 
 def run_jobs(jobs, workers, steps, bar=None, job=None):
     """Every result of ``jobs``, as the jobs finish, on ``workers`` processes (fork
-    context; in this one for 1). ``job(task, report)`` (default :func:`_job`) runs one
+    context; in this one for 1), or in a :func:`model.cluster.session` on its Dask
+    cluster, in the order of the jobs. ``job(task, report)`` (default :func:`_job`) runs one
     task, a module-level function returning a list of results and telling ``report`` the
     run-steps it has done; ``bar`` (a :class:`Progress` of whole runs of ``steps`` steps)
     shows them, batches under way included."""
@@ -227,7 +229,10 @@ def run_jobs(jobs, workers, steps, bar=None, job=None):
         if bar:
             bar.tick(min(bar.total, run_steps // steps) - bar.done)
 
-    if workers > 1:
+    if active() is not None:
+        for results in run_tasks(job, list(jobs), advance):
+            yield from results
+    elif workers > 1:
         ctx = multiprocessing.get_context("fork")
         counter = ctx.Value("q", 0)
         with ctx.Pool(workers, initializer=_share, initargs=(counter,)) as pool:
@@ -261,7 +266,7 @@ def trial_runs(tasks, steps=20000, mode="fixed", params=None, mazes=None, worker
     lockstep batch's (``"scalar"`` runs the batch too)."""
     params = Params() if params is None else params
     mazes = check_mazes(mazes, params)
-    workers = (os.cpu_count() or 1) if workers is None else workers
+    workers = parts(workers)
     kind = "compiled-trials" if check_engine(engine) == "compiled" else "trials"
     jobs = [(kind, part, steps, mode, params, mazes) for part in _split(list(tasks), workers)]
     return {task: (trials, switches)
@@ -297,7 +302,7 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
     for nc in ncs:
         check_counts(nc=nc)
     mazes = check_mazes(mazes, params)
-    workers = (os.cpu_count() or 1) if workers is None else workers
+    workers = parts(workers)
     table = [(l, nc, s) for l in learners if l in LEARNERS for nc in ncs for s in range(seeds)]
     oracle = [("oracle", nc, s) for nc in ncs for s in range(seeds)] \
         if "oracle" in learners else []
@@ -328,7 +333,7 @@ def sweep(learners=ALL_LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, mode="fixed
         how = {"compiled": "on the compiled engine", "batch": "in lockstep batches",
                "scalar": "one run at a time"}[engine]
         intro = (f"{total} runs ({names}; {len(ncs)} Nc x {seeds} seeds, {steps} steps, "
-                 f"{mode}) on {workers} process{'es' if workers > 1 else ''}, {how}")
+                 f"{mode}) on {where(workers)}, {how}")
         if batches:
             intro += f"; MMRL's {len(ncs) * seeds} in {batches}, last and longest"
         bar = Progress(progress if isinstance(progress, str) else f"sweep ({mode})", total,
