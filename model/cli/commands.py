@@ -17,7 +17,8 @@ from model.trace import write_trace
 from model.world import world_params
 
 __all__ = ["SHORT", "cmd_run", "cmd_fig3", "cmd_fig4", "cmd_figures", "cmd_memory",
-           "cmd_sensitivity", "cmd_detection", "cmd_mmrl", "cmd_claims", "cmd_study"]
+           "cmd_sensitivity", "cmd_detection", "cmd_mmrl", "cmd_claims", "cmd_study",
+           "cmd_mazes_study"]
 
 
 def _params(args):
@@ -318,6 +319,36 @@ def cmd_study(args):
     print("  spread of RP - Q by choice: " + ", ".join(
         f"{n} {s:.0f}" for n, s in sorted(spread.items(), key=lambda x: -x[1])))
     _wrote(args.out, list(names))
+
+
+def cmd_mazes_study(args):
+    from model.mazeset import generate, write_set
+    from model.studies import mazes_report, mazes_study
+    from model.studies.mazes_plots import plot_mazes_study
+    p = _params(args)
+    if args.mode == "fixed":
+        p.check_fixed()
+    names = ("mazes_study.md", "mazes_study.json", "mazes_effects.png", "mazes_spread.png")
+    md, js, effects, spread = (os.path.join(args.out, name) for name in names)
+    for path in (md, js, effects, spread):
+        check_writable(path)
+    check_writable(os.path.join(args.out, "holding"), folder=True)
+    data = mazes_study.mazes_study(args.sets, args.seeds, args.steps, args.mode, p, args.nc,
+                                   args.fig3_nc, args.workers, True, args.first_set,
+                                   args.engine)
+    for seed in data["holding"]:
+        write_set(os.path.join(args.out, "holding", f"set-{seed:05d}.txt"), generate(seed),
+                  ["every claim of the paper holds under this set"])
+    _write_json(js, data, p, args, quiet=True)
+    write_atomic(md, mazes_report.markdown(data, manifest(p, overrides=list(args.set or []))))
+    plot_mazes_study(data, effects, spread)
+    print(f"The paper's claims under {data['n_sets']} maze sets ({data['seeds']} seeds, "
+          f"{data['steps']} steps, {args.mode}): sets where each holds")
+    for cid, counts in data["verdicts"].items():
+        print(f"  claim {cid:<3} holds under {counts['holds']:>5}, refuted under "
+              f"{counts['refuted']:>5}; model/mazes.txt: {data['reference']['claims'][cid]}")
+    print(f"  every claim holds under {len(data['holding'])} set(s)")
+    _wrote(args.out, list(names) + (["holding/"] if data["holding"] else []))
 
 
 def cmd_figures(args):

@@ -7,6 +7,7 @@ import argparse
 import sys
 import textwrap
 
+from model.cluster import session
 from model.maze import MazeError
 from model.output import OutputError
 from model.params import READINGS, Params, ParamError
@@ -14,11 +15,10 @@ from model.run import ALL_LEARNERS
 from model.studies import experiments
 from model.studies.sweep import ENGINE, ENGINES, set_engine
 
-from .commands import (cmd_claims, cmd_detection, cmd_fig3, cmd_fig4, cmd_figures, cmd_memory,
-                       cmd_mmrl, cmd_run, cmd_sensitivity, cmd_study)
-from model.cluster import session
-
-from .options import Parser, add_scheduler, nc_list, positive, reading_list
+from .commands import (cmd_claims, cmd_detection, cmd_fig3, cmd_fig4, cmd_figures,
+                       cmd_mazes_study, cmd_memory, cmd_mmrl, cmd_run, cmd_sensitivity,
+                       cmd_study)
+from .options import Parser, add_scheduler, natural, nc_list, positive, reading_list
 
 __all__ = ["HelpFormatter", "parameters_epilog", "build_parser", "main"]
 
@@ -264,6 +264,23 @@ def _add_claims(sub):
                     help=f"cross only these choices, comma-separated, the others at the "
                          f"specification's reading (default: all, {','.join(READINGS)})")
     _common(sp, out="reconstruction.md, .json and .png", mmrl=False)
+
+    sp = _command(sub, "mazes-study", cmd_mazes_study,
+                  "the claims under many generated maze sets, and what moves them",
+                  "Is the paper's result a property of its mazes? The claims judged as "
+                  "claims judges them under generated sets of six 5x5 mazes (seeded, their "
+                  "structure as named factors) and under the project's own; the factors' "
+                  "effects on each claim with 95% intervals, the measured features' "
+                  "correlations, and the sets under which every claim holds, as maze files "
+                  "(mazes_study.md, .json, mazes_effects.png, mazes_spread.png, holding/).",
+                  mmrl=False)
+    sp.add_argument("--sets", type=positive, default=1000, help="maze sets")
+    sp.add_argument("--first-set", type=natural, default=0,
+                    help="seed of the first maze set")
+    _claim_options(sp, "seeds per learner, Nc and maze set")
+    sp.set_defaults(seeds=20)
+    _common(sp, out="mazes_study.md, .json, the plots and holding/", world=False,
+            mmrl=False)
 
 
 def _add_detection(sub):

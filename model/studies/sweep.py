@@ -22,7 +22,7 @@ from model.params import LEARNERS, Params, ParamError
 from model.run import ALL_LEARNERS, SOFTWARE_LEARNERS, oracle_reward, run
 from model.world import check_mazes
 
-__all__ = ["FIG4_NC", "FIG4_SEEDS", "ci95", "Progress", "learner_mode", "check_counts",
+__all__ = ["FIG4_NC", "FIG4_SEEDS", "t95", "ci95", "Progress", "learner_mode", "check_counts",
            "run_jobs", "trial_runs", "sweep", "ENGINES", "set_engine", "check_engine",
            "engine_run"]
 
@@ -73,14 +73,18 @@ _T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8
         39: 2.023, 59: 2.001, 119: 1.980}
 
 
+def t95(df):
+    """Two-sided 95% quantile of Student's t with ``df`` degrees of freedom (between the
+    table's entries, that of the next larger tabled ``df``; 1.960 beyond it)."""
+    return _T95.get(df) or next((v for k, v in sorted(_T95.items()) if k >= df), 1.960)
+
+
 def ci95(values):
     """Half-width of the 95% confidence interval of the mean (Student's t)."""
     n = len(values)
     if n < 2:
         return 0.0
-    df = n - 1
-    t = _T95.get(df) or next((v for k, v in sorted(_T95.items()) if k >= df), 1.960)
-    return t * statistics.stdev(values) / math.sqrt(n)
+    return t95(n - 1) * statistics.stdev(values) / math.sqrt(n)
 
 
 class Progress:
