@@ -7,7 +7,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
 .PHONY: help test test-long figures bench sim verilog synth clean rtl-fig4 formal regress
-.PHONY: bitstream program board-sim asic
+.PHONY: bitstream program board-sim asic mazes-study
 .DEFAULT_GOAL := help
 
 help:
@@ -19,9 +19,13 @@ help:
 	@echo "make figures   Fig. 3, Fig. 4 and the memory table (build/figures)"
 	@echo "make verilog   the core's Verilog, port map and instance template (build/verilog)"
 	@echo "make bench     one table of the figures that matter"
-	@echo "make regress   the constrained-random regression (N=1000 SEED=1 JOBS=n)"
+	@echo "make regress   the constrained-random regression (N=1000 SEED=1 JOBS=n"
+	@echo "               SCHEDULER=address|local: on a Dask cluster)"
 	@echo "make rtl-fig4  the whole Fig. 4 sweep on the closed loop's Verilog (JOBS=n MAZES=file"
-	@echo "               ENGINE=compiled|batch|scalar: the golden model's engine)"
+	@echo "               ENGINE=compiled|batch|scalar: the golden model's engine;"
+	@echo "               SCHEDULER=address|local: on a Dask cluster)"
+	@echo "make mazes-study the claims under generated maze sets (SETS=1000 SEEDS=20"
+	@echo "               SCHEDULER=address|local; build/mazes-study)"
 	@echo "make formal    SymbiYosys proofs of the core (build/formal)"
 	@echo "make synth     synthesis and place and route for iCE40 and ECP5 (build/synth;"
 	@echo "               MAZES=file: the closed loop's mazes)"
@@ -92,7 +96,7 @@ sim: $(STAMP)
 # CONFIG=build/regress/repro-N.json). make regress [N=1000] [SEED=1] [JOBS=n]
 regress: $(STAMP)
 	$(PY) -m sim.regress --out build/regress $(if $(N),--n $(N)) $(if $(SEED),--seed $(SEED)) \
-	    $(if $(JOBS),--jobs $(JOBS))
+	    $(if $(JOBS),--jobs $(JOBS)) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 # Synthesis and place and route with YoWASP's Yosys and nextpnr (from PyPI): the core alone
 # and closed with the hardware maze world, for iCE40 UP5K, HX8K, ECP5-25F speed 6 and 8,
@@ -120,7 +124,13 @@ rtl-fig4: $(STAMP)
 	$(PY) -m sim.rtl_fig4 --out build/rtl-fig4$(if $(DESIGN),-$(DESIGN)) \
 	    $(if $(JOBS),--jobs $(JOBS)) $(if $(MAZES),--mazes $(MAZES)) \
 	    $(if $(DESIGN),--design $(DESIGN)) $(if $(SLOTS),--slots $(SLOTS)) \
-	    $(if $(ENGINE),--engine $(ENGINE))
+	    $(if $(ENGINE),--engine $(ENGINE)) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
+
+# Is the paper's result a property of its mazes? The claims under generated maze sets
+# (docs/results.md): make mazes-study [SETS=1000] [SEEDS=20] [SCHEDULER=address|local]
+mazes-study: $(STAMP)
+	$(PY) -m model mazes-study --out build/mazes-study $(if $(SETS),--sets $(SETS)) \
+	    $(if $(SEEDS),--seeds $(SEEDS)) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 # Formal proofs of the core with SymbiYosys from PyPI (YoWASP Yosys and Boolector):
 # build/formal/summary.json; make test runs the quick subset (python -m formal --quick)

@@ -2,7 +2,8 @@
 
 N random configurations (:mod:`sim.regress_draw`), deterministic from SEED, each run on the
 core's generated Verilog under Icarus Verilog against the golden model, the groups that
-share a build spread over local processes. A divergence is shrunk (:mod:`sim.shrink`) to a
+share a build spread over local processes (or, with ``--scheduler``, a Dask cluster's
+workers: :mod:`model.cluster`; they must share the output folder, as on one machine). A divergence is shrunk (:mod:`sim.shrink`) to a
 small configuration that still fails, written as ``repro-INDEX.json``, which ``make sim
 CONFIG=that-file`` replays. Writes ``summary.json`` (atomically): a manifest (the command,
 the project's version and commit, the tools), the configurations, steps, divergences,
@@ -13,6 +14,7 @@ an output folder that cannot be written) is refused with one line ``error: ...``
 code 2 before any simulation.
 
     python -m sim.regress [--n 1000] [--seed 1] [--jobs N] [--out build/regress]
+                          [--scheduler ADDRESS|local]
 """
 
 import argparse
@@ -24,10 +26,11 @@ import shlex
 import sys
 import time
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from pathlib import Path
 
-from model.cli.options import Parser, positive
+from model.cli.options import Parser, add_scheduler, positive
+from model.cluster import pool, session
 from model.output import OutputError, check_writable, command_line, manifest, write_atomic
 from model.params import ParamError
 
@@ -123,8 +126,8 @@ def regress(n=1000, seed=1, out="build/regress", jobs=None, shrink_budget=40, in
     results = []            # (index, focus, cfg, summary, failure)
     steps = clocks = 0
     coverage = Counter()
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(_run_group, configs, root): (focus, configs)
+    with pool(jobs) as executor:
+        futures = {executor.submit(_run_group, configs, root): (focus, configs)
                    for focus, configs in groups}
         for future in as_completed(futures):
             focus, configs = futures[future]
@@ -256,6 +259,7 @@ def main(argv=None):
                     metavar="CONFIG:STEP",
                     help="corrupt the model's record at STEP of configuration CONFIG (to "
                          "see a divergence caught and shrunk); repeatable")
+    add_scheduler(ap)
     args = ap.parse_args(argv)
     inject = dict(args.inject)
     if len(inject) != len(args.inject):
@@ -264,8 +268,9 @@ def main(argv=None):
                                                               *argv])
     try:
         check_writable(args.out, folder=True)
-        s = regress(args.n, args.seed, args.out, args.jobs, args.shrink_budget, inject,
-                    command=command)
+        with session(args.scheduler, args.jobs):
+            s = regress(args.n, args.seed, args.out, args.jobs, args.shrink_budget, inject,
+                        command=command)
     except (ParamError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -9,7 +9,8 @@ the Python ``World``'s of ``make figures``: the plot sets the hardware beside th
 model of the same loop.
 
 A batch is one learner at one Nc over every seed, a task on a pool of local processes
-(``--jobs``, default one per core): the golden model's runs (which start while the main
+(``--jobs``, default one per core; or with ``--scheduler`` a Dask cluster's workers,
+:mod:`model.cluster`, which must share the output folder): the golden model's runs (which start while the main
 process builds the closed loop), then one process of the native main for the batch's
 runs, then the comparisons. A line per finished batch. The world is the six 5x5 mazes, or
 those of ``--mazes FILE`` (the grid comes from the file). ``--design multi_loop`` runs
@@ -43,7 +44,8 @@ import time
 from pathlib import Path
 
 from flow.synth_harness import check_design
-from model.cli.options import Parser, positive
+from model.cli.options import Parser, add_scheduler, positive
+from model.cluster import pool, session
 from model.maze import MazeError
 from model.output import OutputError, atomic_file, check_writable, manifest, write_atomic
 from model.params import LEARNERS, ParamError
@@ -120,9 +122,8 @@ def sweep(params, learners=LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, jobs=No
     try:
         # spawned, not forked: the main process may hold threads (Amaranth's, the build's)
         context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(max_workers=jobs,
-                                                    mp_context=context) as pool:
-            futures = [pool.submit(run_batch, t) for t in tasks]
+        with pool(jobs, mp_context=context) as executor:
+            futures = [executor.submit(run_batch, t) for t in tasks]
             try:
                 native = fastpath.build(params, mazes, make_vars=make_vars, log=report,
                                         design=design, learners=slots)
@@ -224,6 +225,7 @@ def main(argv=None):
     ap.add_argument("--engine", choices=ENGINES, default=ENGINE,
                     help="the golden model's engine: compiled (the default), batch or "
                          "scalar (batch and scalar both run the scalar learner)")
+    add_scheduler(ap)
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     load_before = os.getloadavg()
@@ -241,11 +243,15 @@ def main(argv=None):
         print(f"error: {e}", file=sys.stderr)
         return 2
     try:
-        native, batches = sweep(params, args.learners, args.nc, args.seeds, args.steps,
-                                args.jobs, args.out, args.keep_traces, mazes=mazes,
-                                report=lambda line: print(line, flush=True),
-                                make_vars=fastpath.MAKE_VARS, design=args.design,
-                                slots=args.slots, engine=args.engine)
+        with session(args.scheduler, args.jobs):
+            native, batches = sweep(params, args.learners, args.nc, args.seeds, args.steps,
+                                    args.jobs, args.out, args.keep_traces, mazes=mazes,
+                                    report=lambda line: print(line, flush=True),
+                                    make_vars=fastpath.MAKE_VARS, design=args.design,
+                                    slots=args.slots, engine=args.engine)
+    except ParamError as e:         # a scheduler that does not answer
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     except RuntimeError as e:       # the build or the native main failed: not bad input
         print(f"error: {e}", file=sys.stderr)
         return 1

@@ -90,7 +90,7 @@ def test_sim_runs_a_4x4_maze_file_on_icarus(four, tmp_path, capsys):
 #: The modules of the command lines that build hardware, and what each would start: the
 #: refusals below must come before it (a stand-in that fails the test takes its place).
 HARDWARE = {"sim.fastpath": "build", "sim.rtl_fig4": "sweep", "flow.synth": "run",
-            "sim.regress": "ProcessPoolExecutor"}
+            "sim.regress": "pool"}
 
 
 def hardware_main(module, monkeypatch):
