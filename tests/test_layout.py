@@ -34,6 +34,9 @@ FORBIDDEN_INSIDE = {
     # the golden model (model's top modules) and the engines
     "model": {"model.studies", "model.cli"},
     "model.engine": {"model.studies", "model.cli"},
+    # the maze sets and the Dask scale-out: beside the engines, below the studies
+    "model.mazeset": {"model.studies", "model.cli", "model.cluster"},
+    "model.cluster": {"model.studies", "model.cli", "model.mazeset"},
     # the studies may use the command lines' shared option types, not the commands
     "model.studies": {"model.cli.commands", "model.cli.parser"},
     "model.cli": set(),
@@ -134,6 +137,8 @@ def test_every_package_is_covered():
      "model.engine may not import model.cli"),
     ("model.studies.sweep", "from model.cli import commands",
      "model.studies may not import model.cli.commands"),
+    ("model.cluster.tasks", "from model.studies.sweep import run_jobs",
+     "model.cluster may not import model.studies"),
     ("flow.synth", "from sim.runner import cosimulate", "flow may not import sim"),
     ("sim.runner", "from flow.asic.run import run", "sim may not import flow.asic"),
 ])
@@ -149,6 +154,7 @@ def test_an_import_that_runs_back_up_is_caught(module, source, rule):
     ("model.studies.random_source", "from model.cli.options import Parser"),
     ("model.__main__", "from .cli.parser import main"),
     ("model.mmrl", "from model.engine.batch import WorldBatch"),
+    ("sim.regress", "from model.cluster import pool"),
     ("flow.asic.gate_level_runs", "from sim.runner import cosimulate_many"),
     ("flow.asic.designs", "from flow.generate import build"),
 ])

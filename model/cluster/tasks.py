@@ -1,4 +1,4 @@
-"""Seeded tasks on the session's Dask cluster (:mod:`.session`), gathered in task order.
+"""Seeded tasks on the session's Dask cluster (:mod:`.scheduler`), gathered in task order.
 
 :func:`run_tasks` is the Dask side of :func:`model.studies.sweep.run_jobs`: each task is
 ``job(task, report)`` run on a worker, its results handed back in the order of the tasks
@@ -13,7 +13,7 @@ executor in a session, a process pool outside one.
 import concurrent.futures
 import contextlib
 
-from .session import active
+from .scheduler import active
 
 __all__ = ["run_tasks", "pool"]
 

@@ -47,7 +47,7 @@ def check_address(text):
 
 
 @contextlib.contextmanager
-def session(address, workers=None, timeout=CONNECT_TIMEOUT):
+def session(address, workers=None, timeout=None):
     """Run the sweeps of the ``with`` block on Dask: on the scheduler at ``address``, or
     with ``"local"`` on a new :class:`distributed.LocalCluster` of ``workers`` processes
     (default one per core), one thread each. ``address`` None: local processes, as
@@ -63,6 +63,7 @@ def session(address, workers=None, timeout=CONNECT_TIMEOUT):
         yield None
         return
     address = check_address(address)
+    timeout = CONNECT_TIMEOUT if timeout is None else timeout
     from distributed import Client, LocalCluster
     with contextlib.ExitStack() as stack:
         if address == LOCAL:
