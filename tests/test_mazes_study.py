@@ -37,7 +37,7 @@ def test_each_set_is_judged_as_claims_judges_its_mazes(small):
     assert row["paired"]["rp-q"]["mean"] == want
     assert row["factors"] == generate(6).factors
     assert small["holding"] == [r["set"] for r in small["sets"] if r["holds_all"]]
-    assert sum(small["verdicts"]["3"].values()) == 2
+    assert sum(small["verdicts"]["3"].values()) == 2 == sum(small["claims_held"].values())
 
 
 def test_the_factors_effects_are_recovered_and_their_intervals_cover_95_percent():

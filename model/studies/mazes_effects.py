@@ -31,6 +31,8 @@ def _fit(x, y):
     """Least squares of ``y`` on ``x``: the coefficients and their HC1 standard errors
     (NaN when the fit has no degrees of freedom left or a column is constant)."""
     n, k = x.shape
+    if n == 0:
+        return np.zeros(k), np.full(k, math.nan)
     coef, *_ = np.linalg.lstsq(x, y, rcond=None)
     if n <= k or np.linalg.matrix_rank(x) < k:
         return coef, np.full(k, math.nan)
@@ -49,35 +51,45 @@ def factor_effects(factors, values, levels):
     factors : list of dict
         Each set's ``{factor: level}``.
     values : dict
-        ``{outcome: [value per set]}``.
+        ``{outcome: [value per set]}``; a set whose value is None (a learner that never met
+        the mazes the outcome is of) is left out of that outcome's fit.
     levels : dict
         ``{factor: levels}``, the first of each the reference.
 
     Returns
     -------
     dict
-        ``{outcome: {"intercept": float, "terms": [{"factor", "level", "effect", "low",
-        "high"}]}}`` (``low``, ``high`` None where the interval cannot be had).
+        ``{outcome: {"intercept": float, "constant": bool, "terms": [{"factor", "level",
+        "effect", "low", "high"}]}}`` (``low``, ``high`` None where the interval cannot be
+        had: too few sets, or an outcome the same in every set, ``constant``, which no
+        factor moves as far as these sets show).
     """
-    x, names = _design(factors, levels)
-    t = t95(max(1, len(factors) - x.shape[1]))
+    x_all, names = _design(factors, levels)
     out = {}
     for outcome, ys in values.items():
+        kept = [i for i, y in enumerate(ys) if y is not None]
+        x, ys = x_all[kept], [ys[i] for i in kept]
+        t = t95(max(1, len(ys) - x.shape[1]))
+        constant = len(set(ys)) <= 1
         coef, se = _fit(x, np.array(ys, dtype=float))
+        if constant:
+            se = np.full(len(coef), math.nan)
         terms = []
         for (f, v), b, s in zip(names, coef[1:], se[1:]):
             ok = not math.isnan(s)
             terms.append({"factor": f, "level": v, "effect": float(b),
                           "low": float(b - t * s) if ok else None,
                           "high": float(b + t * s) if ok else None})
-        out[outcome] = {"intercept": float(coef[0]), "terms": terms}
+        out[outcome] = {"intercept": float(coef[0]), "constant": constant, "n": len(ys),
+                        "terms": terms}
     return out
 
 
 def _pearson(a, b):
-    """Pearson's r of two lists and its 95% interval (Fisher's z); None for fewer than 4
-    pairs or a constant list."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    """Pearson's r of two lists and its 95% interval (Fisher's z), the pairs with a None
+    left out; None for fewer than 4 pairs or a constant list."""
+    pairs = [(x, y) for x, y in zip(a, b) if x is not None and y is not None]
+    a, b = (np.array([p[i] for p in pairs], dtype=float) for i in (0, 1))
     if len(a) < 4 or a.std() == 0 or b.std() == 0:
         return None
     r = float(np.corrcoef(a, b)[0, 1])

@@ -37,10 +37,18 @@ def _verdict_lines(data):
         lines.append(f"| {cid}. {_CLAIMS.get(cid, cid)} | {counts['holds']} | "
                      f"{counts['refuted']} | {counts['not significant']} | {ref[cid]} |")
     held = data["holding"]
+    counts = data["claims_held"]
+    most = max((int(k) for k, n in counts.items() if n), default=0)
+    best = data["most_held"]
     lines += ["", f"Sets under which every claim holds: **{len(held)} of {data['n_sets']}**"
               + (f" (seeds {', '.join(map(str, held[:20]))}"
                  f"{', ...' if len(held) > 20 else ''}; written to `holding/`)." if held
-                 else "."), ""]
+                 else "."),
+              "", "Claims 1a to 4c (seven) holding per set: "
+              + ", ".join(f"{k} in {n} sets" for k, n in counts.items() if n)
+              + f"; the most, {most}, under set{'s' if len(best) != 1 else ''} "
+              + ", ".join(map(str, best[:10])) + (", ..." if len(best) > 10 else "") + ".",
+              ""]
     return lines
 
 
@@ -79,8 +87,13 @@ def _effect_lines(data):
                                                     for t in terms) + " |",
               "|---|---:|" + "---|" * len(terms)]
     for k in keys:
-        digits = 2 if k.startswith("holds") or k == "rps" else 0
+        digits = 0 if k.startswith(("rp-", "ppc-")) else 2
         e = effects[k]
+        if e["constant"]:
+            lines.append(f"| {data['outcomes'][k]} | {e['intercept']:+.{digits}f} | "
+                         f"the same in every set: no factor moves it here |"
+                         + " |" * (len(terms) - 1))
+            continue
         lines.append(f"| {data['outcomes'][k]} | {e['intercept']:+.{digits}f} | "
                      + " | ".join(_interval(t, digits) for t in e["terms"]) + " |")
     lines += ["", "## The measured features", "",

@@ -20,6 +20,7 @@ from model.mazeset import FACTORS, features, generate
 from model.params import Params, ParamError
 from model.world import check_mazes
 
+from .claim_data import claimed_effective
 from .claims import (DIFFERENCES, HOLDS, LEARNERS, check_settings, effective_runs, evaluate,
                      memory_claim, sweep_summary)
 from .mazes_effects import correlations, factor_effects
@@ -76,12 +77,30 @@ def runs_per_set(seeds, ncs):
     return len(LEARNERS) * seeds * (len(ncs) + 1)
 
 
+def _effective(record, learner, claimed):
+    """The mean fraction of seeds in which ``learner`` found an effective policy, over the
+    mazes the paper says it does (``claimed``) or does not (not ``claimed``) find one for
+    (:func:`model.studies.claim_data.claimed_effective`); None if it met none of them."""
+    found = [f for maze, f in record["effective"][learner].items()
+             if f is not None and claimed_effective(learner, maze) == claimed]
+    return statistics.mean(found) if found else None
+
+
 #: The outcomes whose effects are measured, ``{name: (what, value of a record)}``.
 OUTCOMES = {
-    **{f"{key}": (f"paired {key}, mean over the Nc",
-                  lambda r, key=key: statistics.mean(r["paired"][key]["mean"]))
+    **{key: (f"paired {key}, mean over the Nc",
+             lambda r, key=key: statistics.mean(r["paired"][key]["mean"]))
+       for _, key, _ in DIFFERENCES},
+    **{f"{key} worst": (f"paired {key} at its worst Nc (the claim is at every Nc)",
+                        lambda r, key=key: min(r["paired"][key]["mean"]))
        for _, key, _ in DIFFERENCES},
     "rps": ("RPs built, mean over the Nc", lambda r: statistics.mean(r["rps"]["mean"])),
+    "rp effective": ("RP: fraction of seeds effective, mazes but b (4a: high)",
+                     lambda r: _effective(r, "rp", True)),
+    "rp effective b": ("RP: fraction of seeds effective for b (4a: low)",
+                       lambda r: _effective(r, "rp", False)),
+    "q effective others": ("Q: fraction of seeds effective, mazes but a (4b: low)",
+                           lambda r: _effective(r, "q", False)),
     **{f"holds {cid}": (f"claim {cid} holds (0 or 1)",
                         lambda r, cid=cid: float(r["claims"][cid] == HOLDS))
        for cid in JUDGED},
@@ -136,6 +155,7 @@ def mazes_study(sets=SETS, seeds=SEEDS, steps=20000, mode="fixed", params=None,
                      key=lambda r: -1 if r["set"] is None else r["set"])
     reference, rows = records[0], records[1:]
     values = {name: [f(r) for r in rows] for name, (_, f) in OUTCOMES.items()}
+    held = [sum(r["claims"][c] == HOLDS for c in JUDGED) for r in rows]
     return {"sets": rows, "reference": reference, "n_sets": sets, "first_set": first_set,
             "seeds": seeds, "steps": steps, "mode": mode, "nc": list(ncs),
             "fig3_nc": fig3_nc, "factors": {k: list(v) for k, v in FACTORS.items()},
@@ -145,4 +165,6 @@ def mazes_study(sets=SETS, seeds=SEEDS, steps=20000, mode="fixed", params=None,
                          for cid in reference["claims"]},
             "effects": factor_effects([r["factors"] for r in rows], values, FACTORS),
             "correlations": correlations([r["features"] for r in rows], values),
-            "holding": [r["set"] for r in rows if r["holds_all"]]}
+            "holding": [r["set"] for r in rows if r["holds_all"]],
+            "claims_held": {str(k): held.count(k) for k in range(len(JUDGED) + 1)},
+            "most_held": [r["set"] for r, k in zip(rows, held) if k == max(held, default=0)]}
