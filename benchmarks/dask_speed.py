@@ -3,14 +3,17 @@
 seven Nc x Q, PPC and RP, 20,000 steps) on local processes (the default), on a Dask
 LocalCluster of two worker processes and of one, round after round (so that the machine's
 load falls on each alike); then the scheduler's cost per task, from many tasks that do
-nothing. Every figure is a median over the rounds, printed with the load averages. The
-results of every way are checked to be the same. Asserts nothing else.
+nothing. Every figure is a median over the rounds, printed with the load averages; beside
+the wall time, the CPU seconds every process of the way spent (this one and its children,
+the workers among them, once they have ended), which a shared machine's load moves less.
+The results of every way are checked to be the same. Asserts nothing else.
 
     python benchmarks/dask_speed.py [--sets 20] [--seeds 20] [--rounds 3] [--tasks 2000]
 """
 
 import argparse
 import os
+import resource
 import statistics
 import time
 
@@ -21,6 +24,12 @@ from model.studies.sweep import FIG4_NC
 
 def load():
     return "load " + " ".join(f"{x:.1f}" for x in os.getloadavg())
+
+
+def cpu_seconds():
+    """CPU seconds of this process and of its children that have ended."""
+    return sum(r.ru_utime + r.ru_stime for r in (resource.getrusage(resource.RUSAGE_SELF),
+                                                  resource.getrusage(resource.RUSAGE_CHILDREN)))
 
 
 def nothing(x):
@@ -59,24 +68,29 @@ def main():
     ways = {"local processes (2)": (None, 2), "Dask LocalCluster, 2 workers": ("local", 2),
             "Dask LocalCluster, 1 worker": ("local", 1)}
     walls = {w: [] for w in ways}
+    cpus = {w: [] for w in ways}
     results = {}
     for r in range(args.rounds):
         for way, (address, workers) in ways.items():
+            cpu = cpu_seconds()
             with session(address, workers) as client:
                 if client:
                     client.wait_for_workers(workers)
                 t = time.perf_counter()
                 data = mazes_study(args.sets, args.seeds, workers=workers, progress=False)
                 walls[way].append(time.perf_counter() - t)
+            cpus[way].append(cpu_seconds() - cpu)      # the workers have ended: counted
             results[way] = (data["sets"], data["reference"])
-            print(f"  round {r + 1} {way:30s} {walls[way][-1]:7.1f} s  ({load()})",
-                  flush=True)
+            print(f"  round {r + 1} {way:30s} {walls[way][-1]:7.1f} s wall, "
+                  f"{cpus[way][-1]:6.1f} CPU s  ({load()})", flush=True)
     same = len({repr(v) for v in results.values()}) == 1
     base = statistics.median(walls["local processes (2)"])
     print(f"\nmedians ({load()}); results the same every way: {same}")
+    cpu_base = statistics.median(cpus["local processes (2)"])
     for way, w in walls.items():
-        m = statistics.median(w)
-        print(f"  {way:30s} {m:7.1f} s  {runs / m:7.0f} runs/s  x{m / base:.3f} of local")
+        m, c = statistics.median(w), statistics.median(cpus[way])
+        print(f"  {way:30s} {m:7.1f} s wall ({runs / m:5.0f} runs/s, x{m / base:.3f} of "
+              f"local), {c:6.1f} CPU s (x{c / cpu_base:.3f} of local)")
     one, two = (statistics.median(walls[f"Dask LocalCluster, {n}"])
                 for n in ("1 worker", "2 workers"))
     print(f"  two workers against one: {one / two:.2f} times as fast")

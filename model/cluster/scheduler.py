@@ -26,6 +26,10 @@ CONNECT_TIMEOUT = 10
 #: the workers end together and that a lost worker costs little.
 TASKS_PER_THREAD = 4
 
+#: The local cluster's workers: without the statistical profiler, which samples every
+#: thread's stack every 10 ms (a cost of its own for tasks of pure computation).
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+
 _ADDRESS = re.compile(r"^(?:(tcp|tls|ws|wss)://)?([A-Za-z0-9_.\-]+|\[[0-9A-Fa-f:]+\]):"
                       r"(\d{1,5})$")
 
@@ -65,8 +69,10 @@ def session(address, workers=None, timeout=None):
     address = check_address(address)
     timeout = CONNECT_TIMEOUT if timeout is None else timeout
     from distributed import Client, LocalCluster
+    import dask
     with contextlib.ExitStack() as stack:
         if address == LOCAL:
+            stack.enter_context(dask.config.set(WORKER_CONFIG))
             cluster = stack.enter_context(LocalCluster(
                 n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                 processes=True, dashboard_address=None, silence_logs=logging.ERROR))
