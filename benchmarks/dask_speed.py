@@ -3,10 +3,16 @@
 seven Nc x Q, PPC and RP, 20,000 steps) on local processes (the default), on a Dask
 LocalCluster of two worker processes and of one, round after round (so that the machine's
 load falls on each alike); then the scheduler's cost per task, from many tasks that do
-nothing. Every figure is a median over the rounds, printed with the load averages; beside
-the wall time, the CPU seconds every process of the way spent (this one and its children,
-the workers among them, once they have ended), which a shared machine's load moves less.
-The results of every way are checked to be the same. Asserts nothing else.
+nothing.
+
+Each way is timed warm: this process has loaded the compiled kernels before the local
+processes fork from it, and each cluster has run a small study before it is timed; the
+cluster's start (its processes, their imports, the kernels loaded) is timed apart, a cost
+of once per command. Beside the wall time, the CPU seconds the way spent: of this process
+(with the scheduler's thread) and of the local processes, or of the cluster's workers (read
+on each). Every figure is a median over the rounds, printed with the load averages; a
+shared machine's load moves the CPU seconds less than the wall times. The results of every
+way are checked to be the same. Asserts nothing else.
 
     python benchmarks/dask_speed.py [--sets 20] [--seeds 20] [--rounds 3] [--tasks 2000]
 """
@@ -26,10 +32,16 @@ def load():
     return "load " + " ".join(f"{x:.1f}" for x in os.getloadavg())
 
 
-def cpu_seconds():
-    """CPU seconds of this process and of its children that have ended."""
-    return sum(r.ru_utime + r.ru_stime for r in (resource.getrusage(resource.RUSAGE_SELF),
-                                                  resource.getrusage(resource.RUSAGE_CHILDREN)))
+def cpu_seconds(who=resource.RUSAGE_SELF):
+    """CPU seconds of this process (``RUSAGE_CHILDREN``: of its children that have
+    ended)."""
+    r = resource.getrusage(who)
+    return r.ru_utime + r.ru_stime
+
+
+def workers_cpu(client):
+    """CPU seconds of the cluster's workers so far, summed (0 without a cluster)."""
+    return sum(client.run(cpu_seconds).values()) if client else 0.0
 
 
 def nothing(x):
@@ -54,6 +66,27 @@ def per_task_overhead(tasks):
     return bulk, trip
 
 
+def small_study(workers):
+    return mazes_study(1, 2, steps=500, workers=workers, progress=False)
+
+
+def timed_way(address, workers, sets, seeds):
+    """One way's start (wall s; None for local processes), wall s, CPU s and results."""
+    start = time.perf_counter()
+    with session(address, workers) as client:
+        if client:
+            client.wait_for_workers(workers)
+            small_study(workers)                    # the workers load the kernels
+        started = time.perf_counter() - start if client else None
+        cpu = cpu_seconds() + cpu_seconds(resource.RUSAGE_CHILDREN) + workers_cpu(client)
+        t = time.perf_counter()
+        data = mazes_study(sets, seeds, workers=workers, progress=False)
+        wall = time.perf_counter() - t
+        cpu = cpu_seconds() + cpu_seconds(resource.RUSAGE_CHILDREN) + workers_cpu(client) \
+            - cpu
+    return started, wall, cpu, (data["sets"], data["reference"])
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -65,34 +98,29 @@ def main():
     runs = (args.sets + 1) * runs_per_set(args.seeds, FIG4_NC)
     print(f"maze-set study: {args.sets} sets and the reference x {args.seeds} seeds, "
           f"{runs} runs of 20,000 steps; {args.rounds} rounds; {load()}")
+    small_study(1)                                  # the kernels loaded here, for the forks
     ways = {"local processes (2)": (None, 2), "Dask LocalCluster, 2 workers": ("local", 2),
             "Dask LocalCluster, 1 worker": ("local", 1)}
-    walls = {w: [] for w in ways}
-    cpus = {w: [] for w in ways}
+    figures = {w: [] for w in ways}
     results = {}
     for r in range(args.rounds):
         for way, (address, workers) in ways.items():
-            cpu = cpu_seconds()
-            with session(address, workers) as client:
-                if client:
-                    client.wait_for_workers(workers)
-                t = time.perf_counter()
-                data = mazes_study(args.sets, args.seeds, workers=workers, progress=False)
-                walls[way].append(time.perf_counter() - t)
-            cpus[way].append(cpu_seconds() - cpu)      # the workers have ended: counted
-            results[way] = (data["sets"], data["reference"])
-            print(f"  round {r + 1} {way:30s} {walls[way][-1]:7.1f} s wall, "
-                  f"{cpus[way][-1]:6.1f} CPU s  ({load()})", flush=True)
+            started, wall, cpu, results[way] = timed_way(address, workers, args.sets,
+                                                         args.seeds)
+            figures[way].append((started, wall, cpu))
+            print(f"  round {r + 1} {way:30s} {wall:6.1f} s wall, {cpu:6.1f} CPU s"
+                  + (f", started in {started:.1f} s" if started else "")
+                  + f"  ({load()})", flush=True)
     same = len({repr(v) for v in results.values()}) == 1
-    base = statistics.median(walls["local processes (2)"])
+    med = {w: [statistics.median(f[i] for f in fs) if fs[0][i] is not None else None
+               for i in range(3)] for w, fs in figures.items()}
+    _, base, cpu_base = med["local processes (2)"]
     print(f"\nmedians ({load()}); results the same every way: {same}")
-    cpu_base = statistics.median(cpus["local processes (2)"])
-    for way, w in walls.items():
-        m, c = statistics.median(w), statistics.median(cpus[way])
-        print(f"  {way:30s} {m:7.1f} s wall ({runs / m:5.0f} runs/s, x{m / base:.3f} of "
-              f"local), {c:6.1f} CPU s (x{c / cpu_base:.3f} of local)")
-    one, two = (statistics.median(walls[f"Dask LocalCluster, {n}"])
-                for n in ("1 worker", "2 workers"))
+    for way, (started, wall, cpu) in med.items():
+        print(f"  {way:30s} {wall:6.1f} s wall ({runs / wall:5.0f} runs/s, x{wall / base:.3f}"
+              f" of local), {cpu:6.1f} CPU s (x{cpu / cpu_base:.3f})"
+              + (f"; started in {started:.1f} s" if started else ""))
+    one, two = med["Dask LocalCluster, 1 worker"][1], med["Dask LocalCluster, 2 workers"][1]
     print(f"  two workers against one: {one / two:.2f} times as fast")
     bulk, trip = per_task_overhead(args.tasks)
     print(f"\nscheduler's cost per task ({args.tasks} tasks that do nothing, two workers): "
