@@ -160,6 +160,8 @@ REFUSALS = {
         (["--learners", "q", "q"], ["--learners q q: each at most once"]),
         (["--learners", "mmrl"], ["argument --learners: invalid choice: 'mmrl'"]),
         (["--out", "{blocker}/o"], ["cannot write", "blocker is a file, not a folder"]),
+        (["--scheduler", "nowhere"], ["argument --scheduler: 'nowhere': give local or a "
+                                      "scheduler's address"]),
     ],
     "flow.synth": WORLD_REFUSALS + [
         (["--jobs", "0"], ["argument --jobs: '0' is not a positive integer"]),
@@ -181,6 +183,8 @@ REFUSALS = {
         (["--n", "2", "--inject", "1:99999"], ["--inject 1:99999: configuration 1 runs",
                                                "steps, so STEP must be 0 to"]),
         (["--out", "{blocker}/o"], ["cannot write", "blocker is a file, not a folder"]),
+        (["--scheduler", "host:0"], ["argument --scheduler: 'host:0': give local or a "
+                                     "scheduler's address", "port 1 to 65535"]),
     ],
 }
 
