@@ -14,11 +14,10 @@ A batch is one learner at one Nc over every seed, a task on a pool of local proc
 start while the main process builds the closed loop), then one process of the native
 main for the batch's runs, then the comparisons. A line per finished batch. The world is
 the six 5x5 mazes, or those of ``--mazes FILE`` (the grid comes from the file). ``--design
-multi_loop`` runs the sweep on the multi-learner loop (:class:`hdl.multi.loop.MultiLoop`, ``--slots P``
-learners, default 8) instead: its native main takes a batch's runs P at a time, each
-learner slot one run, and every run is checked the same way (its records, and the clock of
-its last record). Writes ``OUT/fig4_rtl.png``,
-``OUT/runs.json`` (every run) and ``OUT/summary.json`` (atomically): a manifest (the
+multi_loop`` runs the sweep on the multi-learner loop (:class:`hdl.multi.loop.MultiLoop`,
+``--slots P`` learners, default 8) instead: its native main takes a batch's runs P at a
+time, each learner slot one run, and every run is checked the same way (its records, and
+the clock of its last record). Writes ``OUT/fig4_rtl.png``, ``OUT/runs.json`` (every run) and ``OUT/summary.json`` (atomically): a manifest (the
 parameters, the ``--set`` overrides, the maze file, the command, the project's version and
 commit, the tools), ``runs``, ``steps``, ``mismatches`` (and the first ones),
 ``rtl_steps_per_s`` (steps over the native main's wall seconds, per process) and
