@@ -17,8 +17,8 @@ the six 5x5 mazes, or those of ``--mazes FILE`` (the grid comes from the file). 
 multi_loop`` runs the sweep on the multi-learner loop (:class:`hdl.multi.loop.MultiLoop`,
 ``--slots P`` learners, default 8) instead: its native main takes a batch's runs P at a
 time, each learner slot one run, and every run is checked the same way (its records, and
-the clock of its last record). Writes ``OUT/fig4_rtl.png``, ``OUT/runs.json`` (every run) and ``OUT/summary.json`` (atomically): a manifest (the
-parameters, the ``--set`` overrides, the maze file, the command, the project's version and
+the clock of its last record). Writes ``OUT/fig4_rtl.png``, ``OUT/runs.json`` (every run)
+and ``OUT/summary.json`` (atomically): a manifest (the parameters, the ``--set`` overrides, the maze file, the command, the project's version and
 commit, the tools), ``runs``, ``steps``, ``mismatches`` (and the first ones),
 ``rtl_steps_per_s`` (steps over the native main's wall seconds, per process) and
 ``rtl_cpu_steps_per_s`` (over its CPU seconds), ``wall_s``, ``build_s``, ``model_s``, the
