@@ -4,15 +4,14 @@ N random configurations (:mod:`sim.regress_draw`), deterministic from SEED, each
 core's generated Verilog under Icarus Verilog against the golden model, the groups that
 share a build spread over local processes (or, with ``--scheduler``, a Dask cluster's
 workers: :mod:`model.cluster`; they must share the output folder, as on one machine). A
-divergence is shrunk (:mod:`sim.shrink`) to a small configuration that still fails,
-written as ``repro-INDEX.json``, which ``make sim CONFIG=that-file`` replays. Writes
+divergence is shrunk (:mod:`sim.shrink`) to a small configuration that still fails, written
+as ``repro-INDEX.json``, which ``make sim CONFIG=that-file`` replays. Writes
 ``summary.json`` (atomically): a manifest (the command, the project's version and commit,
-the tools), the configurations, steps, divergences,
-generator errors, wall time and the coverage bins with their hit counts
-(:mod:`sim.coverage`); the run fails (exit status 1) on a divergence or a required bin not
-hit. Bad input (counts that are not positive, an ``--inject`` that names no step of the run,
-an output folder that cannot be written) is refused with one line ``error: ...`` and exit
-code 2 before any simulation.
+the tools), the configurations, steps, divergences, generator errors, wall time and the
+coverage bins with their hit counts (:mod:`sim.coverage`); the run fails (exit status 1) on
+a divergence or a required bin not hit. Bad input (counts that are not positive, an
+``--inject`` that names no step of the run, an output folder that cannot be written) is
+refused with one line ``error: ...`` and exit code 2 before any simulation.
 
     python -m sim.regress [--n 1000] [--seed 1] [--jobs N] [--out build/regress]
                           [--scheduler ADDRESS|local]

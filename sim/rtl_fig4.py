@@ -11,24 +11,23 @@ model of the same loop.
 A batch is one learner at one Nc over every seed, a task on a pool of local processes
 (``--jobs``, default one per core; or with ``--scheduler`` a Dask cluster's workers,
 :mod:`model.cluster`, which must share the output folder): the golden model's runs (which
-start while the main process builds the closed loop), then one process of the native
-main for the batch's runs, then the comparisons. A line per finished batch. The world is
-the six 5x5 mazes, or those of ``--mazes FILE`` (the grid comes from the file). ``--design
+start while the main process builds the closed loop), then one process of the native main
+for the batch's runs, then the comparisons. A line per finished batch. The world is the six
+5x5 mazes, or those of ``--mazes FILE`` (the grid comes from the file). ``--design
 multi_loop`` runs the sweep on the multi-learner loop (:class:`hdl.multi.loop.MultiLoop`,
 ``--slots P`` learners, default 8) instead: its native main takes a batch's runs P at a
 time, each learner slot one run, and every run is checked the same way (its records, and
 the clock of its last record). Writes ``OUT/fig4_rtl.png``, ``OUT/runs.json`` (every run)
-and ``OUT/summary.json`` (atomically): a manifest (the parameters, the ``--set`` overrides, the maze file, the command, the project's version and
-commit, the tools), ``runs``, ``steps``, ``mismatches`` (and the first ones),
-``rtl_steps_per_s`` (steps over the native main's wall seconds, per process) and
-``rtl_cpu_steps_per_s`` (over its CPU seconds), ``wall_s``, ``build_s``, ``model_s``, the
-load averages before and after, and per Nc the mean rewards (and 95% intervals) of
-hardware and model. A reward here is
-the rewards the learner observed in its steps' records (the last action's outcome comes
-after the last record). Exit status 1 if any run mismatched; bad input (parameters the
-core cannot take, a maze file that cannot be read, an output folder that cannot be
-written, counts that are not positive) is refused with one line ``error: ...`` and exit
-code 2 before anything is built.
+and ``OUT/summary.json`` (atomically): a manifest (the parameters, the ``--set`` overrides,
+the maze file, the command, the project's version and commit, the tools), ``runs``,
+``steps``, ``mismatches`` (and the first ones), ``rtl_steps_per_s`` (steps over the native
+main's wall seconds, per process) and ``rtl_cpu_steps_per_s`` (over its CPU seconds),
+``wall_s``, ``build_s``, ``model_s``, the load averages before and after, and per Nc the
+mean rewards (and 95% intervals) of hardware and model. A reward here is the rewards the
+learner observed in its steps' records (the last action's outcome comes after the last
+record). Exit status 1 if any run mismatched; bad input (parameters the core cannot take, a
+maze file that cannot be read, an output folder that cannot be written, counts that are not
+positive) is refused with one line ``error: ...`` and exit code 2 before anything is built.
 """
 
 import argparse
