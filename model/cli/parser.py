@@ -98,6 +98,9 @@ examples:
   python -m model mmrl
   python -m model detection --nc 1000
   python -m model claims                  the paper's claims, each with a verdict
+  python -m model mazes-study --sets 100  the claims under generated maze sets
+  python -m model claims --scheduler local   the same on a Dask cluster of local
+                                          processes (or --scheduler HOST:PORT)
 
 Every command takes --set NAME=VALUE to change a parameter: python -m model
 COMMAND --help lists the names with the paper's symbols (K is rate_window,
