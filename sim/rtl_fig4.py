@@ -9,26 +9,25 @@ the Python ``World``'s of ``make figures``: the plot sets the hardware beside th
 model of the same loop.
 
 A batch is one learner at one Nc over every seed, a task on a pool of local processes
-(``--jobs``, default one per core): the golden model's runs (which start while the main
-process builds the closed loop), then one process of the native main for the batch's
-runs, then the comparisons. A line per finished batch. The world is the six 5x5 mazes, or
-those of ``--mazes FILE`` (the grid comes from the file). ``--design multi_loop`` runs
-the sweep on the multi-learner loop (:class:`hdl.multi.loop.MultiLoop`, ``--slots P``
-learners, default 8) instead: its native main takes a batch's runs P at a time, each
-learner slot one run, and every run is checked the same way (its records, and the clock of
-its last record). Writes ``OUT/fig4_rtl.png``,
-``OUT/runs.json`` (every run) and ``OUT/summary.json`` (atomically): a manifest (the
-parameters, the ``--set`` overrides, the maze file, the command, the project's version and
-commit, the tools), ``runs``, ``steps``, ``mismatches`` (and the first ones),
-``rtl_steps_per_s`` (steps over the native main's wall seconds, per process) and
-``rtl_cpu_steps_per_s`` (over its CPU seconds), ``wall_s``, ``build_s``, ``model_s``, the
-load averages before and after, and per Nc the mean rewards (and 95% intervals) of
-hardware and model. A reward here is
-the rewards the learner observed in its steps' records (the last action's outcome comes
-after the last record). Exit status 1 if any run mismatched; bad input (parameters the
-core cannot take, a maze file that cannot be read, an output folder that cannot be
-written, counts that are not positive) is refused with one line ``error: ...`` and exit
-code 2 before anything is built.
+(``--jobs``, default one per core; or with ``--scheduler`` a Dask cluster's workers,
+:mod:`model.cluster`, which must share the output folder): the golden model's runs (which
+start while the main process builds the closed loop), then one process of the native main
+for the batch's runs, then the comparisons. A line per finished batch. The world is the six
+5x5 mazes, or those of ``--mazes FILE`` (the grid comes from the file). ``--design
+multi_loop`` runs the sweep on the multi-learner loop (:class:`hdl.multi.loop.MultiLoop`,
+``--slots P`` learners, default 8) instead: its native main takes a batch's runs P at a
+time, each learner slot one run, and every run is checked the same way (its records, and
+the clock of its last record). Writes ``OUT/fig4_rtl.png``, ``OUT/runs.json`` (every run)
+and ``OUT/summary.json`` (atomically): a manifest (the parameters, the ``--set`` overrides,
+the maze file, the command, the project's version and commit, the tools), ``runs``,
+``steps``, ``mismatches`` (and the first ones), ``rtl_steps_per_s`` (steps over the native
+main's wall seconds, per process) and ``rtl_cpu_steps_per_s`` (over its CPU seconds),
+``wall_s``, ``build_s``, ``model_s``, the load averages before and after, and per Nc the
+mean rewards (and 95% intervals) of hardware and model. A reward here is the rewards the
+learner observed in its steps' records (the last action's outcome comes after the last
+record). Exit status 1 if any run mismatched; bad input (parameters the core cannot take, a
+maze file that cannot be read, an output folder that cannot be written, counts that are not
+positive) is refused with one line ``error: ...`` and exit code 2 before anything is built.
 """
 
 import argparse
@@ -43,7 +42,8 @@ import time
 from pathlib import Path
 
 from flow.synth_harness import check_design
-from model.cli.options import Parser, positive
+from model.cli.options import Parser, add_scheduler, positive
+from model.cluster import pool, session
 from model.maze import MazeError
 from model.output import OutputError, atomic_file, check_writable, manifest, write_atomic
 from model.params import LEARNERS, ParamError
@@ -120,9 +120,8 @@ def sweep(params, learners=LEARNERS, ncs=FIG4_NC, seeds=20, steps=20000, jobs=No
     try:
         # spawned, not forked: the main process may hold threads (Amaranth's, the build's)
         context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(max_workers=jobs,
-                                                    mp_context=context) as pool:
-            futures = [pool.submit(run_batch, t) for t in tasks]
+        with pool(jobs, mp_context=context) as executor:
+            futures = [executor.submit(run_batch, t) for t in tasks]
             try:
                 native = fastpath.build(params, mazes, make_vars=make_vars, log=report,
                                         design=design, learners=slots)
@@ -224,6 +223,7 @@ def main(argv=None):
     ap.add_argument("--engine", choices=ENGINES, default=ENGINE,
                     help="the golden model's engine: compiled (the default), batch or "
                          "scalar (batch and scalar both run the scalar learner)")
+    add_scheduler(ap)
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     load_before = os.getloadavg()
@@ -241,11 +241,15 @@ def main(argv=None):
         print(f"error: {e}", file=sys.stderr)
         return 2
     try:
-        native, batches = sweep(params, args.learners, args.nc, args.seeds, args.steps,
-                                args.jobs, args.out, args.keep_traces, mazes=mazes,
-                                report=lambda line: print(line, flush=True),
-                                make_vars=fastpath.MAKE_VARS, design=args.design,
-                                slots=args.slots, engine=args.engine)
+        with session(args.scheduler, args.jobs):
+            native, batches = sweep(params, args.learners, args.nc, args.seeds, args.steps,
+                                    args.jobs, args.out, args.keep_traces, mazes=mazes,
+                                    report=lambda line: print(line, flush=True),
+                                    make_vars=fastpath.MAKE_VARS, design=args.design,
+                                    slots=args.slots, engine=args.engine)
+    except ParamError as e:         # a scheduler that does not answer
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     except RuntimeError as e:       # the build or the native main failed: not bad input
         print(f"error: {e}", file=sys.stderr)
         return 1
