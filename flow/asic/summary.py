@@ -117,16 +117,20 @@ def publish(out="build/asic", designs=("core-small", "core"), root="."):
 
 
 def main(argv=None):
-    """``python -m flow.asic.summary [--out build/asic]``: :func:`publish`."""
+    """``python -m flow.asic.summary [--out build/asic] [--design NAME ...]``:
+    :func:`publish`."""
     import argparse
     import sys
     ap = argparse.ArgumentParser(prog="python -m flow.asic.summary", description=(
-        "copy the LSI flow's summary of core-small and core into docs/data, its table "
-        "into the README and the routed layout's picture into docs/figures"))
+        "copy the LSI flow's summary of core-small and core (or --design's) into "
+        "docs/data, its table into the README and the routed layout's picture into "
+        "docs/figures"))
     ap.add_argument("--out", default="build/asic")
+    ap.add_argument("--design", action="append", default=None,
+                    help="a design to publish (repeatable; default core-small and core)")
     args = ap.parse_args(argv)
     try:
-        publish(args.out)
+        publish(args.out, designs=tuple(args.design or ("core-small", "core")))
     except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
