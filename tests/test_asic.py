@@ -296,6 +296,21 @@ def test_the_power_window_lies_in_the_routed_run():
     assert power_window(2_000, 2_000) == (200, 399)
 
 
+def test_via_stack_is_the_routers_and_keys_the_routing_only(tmp_path):
+    from flow.asic.project import PlaceOptions, TECH_VIA_STACK, set_via_stack
+    cfg = tmp_path / "top.cfg"
+    cfg.write_text("read_lef x.lef\nvia stack 1\nvdd vdd\n")
+    set_via_stack(tmp_path, "top", 3)
+    assert cfg.read_text() == "read_lef x.lef\nvia stack 3\nvdd vdd\n"
+    default, stacked = PlaceOptions(), PlaceOptions(via_stack=2)
+    assert default.via_stack == TECH_VIA_STACK and default.route_dict() == default.as_dict()
+    assert stacked.as_dict() == default.as_dict()              # the placement is the same
+    assert stacked.route_dict() == {**default.as_dict(), "via_stack": 2}
+    cfg.write_text("read_lef x.lef\n")
+    with pytest.raises(tools.FlowError, match="no 'via stack' line"):
+        set_via_stack(tmp_path, "top", 2)
+
+
 def test_missing_packages_without_root_name_the_command(monkeypatch):
     monkeypatch.setattr(tools, "missing_packages", lambda: ["qflow", "opensta"])
     monkeypatch.setattr(tools.os, "geteuid", lambda: 1000)

@@ -1,6 +1,6 @@
 """``python -m flow.asic [--design core-small|core|closed-loop|lfsr] [--clock-ns N]
-[--set NAME=VALUE] [--steps N] [--routed-steps N] [--abc-delay PS] [--no-layout] [--fast F] [--seed S] [--density D]
-[--out build/asic]``:
+[--set NAME=VALUE] [--steps N] [--routed-steps N] [--abc-delay PS] [--no-layout] [--fast F]
+[--seed S] [--density D] [--via-stack N] [--out build/asic]``:
 the LSI flow of a design (see :mod:`flow.asic.run` and docs/lsi.md), its summary in
 ``OUT/DESIGN/summary.json``, and every design's in ``OUT/summary.json`` and
 ``OUT/summary.md``."""
@@ -15,7 +15,7 @@ from model.output import OutputError, check_writable, write_atomic
 from model.params import ParamError
 
 from .designs import DESIGNS, design_params
-from .project import PlaceOptions
+from .project import TECH_VIA_STACK, PlaceOptions
 from .run import FIG3_STEPS, ROUTED_STEPS, run
 from .summary import merge_summary, summary_markdown
 from .tools import FlowError
@@ -59,6 +59,9 @@ def main(argv=None):
     ap.add_argument("--density", type=float, default=0.6,
                     help="the cells' share of the rows before placement (qflow's "
                          "initial_density; default 0.6)")
+    ap.add_argument("--via-stack", type=positive, default=TECH_VIA_STACK,
+                    help="vias qrouter may stack at a point (default qflow's "
+                         f"{TECH_VIA_STACK} for these cells)")
     args = ap.parse_args(argv)
     try:
         design_params(args.design, args.set)
@@ -68,7 +71,8 @@ def main(argv=None):
             raise ParamError(f"--routed-steps {args.routed_steps}: the routed run is the "
                              f"first steps of the synthesized run's {args.steps}")
         check_writable(args.out, folder=True)
-        place = PlaceOptions(fast=args.fast, seed=args.seed, density=args.density)
+        place = PlaceOptions(fast=args.fast, seed=args.seed, density=args.density,
+                             via_stack=args.via_stack)
         entry = run(args.design, args.out, clock_ns=args.clock_ns, assignments=args.set,
                     place=place, steps=args.steps, routed_steps=args.routed_steps,
                     layout=args.layout,

@@ -22,15 +22,20 @@ from model.output import write_atomic
 
 from .tools import TECH, FlowError
 
-__all__ = ["STAGES", "PlaceOptions", "write_project", "stage_key", "run_stage", "read_done"]
+__all__ = ["STAGES", "PlaceOptions", "TECH_VIA_STACK", "set_via_stack", "write_project",
+           "stage_key", "run_stage", "read_done"]
 
 #: The qflow processes the flow runs, in order (static timing is OpenSTA's, run by
 #: :mod:`flow.asic.timing`, between place and route and after route).
 STAGES = ("synthesize", "place", "route", "migrate", "drc", "lvs", "gdsii")
 
 
+#: qrouter's ``via stack`` as qflow's script for the OSU cells sets it: no via on another.
+TECH_VIA_STACK = 1
+
+
 class PlaceOptions:
-    """graywolf's effort and seed, and the cells' initial density.
+    """graywolf's effort and seed, the cells' initial density, and qrouter's via stacking.
 
     Parameters
     ----------
@@ -45,13 +50,36 @@ class PlaceOptions:
         take this fraction of the rows (room for the router), or None for graywolf's own
         packing (about 90% of the rows, which qrouter did not finish on a 6,000-cell core
         in half an hour).
+    via_stack : int
+        qrouter's ``via stack``: how many vias it may stack at a point (qflow's script for
+        these cells sets 1, :data:`TECH_VIA_STACK`, though the cells' magic rules declare
+        every contact stackable); written into the router's script before routing.
     """
 
-    def __init__(self, fast=8, seed=12345, density=0.6):
+    def __init__(self, fast=8, seed=12345, density=0.6, via_stack=TECH_VIA_STACK):
         self.fast, self.seed, self.density = int(fast), int(seed), density
+        self.via_stack = int(via_stack)
 
     def as_dict(self):
+        """The placement's options (its stage's key)."""
         return {"fast": self.fast, "seed": self.seed, "density": self.density}
+
+    def route_dict(self):
+        """The routing's options (its stage's key): the placement's, and the via stacking
+        where it is not qflow's."""
+        extra = {} if self.via_stack == TECH_VIA_STACK else {"via_stack": self.via_stack}
+        return {**self.as_dict(), **extra}
+
+
+def set_via_stack(folder, top, stack):
+    """Set ``via stack`` in the router's script (``TOP.cfg``, which the placement writes)."""
+    path = Path(folder, f"{top}.cfg")
+    text = path.read_text()
+    new, found = re.subn(r"^via stack \S+$", f"via stack {stack}", text, flags=re.MULTILINE)
+    if not found:
+        raise FlowError(f"{path}: no 'via stack' line for the router")
+    if new != text:
+        write_atomic(str(path), new)
 
 
 def _par_text(template, options):

@@ -23,7 +23,7 @@ from model.output import manifest, write_atomic
 
 from . import gate_level_runs, reports
 from .designs import DESIGNS, design_params, design_verilog
-from .project import PlaceOptions, run_stage, stage_key, write_project
+from .project import PlaceOptions, run_stage, set_via_stack, stage_key, write_project
 from .netlist import instances, register_outputs
 from .timing import Constraints, parse_path, parse_results, run_sta, sta_script
 from .layout_png import render
@@ -157,7 +157,10 @@ def _layout(folder, top, key, place, versions, constraints, seconds, reused, pro
     """Placement, timing before and after routing, routing, DRC, LVS, the GDS and its
     picture. Returns the summary's entries of the layout and the routed timing."""
     for stage in ("place", "route"):
-        key = stage_key(key, stage, place.as_dict(), versions)
+        if stage == "route":
+            set_via_stack(folder, top, place.via_stack)
+        options = place.as_dict() if stage == "place" else place.route_dict()
+        key = stage_key(key, stage, options, versions)
         seconds[stage], was = run_stage(folder, top, stage, key, progress)
         if was:
             reused.append(stage)
@@ -253,7 +256,7 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
             "critical_path": {"routed": post["critical_path"],
                               "placed": pre["critical_path"]},
             "registers_only": {"routed": post["internal"], "placed": pre["internal"]},
-            "place": place.as_dict(), **entries})
+            "place": place.route_dict(), **entries})
         timed = post
     else:
         sdf_in = None

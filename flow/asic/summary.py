@@ -134,7 +134,9 @@ def main(argv=None):
     except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    print(f"wrote {PUBLISHED['summary']}, the README's LSI table and {PUBLISHED['picture']}")
+    print(f"wrote {PUBLISHED['summary']} and the README's LSI table"
+          + (f"; copied the layout's picture to {PUBLISHED['picture']}"
+             if "core-small" in (args.design or ("core-small",)) else ""))
     return 0
 
 
