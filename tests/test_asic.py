@@ -406,3 +406,14 @@ def test_publish_writes_the_readme_table_from_the_summary(tmp_path):
     (out / "core" / "summary.json").write_text(json.dumps(_entry("core", complete=False)))
     with pytest.raises(ValueError, match="core/summary.json: missing or unfinished"):
         summary.publish(out, root=tmp_path)
+
+
+def test_the_readme_table_is_the_published_summary():
+    """The README's LSI figures are the published summary's (python -m flow.asic.summary)."""
+    root = Path(__file__).parent.parent
+    published = json.loads((root / summary.PUBLISHED["summary"]).read_text())
+    assert published["designs"], "the published summary holds no design"
+    for entry in published["designs"].values():
+        assert entry["complete"] and entry["manifest"]["commit"]
+    table = summary.readme_table((root / "README.md").read_text())
+    assert table == summary.summary_markdown(published)
