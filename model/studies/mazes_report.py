@@ -29,8 +29,8 @@ def _quantiles(values):
 def _verdict_lines(data):
     ref = data["reference"]["claims"]
     lines = ["## The verdicts across the sets", "",
-             f"Each claim judged per set as `python -m model claims` judges it; the last "
-             f"column is the project's own mazes (`model/mazes.txt`) under the same runs.", "",
+             "Each claim judged per set as `python -m model claims` judges it; the last "
+             "column is the project's own mazes (`model/mazes.txt`) under the same runs.", "",
              "| claim | holds | refuted | not significant | `model/mazes.txt` |",
              "|---|---:|---:|---:|---|"]
     for cid, counts in data["verdicts"].items():
