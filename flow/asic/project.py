@@ -52,8 +52,9 @@ class PlaceOptions:
         in half an hour).
     via_stack : int
         qrouter's ``via stack``: how many vias it may stack at a point (qflow's script for
-        these cells sets 1, :data:`TECH_VIA_STACK`, though the cells' magic rules declare
-        every contact stackable); written into the router's script before routing.
+        these cells sets 1, :data:`TECH_VIA_STACK`; with 2 the router converges faster but
+        magic's DRC fails the stacked vias); written into the router's script before
+        routing.
     """
 
     def __init__(self, fast=8, seed=12345, density=0.6, via_stack=TECH_VIA_STACK):
