@@ -1,6 +1,8 @@
 """The host's driver of the board link over a serial port (pyserial): one request, one
 answer (``docs/board.md``). :class:`Link` sends commands and decodes the chip's responses
-with :mod:`host.codec`; a NAK raises :class:`Refused` with its reason.
+with :mod:`host.codec`; a NAK raises :class:`Refused` with its reason. Before each request
+the link drops whatever the chip sent that no request waits for (a refused frame's second
+NAK), so that answers stay paired with their requests.
 """
 
 import struct
@@ -61,6 +63,11 @@ def record_decoder(params, world_on_chip):
     return decode
 
 
+#: How long the line must be quiet after a NAK before the next request: a refused frame's
+#: trailing bytes can draw a second NAK (noise, or busy) a few milliseconds after the first.
+NAK_QUIET_S = 0.02
+
+
 class Link:
     """The chip behind a serial port.
 
@@ -108,10 +115,35 @@ class Link:
                     raise LinkError(str(e)) from None
         return self.frames.pop(0)
 
+    def drain(self, quiet=0.0):
+        """Drop what the chip sent that no request waits for: the frames decoded, the bytes
+        waiting, and with ``quiet`` (seconds) whatever comes until the line has been quiet
+        that long. Each request drains first, and a NAK drains for :data:`NAK_QUIET_S`, so
+        that an answer is never taken for the next request's."""
+        self.frames.clear()
+        waiting = getattr(self.port, "in_waiting", None)
+        if waiting is None:
+            return
+        end = time.monotonic() + quiet
+        while True:
+            n = self.port.in_waiting
+            if n:
+                self.port.read(n)
+                end = time.monotonic() + quiet
+            elif time.monotonic() >= end:
+                break
+            else:
+                time.sleep(0.001)
+        self.decoder = Decoder()
+
+    def _refused(self, payload):
+        self.drain(NAK_QUIET_S)
+        return Refused(payload[0], payload[1])
+
     def _answer(self, cmd, timeout=None):
         code, payload = self.read_frame(timeout)
         if code == lf.NAK:
-            raise Refused(payload[0], payload[1])
+            raise self._refused(payload)
         if code != lf.ack_code(cmd):
             raise LinkError(f"expected the answer to {lf.Cmd.NAMES[cmd]}, got code "
                             f"0x{code:02x}")
@@ -119,6 +151,7 @@ class Link:
 
     def request(self, cmd, payload=b"", timeout=None):
         """Send a command; return its answer's payload (:class:`Refused` on a NAK)."""
+        self.drain()
         self.send_raw(encode(cmd, payload))
         return self._answer(cmd, timeout)
 
@@ -157,6 +190,7 @@ class Link:
         """Run ``steps`` steps on the chip's world; with ``trace``, returns the records
         (each also given to ``on_record``). Returns ``(records, steps, reward)``, the last
         two since the reset."""
+        self.drain()
         self.send_raw(encode(lf.Cmd.RUN, run_payload(steps, trace)))
         records = []
         while True:
@@ -168,7 +202,7 @@ class Link:
                     on_record(rec)
                 continue
             if code == lf.NAK:
-                raise Refused(payload[0], payload[1])
+                raise self._refused(payload)
             if code != lf.ack_code(lf.Cmd.RUN):
                 raise LinkError(f"expected the answer to run, got code 0x{code:02x}")
             total, reward = struct.unpack("<II", payload)

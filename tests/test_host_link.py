@@ -3,6 +3,7 @@
 trip and the CRC's check value; the link's build checks."""
 
 import random
+import time
 
 import pytest
 from amaranth.sim import Simulator
@@ -10,6 +11,7 @@ from amaranth.sim import Simulator
 from hdl.link import framing as lf
 from hdl.link.host_link import FrameReceiver, HostLink
 from host.codec import Decoder, FrameError, ReferenceReceiver, encode
+from host.link import Link, Refused
 from model.params import Params, ParamError
 
 TIMEOUT = 24
@@ -201,3 +203,68 @@ def test_link_checks():
         FrameReceiver(1)
     with pytest.raises(ParamError, match="divisor"):
         HostLink(Params(), False, 2)
+
+
+class _LateNakChip:
+    """A serial port whose chip answers READ_Q with the state's row (``state * 4 + action``)
+    and refuses a frame corrupted on the line twice, as the board does when a noise byte
+    lands before the CRC: NAK (CRC) at once, then NAK (busy) for the trailing bytes a few
+    milliseconds later (and in any case before the answer to the next frame)."""
+
+    def __init__(self):
+        self.out, self.late, self.corrupt_next = bytearray(), [], False
+
+    def _due(self):
+        now = time.monotonic()
+        for t, data in [x for x in self.late if x[0] <= now]:
+            self.out += data
+            self.late.remove((t, data))
+
+    @property
+    def in_waiting(self):
+        self._due()
+        return len(self.out)
+
+    def write(self, data):
+        # the chip has sent the second NAK before it answers anything after it
+        self.out += b"".join(d for _, d in self.late)
+        self.late.clear()
+        decoded = Decoder().feed(bytes(data))
+        for cmd, payload in decoded:
+            if self.corrupt_next:
+                self.corrupt_next = False
+                self.out += encode(lf.NAK, bytes([N.CRC, cmd]))
+                self.late.append((time.monotonic() + 0.005,
+                                  encode(lf.NAK, bytes([N.BUSY, cmd]))))
+                continue
+            row = 0
+            for a in range(4):
+                row |= (payload[0] * 4 + a) << (a * 16)
+            self.out += encode(lf.ack_code(cmd), row.to_bytes(8, "little"))
+
+    def flush(self):
+        pass
+
+    def read(self, n=1):
+        self._due()
+        if not self.out:
+            time.sleep(0.001)
+            self._due()
+        data, self.out[:] = bytes(self.out[:n]), self.out[n:]
+        return data
+
+    def close(self):
+        pass
+
+
+def test_answers_stay_paired_with_their_requests_after_a_double_nak():
+    """A frame refused twice (the second NAK late) must not shift the answers: the next
+    requests get their own rows, not the ones before."""
+    chip = _LateNakChip()
+    link = Link(chip, Params(q_width=16, q_frac=14), timeout=2)
+    assert link.read_q(3) == [12, 13, 14, 15]
+    chip.corrupt_next = True
+    with pytest.raises(Refused, match="bad CRC"):
+        link.read_q(5)
+    assert link.read_q(17) == [68, 69, 70, 71]
+    assert link.read_q(3) == [12, 13, 14, 15]
