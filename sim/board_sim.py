@@ -176,9 +176,14 @@ def bad_frames(world_on_chip, n_states):
         ("noise", bytes([0x00, 0xFF, 0x13, 0x37, 0x5A]), lf.Nak.NOISE),
         ("learner 3", encode(lf.Cmd.CONFIG, config_payload(3, 5, 6, 7)), lf.Nak.VALUE),
         ("seed 0", encode(lf.Cmd.CONFIG, config_payload(1, 0, 6, 7)), lf.Nak.VALUE),
+        ("world seed 0", encode(lf.Cmd.CONFIG, config_payload(1, 5, 0, 7)), lf.Nak.VALUE),
+        ("world seed past 31 bits",
+         encode(lf.Cmd.CONFIG, config_payload(1, 5, 0xFFFFFFFF, 7)), lf.Nak.VALUE),
+        ("Nc 0", encode(lf.Cmd.CONFIG, config_payload(1, 5, 6, 0)), lf.Nak.VALUE),
         ("state outside the grid", encode(lf.Cmd.READ_Q, bytes([n_states])), lf.Nak.VALUE),
         ("not this build's", unsupported, lf.Nak.UNSUPPORTED),
-    ]
+    ] + ([("RUN flags beyond bit 0", encode(lf.Cmd.RUN, bytes([1, 0, 0, 0, 2])),
+           lf.Nak.VALUE)] if world_on_chip else [])
 
 
 def _inject(link, frame, reason, counts):

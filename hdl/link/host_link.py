@@ -301,9 +301,10 @@ class HostLink(wiring.Component):
         seed = Cat(*(ev.payload[i] for i in range(1, 5)))
         wseed = Cat(*(ev.payload[i] for i in range(5, 9)))
         nc = Cat(*(ev.payload[i] for i in range(9, 13)))
-        bad = (learner > 2) | (seed == 0) | (seed >> LFSR_WIDTH != 0)
-        if net.chip:
-            bad = bad | (wseed == 0) | (wseed >> LFSR_WIDTH != 0) | (nc == 0)
+        # the world's seed and Nc are checked in both builds (the host's world does not use
+        # them, but a value outside the contract is refused wherever it comes)
+        bad = ((learner > 2) | (seed == 0) | (seed >> LFSR_WIDTH != 0) | (wseed == 0)
+               | (wseed >> LFSR_WIDTH != 0) | (nc == 0))
         with m.If(bad):
             self._refuse(m, net, lf.Nak.VALUE, lf.Cmd.CONFIG)
         with m.Else():
@@ -317,7 +318,7 @@ class HostLink(wiring.Component):
         if not net.chip:
             self._refuse(m, net, lf.Nak.UNSUPPORTED, lf.Cmd.RUN)
             return
-        with m.If(net.arg32 == 0):
+        with m.If((net.arg32 == 0) | (net.ev.payload[4] >> 1 != 0)):    # flags: bit 0 only
             self._refuse(m, net, lf.Nak.VALUE, lf.Cmd.RUN)
         with m.Elif(net.brain.error):
             self._refuse(m, net, lf.Nak.CORE_ERROR, lf.Cmd.RUN)
