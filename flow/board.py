@@ -155,6 +155,12 @@ def main(argv=None):
     print(" ".join(cmd), flush=True)
     if args.dry_run:
         return 0
+    from eda.fpga_tools import MissingTool, check_libraries
+    try:
+        check_libraries(cmd[0])
+    except MissingTool as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode:
         lines = [l for l in (r.stderr + r.stdout).splitlines() if l.strip()]
