@@ -311,6 +311,19 @@ def test_via_stack_is_the_routers_and_keys_the_routing_only(tmp_path):
         set_via_stack(tmp_path, "top", 2)
 
 
+def test_a_running_stage_says_how_far_it_is(tmp_path):
+    from flow.asic.project import progress_line
+    log = tmp_path / "route.log"
+    log.write_text("*** Running stage1 routing with defaults\nNets remaining: 22183\n"
+                   "Finished routing net clk_bF$buf63\nNets remaining: 21953\n"
+                   "Finished routing net _1234_\n")
+    assert progress_line(log) == "Nets remaining: 21953"
+    plain = tmp_path / "synth.log"
+    plain.write_text("Running yosys\n\nRunning abc\n\n")
+    assert progress_line(plain) == "Running abc"      # nothing telling: the last line
+    assert progress_line(tmp_path / "none.log") is None
+
+
 def test_missing_packages_without_root_name_the_command(monkeypatch):
     monkeypatch.setattr(tools, "missing_packages", lambda: ["qflow", "opensta"])
     monkeypatch.setattr(tools.os, "geteuid", lambda: 1000)

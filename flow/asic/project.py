@@ -128,6 +128,28 @@ def write_project(folder, top, verilog, place, route_options="", abc_delay_ps=No
             write_atomic(str(path), text)
 
 
+#: How often a running stage's progress is said (seconds).
+PROGRESS_S = 60
+
+
+def progress_line(log_path):
+    """The last line of a stage's tool log that says how far it is (qrouter's nets
+    remaining or failed, graywolf's attempts), or its last line; None without a log."""
+    try:
+        with open(log_path, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            f.seek(max(0, f.tell() - 4096))
+            lines = f.read().decode(errors="replace").splitlines()
+    except OSError:
+        return None
+    lines = [l.strip() for l in lines if l.strip()]
+    if not lines:
+        return None
+    telling = [l for l in lines if re.match(r"(Nets remaining|Failed net routes|\*\*\* Running|"
+                                            r"tracks = )", l)]
+    return (telling or lines)[-1][:120]
+
+
 def stage_key(previous, stage, options, versions):
     """A stage's key: what its outputs are made from."""
     blob = json.dumps([previous, stage, options, versions], sort_keys=True, default=str)
@@ -158,8 +180,18 @@ def run_stage(folder, top, stage, key, progress=print):
     with open(log, "w") as out:
         # without a display: graywolf then runs without graphics (qflow gives it -n)
         env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
-        rc = subprocess.run(["qflow", "-T", "osu018", stage, top], cwd=folder, stdout=out,
-                            stderr=subprocess.STDOUT, env=env).returncode
+        proc = subprocess.Popen(["qflow", "-T", "osu018", stage, top], cwd=folder,
+                                stdout=out, stderr=subprocess.STDOUT, env=env)
+        said = None
+        while True:
+            try:
+                rc = proc.wait(timeout=PROGRESS_S)
+                break
+            except subprocess.TimeoutExpired:
+                line = progress_line(Path(folder, "log", f"{stage}.log"))
+                if line and line != said:
+                    progress(f"  {stage}, {(time.perf_counter() - t) / 60:.0f} min: {line}")
+                    said = line
     seconds = time.perf_counter() - t
     text = log.read_text(errors="replace")
     if rc != 0 or "Premature exit" in text or "flow stopped on error" in text:
