@@ -144,6 +144,10 @@ class Link:
         code, payload = self.read_frame(timeout)
         if code == lf.NAK:
             raise self._refused(payload)
+        if code == lf.TRACE:
+            raise LinkError("the chip is streaming a run's trace records (a RUN started "
+                            "before this host): wait for the run to end, or press the "
+                            "board's reset button")
         if code != lf.ack_code(cmd):
             raise LinkError(f"expected the answer to {lf.Cmd.NAMES[cmd]}, got code "
                             f"0x{code:02x}")

@@ -11,7 +11,7 @@ from amaranth.sim import Simulator
 from hdl.link import framing as lf
 from hdl.link.host_link import FrameReceiver, HostLink
 from host.codec import Decoder, FrameError, ReferenceReceiver, encode
-from host.link import Link, Refused
+from host.link import Link, LinkError, Refused
 from model.params import Params, ParamError
 
 TIMEOUT = 24
@@ -268,3 +268,17 @@ def test_answers_stay_paired_with_their_requests_after_a_double_nak():
         link.read_q(5)
     assert link.read_q(17) == [68, 69, 70, 71]
     assert link.read_q(3) == [12, 13, 14, 15]
+
+
+class _StreamingChip(_LateNakChip):
+    """A chip in the middle of a RUN that streams trace records: whatever the host sends,
+    what comes back is records."""
+
+    def write(self, data):
+        self.out += encode(lf.TRACE, bytes(12)) * 3
+
+
+def test_a_host_that_opens_the_port_during_a_run_is_told_so():
+    link = Link(_StreamingChip(), Params(), timeout=2)
+    with pytest.raises(LinkError, match="streaming a run's trace records"):
+        link.info()
