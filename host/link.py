@@ -121,8 +121,7 @@ class Link:
         that long. Each request drains first, and a NAK drains for :data:`NAK_QUIET_S`, so
         that an answer is never taken for the next request's."""
         self.frames.clear()
-        waiting = getattr(self.port, "in_waiting", None)
-        if waiting is None:
+        if not hasattr(self.port, "in_waiting"):
             return
         end = time.monotonic() + quiet
         while True:

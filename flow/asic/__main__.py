@@ -15,10 +15,14 @@ from model.output import OutputError, check_writable, write_atomic
 from model.params import ParamError
 
 from .designs import DESIGNS, design_params
-from .project import TECH_VIA_STACK, PlaceOptions
+from .project import PlaceOptions
 from .run import FIG3_STEPS, ROUTED_STEPS, run
 from .summary import merge_summary, summary_markdown
 from .tools import FlowError
+
+
+#: The placement's and the routing's defaults.
+PLACE = PlaceOptions()
 
 
 def _positive_float(text):
@@ -47,21 +51,21 @@ def main(argv=None):
     ap.add_argument("--routed-steps", type=positive, default=ROUTED_STEPS,
                     help="steps of the routed netlist's run with its delays, the first of "
                          f"the same run (default {ROUTED_STEPS:,}; at most --steps)")
-    ap.add_argument("--fast", type=positive, default=8,
+    ap.add_argument("--fast", type=positive, default=PLACE.fast,
                     help="graywolf's effort divided by this (1: its default, hours)")
-    ap.add_argument("--seed", type=int, default=12345, help="graywolf's random seed")
+    ap.add_argument("--seed", type=int, default=PLACE.seed, help="graywolf's random seed")
     ap.add_argument("--abc-delay", type=positive, default=None, metavar="PS",
                     help="synthesize with ABC's area mapping under this delay target in ps and "
                          "cell sizing (default: qflow's script, which maps for delay)")
     ap.add_argument("--no-layout", dest="layout", action="store_false",
                     help="stop after the synthesis: its timing, its gate-level run and the "
                          "power from it (no placement or routing)")
-    ap.add_argument("--density", type=float, default=0.6,
+    ap.add_argument("--density", type=float, default=PLACE.density,
                     help="the cells' share of the rows before placement (qflow's "
-                         "initial_density; default 0.6)")
-    ap.add_argument("--via-stack", type=positive, default=TECH_VIA_STACK,
+                         f"initial_density; default {PLACE.density})")
+    ap.add_argument("--via-stack", type=positive, default=PLACE.via_stack,
                     help="vias qrouter may stack at a point (default qflow's "
-                         f"{TECH_VIA_STACK} for these cells)")
+                         f"{PLACE.via_stack} for these cells)")
     args = ap.parse_args(argv)
     try:
         design_params(args.design, args.set)

@@ -9,8 +9,8 @@ from .netlist import clock_tree, register_outputs
 
 __all__ = ["parse_instance_power", "power_by_part", "PARTS"]
 
-_ROW = re.compile(r"^\s*(-?[\d.]+(?:e[-+]?\d+)?)\s+(-?[\d.]+(?:e[-+]?\d+)?)\s+"
-                  r"(-?[\d.]+(?:e[-+]?\d+)?)\s+(-?[\d.]+(?:e[-+]?\d+)?)\s+(\S+)\s*$",
+_WATTS = r"(-?[\d.]+(?:e[-+]?\d+)?)"
+_ROW = re.compile(rf"^\s*{_WATTS}\s+{_WATTS}\s+{_WATTS}\s+{_WATTS}\s+(\S+)\s*$",
                   re.MULTILINE | re.IGNORECASE)
 
 #: The parts, in the order reported: a flip-flop belongs to the first whose prefix its

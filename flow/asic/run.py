@@ -279,7 +279,7 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
     routed = Path(folder, f"{top}.rtlnopwr.v") if layout else None
     wires = {"sdf_in": sdf_in,
              "rc": Path(folder, f"{top}.rc") if layout else None}
-    routed_steps = min(routed_steps, steps) if layout else None
+    routed_steps = routed_steps if layout else None
     window = power_window(steps, routed_steps)
     if not spec.gate_level and top == "closed_loop":
         from flow.synth_report import steps_per_clock

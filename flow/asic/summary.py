@@ -9,12 +9,14 @@ from pathlib import Path
 
 from model.output import write_atomic
 
-__all__ = ["merge_summary", "summary_markdown", "publish", "readme_table", "TABLE_MARKERS",
-           "PUBLISHED"]
+__all__ = ["merge_summary", "summary_markdown", "publish", "readme_table", "layout_picture",
+           "TABLE_MARKERS", "PUBLISHED", "PUBLISHED_DESIGNS"]
 
 #: Where the docs keep the summary they quote, and the picture of the layout.
 PUBLISHED = {"summary": Path("docs/data/lsi_summary.json"),
              "picture": Path("docs/figures/layout_core_small.png")}
+#: The designs the README reports.
+PUBLISHED_DESIGNS = ("core-small", "core")
 #: The README's table of the LSI flow sits between these lines.
 TABLE_MARKERS = ("<!-- the LSI table: python -m flow.asic.summary writes it -->",
                  "<!-- end of the LSI table -->")
@@ -84,7 +86,13 @@ def readme_table(readme_text):
     return readme_text[start + len(TABLE_MARKERS[0]):end].strip("\n") + "\n"
 
 
-def publish(out="build/asic", designs=("core-small", "core"), root="."):
+def layout_picture(published):
+    """The routed layout's picture the docs show (``core-small``'s), None without one."""
+    picture = published["designs"].get("core-small", {}).get("layout_png")
+    return picture if picture and Path(picture).exists() else None
+
+
+def publish(out="build/asic", designs=PUBLISHED_DESIGNS, root="."):
     """Copy what the docs quote from the flow's outputs in ``out``: the entries of
     ``designs`` (complete ones only) into :data:`PUBLISHED` ``summary``, their table into the
     README between :data:`TABLE_MARKERS`, and ``core-small``'s layout picture. Returns the
@@ -110,8 +118,8 @@ def publish(out="build/asic", designs=("core-small", "core"), root="."):
     _, tail = rest.split(TABLE_MARKERS[1], 1)
     write_atomic(str(readme), head + TABLE_MARKERS[0] + "\n" + summary_markdown(published)
                  + TABLE_MARKERS[1] + tail)
-    picture = chosen.get("core-small", {}).get("layout_png")
-    if picture and Path(picture).exists():
+    picture = layout_picture(published)
+    if picture:
         shutil.copy(picture, root / PUBLISHED["picture"])
     return published
 
@@ -130,13 +138,13 @@ def main(argv=None):
                     help="a design to publish (repeatable; default core-small and core)")
     args = ap.parse_args(argv)
     try:
-        publish(args.out, designs=tuple(args.design or ("core-small", "core")))
+        published = publish(args.out, designs=tuple(args.design or PUBLISHED_DESIGNS))
     except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     print(f"wrote {PUBLISHED['summary']} and the README's LSI table"
           + (f"; copied the layout's picture to {PUBLISHED['picture']}"
-             if "core-small" in (args.design or ("core-small",)) else ""))
+             if layout_picture(published) else ""))
     return 0
 
 
