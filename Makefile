@@ -31,9 +31,11 @@ help:
 	@echo "make formal    SymbiYosys proofs of the core (build/formal)"
 	@echo "make synth     synthesis and place and route for iCE40 and ECP5 (build/synth;"
 	@echo "               MAZES=file: the closed loop's mazes)"
-	@echo "make bitstream BOARD=icebreaker|ulx3s-25f|ulx3s-85f  a board's bitstream (BAUD=)"
+	@echo "make bitstream BOARD=icebreaker|ulx3s-25f|ulx3s-85f  a board's bitstream (BAUD=;"
+	@echo "               DESIGN=multi: the many-learner build, ECP5 boards)"
 	@echo "make program   BOARD=...  load it with openFPGALoader (DRY_RUN=1: print the command)"
-	@echo "make board-sim the board link under Verilator, checked against the model (STEPS=)"
+	@echo "make board-sim the board link under Verilator, checked against the model (STEPS=;"
+	@echo "               DESIGN=multi: Fig. 4's sweep on the many-learner build, SEEDS=)"
 	@echo "make asic      the LSI flow to a routed OSU 0.18 um layout (DESIGN=core-small|core|"
 	@echo "               closed-loop|lfsr CLOCK_NS=n STEPS=n; build/asic; docs/lsi.md)"
 	@echo "make clean     remove build/"
@@ -159,17 +161,20 @@ BOARD_ERR = $(error BOARD= must be one of icebreaker, ulx3s-25f, ulx3s-85f)
 bitstream: $(STAMP)
 	$(if $(filter icebreaker ulx3s-25f ulx3s-85f,$(BOARD)),,$(BOARD_ERR))
 	PYTHONWARNINGS=ignore $(PY) -m pip install -q -e '.[board]'
-	$(PY) -m flow.board bitstream --board $(BOARD) --out build/bitstream $(if $(BAUD),--baud $(BAUD))
+	$(PY) -m flow.board bitstream --board $(BOARD) --out build/bitstream $(if $(BAUD),--baud $(BAUD)) \
+	    $(if $(DESIGN),--design $(DESIGN))
 
 program: $(STAMP)
 	$(if $(filter icebreaker ulx3s-25f ulx3s-85f,$(BOARD)),,$(BOARD_ERR))
 	PYTHONWARNINGS=ignore $(PY) -m pip install -q -e '.[board]'
 	$(PY) -m flow.board program --board $(BOARD) --out build/bitstream \
-	    $(if $(filter 1 yes true,$(DRY_RUN)),--dry-run)
+	    $(if $(DESIGN),--design $(DESIGN)) $(if $(filter 1 yes true,$(DRY_RUN)),--dry-run)
 
 board-sim: $(STAMP)
-	$(PY) -m sim.board_sim --out build/board-sim $(if $(STEPS),--steps $(STEPS)) \
-	    $(if $(ENGINE),--engine $(ENGINE))
+	$(if $(filter-out single multi,$(DESIGN)),$(error DESIGN= must be single or multi))
+	$(PY) -m sim.board_sim $(if $(filter multi,$(DESIGN)),--design multi \
+	    $(if $(SEEDS),--seeds $(SEEDS)),--out build/board-sim) \
+	    $(if $(STEPS),--steps $(STEPS)) $(if $(ENGINE),--engine $(ENGINE))
 
 # The LSI flow (docs/lsi.md): make asic [DESIGN=core-small|core|closed-loop|lfsr]
 # [CLOCK_NS=n] [STEPS=n] [ROUTED_STEPS=n] [SET="NAME=VALUE ..."] [LAYOUT=0] [FAST=f] [PLACE_SEED=s]

@@ -10,7 +10,8 @@ import struct
 from hdl.link.framing import CRC_INIT, MAX_PAYLOAD, REQUEST_LEN, SYNC, Nak, crc16, crc16_update
 
 __all__ = ["FrameError", "encode", "Decoder", "ReferenceReceiver", "u32", "u16",
-           "config_payload", "run_payload", "step_payload"]
+           "config_payload", "run_payload", "step_payload", "slot_config_payload",
+           "start_payload"]
 
 
 class FrameError(ValueError):
@@ -48,6 +49,16 @@ def run_payload(steps, trace=True):
 
 def step_payload(state, reward, end):
     return bytes([state, (1 if reward else 0) | (2 if end else 0)])
+
+
+def slot_config_payload(slot, learner, seed_state, world_seed_state, nc, steps):
+    """``SLOT_CONFIG``'s payload: the slot, then as ``CONFIG``'s, then the run's steps."""
+    return u16(slot) + config_payload(learner, seed_state, world_seed_state, nc) + u32(steps)
+
+
+def start_payload(trace_slot=None):
+    """``START``'s payload: stream ``trace_slot``'s records, or none (``None``)."""
+    return bytes([0 if trace_slot is None else 1]) + u16(trace_slot or 0)
 
 
 class Decoder:

@@ -11,13 +11,18 @@ import time
 from hdl.link import framing as lf
 from model.trace import FIELD_NAMES
 
-from .codec import (Decoder, FrameError, config_payload, encode, run_payload, step_payload)
+from .codec import (Decoder, FrameError, config_payload, encode, run_payload,
+                    slot_config_payload, start_payload, step_payload)
 
-__all__ = ["LinkError", "Refused", "Link", "open_port", "record_decoder"]
+__all__ = ["LinkError", "NoAnswer", "Refused", "Link", "open_port", "record_decoder"]
 
 
 class LinkError(RuntimeError):
     """The link failed: no answer in time, or an answer that is not the one expected."""
+
+
+class NoAnswer(LinkError):
+    """Nothing came from the chip in time."""
 
 
 class Refused(LinkError):
@@ -68,6 +73,12 @@ def record_decoder(params, world_on_chip):
 NAK_QUIET_S = 0.02
 
 
+#: What a host that opens the port during another host's RUN is told.
+RUN_STREAMING = ("the chip is in a RUN started before this host (its trace records, if "
+                 "streamed, come before any answer): wait for the run to end, or stop it "
+                 "(python -m host --port PORT reset)")
+
+
 class Link:
     """The chip behind a serial port.
 
@@ -88,6 +99,7 @@ class Link:
         self.decoder = Decoder()
         self.frames = []
         self.world_on_chip = None
+        self.slots = None
         self._decode = None
 
     def close(self):
@@ -105,7 +117,7 @@ class Link:
         deadline = time.monotonic() + (self.timeout if timeout is None else timeout)
         while not self.frames:
             if time.monotonic() > deadline:
-                raise LinkError(f"no answer from the chip in {self.timeout:g} s")
+                raise NoAnswer(f"no answer from the chip in {self.timeout:g} s")
             # what is there, else wait (up to the port's timeout) for one byte
             data = self.port.read(max(1, getattr(self.port, "in_waiting", 0)))
             if data:
@@ -144,9 +156,7 @@ class Link:
         if code == lf.NAK:
             raise self._refused(payload)
         if code == lf.TRACE:
-            raise LinkError("the chip is streaming a run's trace records (a RUN started "
-                            "before this host): wait for the run to end, or press the "
-                            "board's reset button")
+            raise LinkError(RUN_STREAMING)
         if code != lf.ack_code(cmd):
             raise LinkError(f"expected the answer to {lf.Cmd.NAMES[cmd]}, got code "
                             f"0x{code:02x}")
@@ -164,11 +174,18 @@ class Link:
         v = self.request(lf.Cmd.INFO)
         keys = ("version", "world_on_chip", "state_bits", "q_width", "rp_slots", "n_mazes",
                 "trace_bytes", "trace_bits")
-        return dict(zip(keys, v))
+        info = dict(zip(keys, v))
+        info["slots"] = int.from_bytes(v[8:10], "little") if len(v) >= 10 else None
+        return info
 
     def check(self):
         """Read ``INFO`` and refuse a chip built for other sizes than :attr:`params`."""
-        info = self.info()
+        try:
+            info = self.info()
+        except Refused as e:
+            if e.reason != lf.Nak.BUSY:
+                raise
+            raise LinkError(RUN_STREAMING) from None
         p = self.params
         want = {"version": lf.VERSION, "state_bits": p.state_bits, "q_width": p.q_width,
                 "rp_slots": p.rp_slots}
@@ -177,6 +194,7 @@ class Link:
                 raise LinkError(f"the chip was built with {k} = {info[k]}, the host "
                                 f"expects {v}")
         self.world_on_chip = bool(info["world_on_chip"])
+        self.slots = info["slots"]
         self._decode = record_decoder(p, self.world_on_chip)
         if lf.trace_bits(p, self.world_on_chip) != info["trace_bits"]:
             raise LinkError(f"the chip's trace records have {info['trace_bits']} bits, "
@@ -188,6 +206,28 @@ class Link:
 
     def reset(self):
         self.request(lf.Cmd.RESET)
+
+    def stop(self, timeout=None):
+        """``RESET`` whatever the chip is doing (a ``RUN`` streaming its records, a batch):
+        the frames before its answer (records, the run's answer, a frame cut by the port's
+        opening) are dropped. Returns how many were."""
+        self.drain()
+        self.send_raw(encode(lf.Cmd.RESET))
+        dropped = 0
+        while True:
+            try:
+                code, payload = self.read_frame(timeout)
+            except NoAnswer:
+                raise
+            except LinkError:
+                self.decoder = Decoder()     # a frame cut short: find the next
+                dropped += 1
+                continue
+            if code == lf.ack_code(lf.Cmd.RESET):
+                return dropped
+            if code == lf.NAK:
+                raise self._refused(payload)
+            dropped += 1
 
     def run(self, steps, trace=True, on_record=None, timeout=None):
         """Run ``steps`` steps on the chip's world; with ``trace``, returns the records
@@ -236,6 +276,45 @@ class Link:
         steps, reward, ok, bad = struct.unpack("<IIHH", v[:12])
         return {"steps": steps, "reward": reward, "frames_ok": ok, "frames_bad": bad,
                 "mode": v[12], "cursor": v[13], "n_rps": v[14], "error_code": v[15]}
+
+    # -- the many-learner build ----------------------------------------------------------
+
+    def slot_config(self, slot, learner, seed_state, world_seed_state, nc, steps):
+        """Configure slot ``slot``'s run of the next batch."""
+        self.request(lf.Cmd.SLOT_CONFIG, slot_config_payload(slot, learner, seed_state,
+                                                             world_seed_state, nc, steps))
+
+    def start(self, trace_slot=None):
+        """Start the batch; with ``trace_slot`` that slot's records stream as ``TRACE``
+        frames (:meth:`records`)."""
+        self.request(lf.Cmd.START, start_payload(trace_slot))
+
+    def records(self, n, timeout=None):
+        """The next ``n`` streamed records (after :meth:`start` with a slot)."""
+        out = []
+        while len(out) < n:
+            code, payload = self.read_frame(timeout)
+            if code != lf.TRACE:
+                raise LinkError(f"expected a trace record, got code 0x{code:02x}")
+            out.append(self._decode(payload))
+        return out
+
+    def slot_read(self, slot):
+        """Slot ``slot``'s totals: ``steps``, ``reward``, ``trials``, ``rps_built``,
+        ``mode``, ``n_rps``, ``configured``, ``done``."""
+        v = self.request(lf.Cmd.SLOT_READ, struct.pack("<H", slot))
+        steps, reward, trials, built = struct.unpack("<IIIH", v[:14])
+        return {"steps": steps, "reward": reward, "trials": trials, "rps_built": built,
+                "mode": v[14], "n_rps": v[15], "configured": bool(v[16] & 1),
+                "done": bool(v[16] & 2)}
+
+    def sweep_status(self):
+        """The batch's progress: ``running``, ``configured``, ``done``, the frame counters,
+        ``clocks`` since ``START``, ``tracing``."""
+        v = self.request(lf.Cmd.SWEEP_STATUS)
+        configured, done, ok, bad, clocks = struct.unpack("<HHHHI", v[1:13])
+        return {"running": bool(v[0]), "configured": configured, "done": done,
+                "frames_ok": ok, "frames_bad": bad, "clocks": clocks, "tracing": bool(v[13])}
 
     def dump(self):
         """The whole Q-table (a list of rows) and RP memory (per state, each slot's)."""

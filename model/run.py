@@ -8,7 +8,7 @@ from .params import LEARNERS, Params, ParamError
 from .trace import TraceRecord
 from .world import World, check_mazes
 
-__all__ = ["RunResult", "run", "oracle_reward", "SOFTWARE_LEARNERS", "ALL_LEARNERS"]
+__all__ = ["RunResult", "run", "oracle_reward", "oracle_walk", "SOFTWARE_LEARNERS", "ALL_LEARNERS"]
 
 #: Learners of the model only, in float mode only (not in the core: spec 2.4).
 SOFTWARE_LEARNERS = ("mmrl",)
@@ -91,7 +91,14 @@ def oracle_reward(nc, seed, steps=20000, params=None, mazes=None):
     """Reward of a robot that knows the active maze and walks its shortest path from where
     it stands, in the same world (same seed, same maze sequence) as the learners."""
     params = Params() if params is None else params
-    world = World(nc, seed, params.trial_limit, check_mazes(mazes, params))
+    return oracle_walk(World(nc, seed, params.trial_limit, check_mazes(mazes, params)),
+                       steps)
+
+
+def oracle_walk(world, steps):
+    """The oracle's reward in ``world`` (fresh: a :class:`~model.world.World`, or any world
+    with its ``mazes``, ``maze``, ``observe``, ``step`` and ``total_reward``, such as the
+    hardware's maze world's reference) over ``steps`` steps."""
     policies = []
     for m in world.mazes:
         policies.append([(m.optimal_actions(s) or (0,))[0] for s in range(m.n_states)])

@@ -47,7 +47,7 @@ from hdl.core.controller import LEARNER_CODES
 from hdl.link import framing as lf
 from hdl.link.host_link import HostLink, check_link
 from hdl.world.reference import WorldReference, world_seed_state
-from host.codec import config_payload, encode
+from host.codec import encode, run_payload
 from host.link import Link, LinkError, open_port
 from model.cli.options import Parser, positive
 from model.learner import Learner
@@ -58,6 +58,7 @@ from model.params import LEARNERS, Params, ParamError
 from model.studies.sweep import ENGINE, ENGINES, set_engine
 from model.trace import FIELD_NAMES
 
+from .board_faults import bad_frames, expected_naks, inject, line_faults
 from .native_build import QUICK_MAKE_VARS, VERILATOR_FLAGS, _key
 from .tracefile import golden_records
 
@@ -73,9 +74,17 @@ DIVISOR = 4
 BOARDS = {"chip": True, "host": False}
 
 
-def board_verilog(params, world_on_chip, divisor=DIVISOR, mazes=None):
-    top = HostLink(params, world_on_chip, divisor, mazes=mazes)
-    ports = [top.rx, top.tx, top.mode, top.n_rps, top.error, top.busy, top.refused]
+def board_verilog(params, world_on_chip, divisor=DIVISOR, mazes=None, many=None):
+    """The simulated board's Verilog: :class:`HostLink`, or with ``many`` (``(learners,
+    lanes)``) the many-learner build, :class:`hdl.link.sweep_link.SweepLink`."""
+    if many:
+        from hdl.link.sweep_link import SweepLink
+        top = SweepLink(params, divisor, *many, mazes=mazes)
+        ports = [top.rx, top.tx, top.busy, top.refused, top.running, top.finished,
+                 top.tracing]
+    else:
+        top = HostLink(params, world_on_chip, divisor, mazes=mazes)
+        ports = [top.rx, top.tx, top.mode, top.n_rps, top.error, top.busy, top.refused]
     text = verilog.convert(top, name="board", ports=ports, emit_src=False,
                            strip_internal_attrs=True)
     lines = text.splitlines(keepends=True)
@@ -85,10 +94,10 @@ def board_verilog(params, world_on_chip, divisor=DIVISOR, mazes=None):
 
 
 def build(params, world_on_chip, root="build/board-sim", divisor=DIVISOR, mazes=None,
-          log=None, make_vars=QUICK_MAKE_VARS):
+          log=None, make_vars=QUICK_MAKE_VARS, many=None):
     """Build (or reuse, by a hash of the Verilog, the main and the flags) the simulated
-    board; returns the binary's path."""
-    text = board_verilog(params, world_on_chip, divisor, mazes)
+    board (``many``: see :func:`board_verilog`); returns the binary's path."""
+    text = board_verilog(params, world_on_chip, divisor, mazes, many)
     main = MAIN.read_text()
     env = verilator_env()
     tool = verilator_bin(env)
@@ -155,56 +164,6 @@ class SimBoard:
             self.proc.wait()
 
 
-def bad_frames(world_on_chip, n_states):
-    """The bad frames a run injects: ``(name, bytes, the NAK reason expected)``; each is
-    followed by quiet on the line."""
-    good = bytearray(encode(lf.Cmd.CONFIG, config_payload(LEARNER_CODES["q"], 12345, 678, 5)))
-    payload = bytearray(good)
-    payload[6] ^= 0x04
-    crc = bytearray(good)
-    crc[-2] ^= 0x80
-    unsupported = (encode(lf.Cmd.STEP, bytes([0, 0])) if world_on_chip
-                   else encode(lf.Cmd.RUN, bytes(5)))
-    return [
-        ("payload corrupted", bytes(payload), lf.Nak.CRC),
-        ("crc corrupted", bytes(crc), lf.Nak.CRC),
-        ("unknown command", encode(0x33, b"\x01\x02"), lf.Nak.UNKNOWN),
-        ("wrong length", encode(lf.Cmd.READ_Q, b"\x01\x02"), lf.Nak.LENGTH),
-        ("length above the buffer",
-         bytes([lf.SYNC, lf.Cmd.CONFIG, 200]) + bytes(20), lf.Nak.LENGTH),
-        ("truncated", bytes(good[:8]), lf.Nak.TRUNCATED),
-        ("noise", bytes([0x00, 0xFF, 0x13, 0x37, 0x5A]), lf.Nak.NOISE),
-        ("learner 3", encode(lf.Cmd.CONFIG, config_payload(3, 5, 6, 7)), lf.Nak.VALUE),
-        ("seed 0", encode(lf.Cmd.CONFIG, config_payload(1, 0, 6, 7)), lf.Nak.VALUE),
-        ("world seed 0", encode(lf.Cmd.CONFIG, config_payload(1, 5, 0, 7)), lf.Nak.VALUE),
-        ("world seed past 31 bits",
-         encode(lf.Cmd.CONFIG, config_payload(1, 5, 0xFFFFFFFF, 7)), lf.Nak.VALUE),
-        ("Nc 0", encode(lf.Cmd.CONFIG, config_payload(1, 5, 6, 0)), lf.Nak.VALUE),
-        ("state outside the grid", encode(lf.Cmd.READ_Q, bytes([n_states])), lf.Nak.VALUE),
-        ("not this build's", unsupported, lf.Nak.UNSUPPORTED),
-    ] + ([("RUN flags beyond bit 0", encode(lf.Cmd.RUN, bytes([1, 0, 0, 0, 2])),
-           lf.Nak.VALUE)] if world_on_chip else [])
-
-
-def _inject(link, frame, reason, counts):
-    """Send one bad frame; count it refused if the chip answers with its NAK and its
-    counters show nothing else changed."""
-    before = link.status()
-    counts["injected"] += 1
-    link.send_raw(frame)
-    try:
-        code, payload = link.read_frame()
-    except LinkError:
-        return False
-    after = link.status()
-    unchanged = all(before[k] == after[k] for k in before if k not in ("frames_ok",
-                                                                       "frames_bad"))
-    ok = (code == lf.NAK and payload[0] == reason and unchanged
-          and after["frames_bad"] == before["frames_bad"] + 1)
-    counts["rejected"] += ok
-    return ok
-
-
 def _compare(got, want, start):
     """Mismatching fields of records ``got`` against ``want`` (tuples), the first few."""
     bad = []
@@ -227,12 +186,14 @@ def run_board(binary, params, board, learner, nc, seed, steps, chunks, report=pr
     counts = {"injected": 0, "rejected": 0}
     mismatches = []
     records = []
-    bads = bad_frames(chip, params.n_states)
+    bads = [(name, [frame], [reason]) for name, frame, reason
+            in bad_frames(chip, params.n_states)]
+    faults = bads[1:] + [(name, items, expected_naks(items)) for name, items in line_faults()]
     with SimBoard(binary) as sim:
         link = Link(open_port(sim.pty), params, timeout=20)
         try:
             link.check()
-            _inject(link, *bads[0][1:], counts)             # before anything
+            inject(link, *bads[0][1:], counts, link.status)     # before anything
             link.config(LEARNER_CODES[learner], seed_state(seed), world_seed_state(seed), nc)
             link.reset()
             sizes = [steps // chunks + (i < steps % chunks) for i in range(chunks)]
@@ -268,9 +229,9 @@ def run_board(binary, params, board, learner, nc, seed, steps, chunks, report=pr
                        f"mismatches, {counts['rejected']} of {counts['injected']} bad frames "
                        f"refused")
                 if i < len(sizes) - 1:
-                    for name, frame, reason in bads[1:] if i == 0 else \
-                            [bads[(i % (len(bads) - 1)) + 1]]:
-                        if not _inject(link, frame, reason, counts):
+                    for name, items, reasons in faults if i == 0 else \
+                            [faults[i % len(faults)]]:
+                        if not inject(link, items, reasons, counts, link.status):
                             mismatches.append(f"bad frame '{name}' not refused as expected")
             # the memories, read back, against the model's (the compiled engine's run of the
             # golden records holds them; else the scalar learner runs again)
@@ -309,6 +270,8 @@ def run_board(binary, params, board, learner, nc, seed, steps, chunks, report=pr
                     obs = world.step(agent.step(*obs))
                 want = agent.records
             mismatches += [f"after the reset: {t}" for t in _compare(got, want[:again], 0)]
+            if chip:
+                link = _reopen_during_run(link, sim, params, want[:again], mismatches)
         finally:
             link.close()
     reward = sum(r[FIELD_NAMES.index("reward")] for r in records)
@@ -316,8 +279,36 @@ def run_board(binary, params, board, learner, nc, seed, steps, chunks, report=pr
             "seed": seed, "steps": len(records), "reward": reward,
             "rps": status["n_rps"], "mismatches": len(mismatches),
             "mismatch_text": mismatches[:10], "bad_frames_injected": counts["injected"],
-            "bad_frames_rejected": counts["rejected"], "status": status,
+            "bad_frames_rejected": counts["rejected"], "naks": counts.get("naks", 0),
+            "status": status,
             "clocks": (sim.report or {}).get("clocks"), "wall_s": round(time.monotonic() - t0, 2)}
+
+
+def _reopen_during_run(link, sim, params, want, mismatches):
+    """A RUN streaming its records when a second host opens the port: told so in one
+    error, it stops the run (``Link.stop``: a RESET during the RUN); then a RUN that would
+    take 2**32 - 1 steps, untraced, stopped the same way; then the run is the configured
+    one again from its first step. Returns the link that is open."""
+    link.send_raw(encode(lf.Cmd.RUN, run_payload(5000, trace=True)))
+    link.read_frame()
+    link.close()
+    link = Link(open_port(sim.pty), params, timeout=20)
+    try:
+        link.check()
+        mismatches.append("a host opening the port during a RUN was not told of it")
+    except LinkError as e:
+        if "in a RUN started before this host" not in str(e):
+            mismatches.append(f"a host opening the port during a RUN: {e}")
+    link.stop()
+    link.check()
+    link.send_raw(encode(lf.Cmd.RUN, run_payload(0xFFFFFFFF, trace=False)))
+    time.sleep(0.2)
+    link.stop()
+    if link.status()["steps"] != 0:
+        mismatches.append("RESET during a RUN: the steps did not start again from 0")
+    got, _, _ = link.run(len(want))
+    mismatches += [f"after a RUN was stopped: {t}" for t in _compare(got, want, 0)]
+    return link
 
 
 def run(out="build/board-sim", boards=("chip", "host"), learner="rp", nc=200, seed=0,
@@ -353,16 +344,27 @@ def main(argv=None):
     ap.add_argument("--board", choices=["chip", "host", "both"], default="both",
                     help="chip: the world on the chip (ECP5 boards); host: the world on the "
                          "host (iCEBreaker); both (default)")
+    ap.add_argument("--design", choices=["single", "multi"], default="single",
+                    help="single (default): the one-learner builds (--board); multi: the "
+                         "many-learner build and Fig. 4's sweep on it (sim.board_sweep)")
     ap.add_argument("--learner", choices=LEARNERS, default="rp")
     ap.add_argument("--nc", type=positive, default=200, help="Nc (default: 200)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--steps", type=positive, default=2000, help="steps per board")
-    ap.add_argument("--out", default="build/board-sim", metavar="DIR")
+    ap.add_argument("--steps", type=positive, help="steps per board (default 2,000), or "
+                    "with --design multi per run (default 20,000)")
+    ap.add_argument("--seeds", type=positive, default=20,
+                    help="--design multi: seeds of each learner and Nc (default 20)")
+    ap.add_argument("--out", metavar="DIR",
+                    help="default build/board-sim, or build/board-sim-multi")
     ap.add_argument("--engine", choices=ENGINES, default=ENGINE,
                     help="the golden records' engine: compiled (the default), batch or "
                          "scalar (the host's step-by-step check runs the scalar learner)")
     args = ap.parse_args(argv)
     set_engine(args.engine)
+    if args.design == "multi":
+        return _main_multi(args)
+    args.steps = args.steps or 2000
+    args.out = args.out or "build/board-sim"
     boards = ("chip", "host") if args.board == "both" else (args.board,)
     try:
         params = Params()
@@ -391,6 +393,33 @@ def main(argv=None):
     print(f"wrote {os.path.join(args.out, 'summary.json')}: {s['steps']:,} steps, "
           f"{s['mismatches']} mismatches, {s['bad_frames_rejected']} of "
           f"{s['bad_frames_injected']} bad frames refused")
+    ok = s["mismatches"] == 0 and s["bad_frames_rejected"] == s["bad_frames_injected"]
+    return 0 if ok else 1
+
+
+def _main_multi(args):
+    """``--design multi``: the sweep on the simulated many-learner board."""
+    from .board_sweep import run_multi
+    out = args.out or "build/board-sim-multi"
+    try:
+        check_writable(out, folder=True)
+        s = run_multi(out, seeds=args.seeds, steps=args.steps or 20000,
+                      report=lambda m: print(m, flush=True), build_root="build/board-sim")
+    except (ParamError, OutputError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except (RuntimeError, LinkError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    for t in s["mismatch_text"]:
+        print(f"    {t}")
+    b = s["on_a_board"]
+    print(f"wrote {out}/summary.json and fig4.json: {s['runs']} runs of "
+          f"{s['steps_per_run']:,} steps on {s['slots']} slots, {s['run_mismatches']} "
+          f"mismatching the model, {s['mismatches']} mismatches in all; "
+          f"{s['bad_frames_rejected']} of {s['bad_frames_injected']} bad frames refused; "
+          f"on a board ({b['clock_hz'] / 1e6:g} MHz, {b['baud']} baud): the chip "
+          f"{b['chip_s'] * 1e3:.1f} ms, the link {b['link_s']:.1f} s ({b['link_share']:.1%})")
     ok = s["mismatches"] == 0 and s["bad_frames_rejected"] == s["bad_frames_injected"]
     return 0 if ok else 1
 

@@ -121,7 +121,7 @@ def test_a_failed_build_leaves_no_stale_bitstream(tmp_path, monkeypatch):
             (tmp_path / "ulx3s-25f" / "top.bit").write_bytes(b"\xff")
 
     class Top:                  # the board top's figures, without its elaboration
-        def __init__(self, name, params, baud, clock_hz):
+        def __init__(self, name, params, baud, clock_hz, design="single"):
             self.clock_hz, self.divide, self.world_on_chip = clock_hz, 1, True
             self.divisor = board.divisor_for(clock_hz, baud)
 

@@ -280,5 +280,5 @@ class _StreamingChip(_LateNakChip):
 
 def test_a_host_that_opens_the_port_during_a_run_is_told_so():
     link = Link(_StreamingChip(), Params(), timeout=2)
-    with pytest.raises(LinkError, match="streaming a run's trace records"):
+    with pytest.raises(LinkError, match="in a RUN started before this host"):
         link.info()

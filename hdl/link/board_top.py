@@ -20,8 +20,8 @@ from model.params import ParamError
 from .host_link import HostLink, check_link
 from .uart import divisor_for
 
-__all__ = ["BOARDS", "CLOCK_DIVIDE", "REFUSED_LED_S", "check_board", "platform_for",
-           "BoardTop"]
+__all__ = ["BOARDS", "CLOCK_DIVIDE", "MULTI_LANES", "MULTI_LEARNERS", "DESIGNS",
+           "REFUSED_LED_S", "check_board", "check_design", "platform_for", "BoardTop"]
 
 #: board name: (amaranth-boards module, platform class, world on the chip, reset button,
 #: openFPGALoader's board name, bitstream suffix)
@@ -39,6 +39,14 @@ BOARDS = {
 #: link, so 12 MHz is not met), the ULX3S's 25 MHz not at all.
 CLOCK_DIVIDE = {"icebreaker": 2, "ulx3s-25f": 1, "ulx3s-85f": 1}
 
+#: The many-learner build's lanes of :data:`MULTI_LEARNERS` learners on each ECP5 board
+#: (``docs/synthesis.md``: a lane is about 2,500 LUT4s, 4,760 flip-flops, 6 block RAMs).
+MULTI_LANES = {"ulx3s-25f": 2, "ulx3s-85f": 4}
+MULTI_LEARNERS = 16
+
+#: The designs a board top carries: one learner (``HostLink``), or many (``SweepLink``).
+DESIGNS = ("single", "multi")
+
 #: LED stretch: a refused frame lights its LED this many clocks (about 0.2 s).
 REFUSED_LED_S = 0.2
 
@@ -49,6 +57,18 @@ def check_board(name):
     if name not in BOARDS:
         raise ParamError(f"board {name!r}: must be one of {', '.join(BOARDS)}")
     return BOARDS[name]
+
+
+def check_design(board, design):
+    """Refuse, with a :class:`~model.params.ParamError`, a design the board does not
+    carry (the many-learner build is the ECP5 boards')."""
+    check_board(board)
+    if design not in DESIGNS:
+        raise ParamError(f"design {design!r}: must be one of {', '.join(DESIGNS)}")
+    if design == "multi" and board not in MULTI_LANES:
+        raise ParamError(f"design multi: the many-learner build is the ECP5 boards' "
+                         f"({', '.join(MULTI_LANES)}), not {board}'s")
+    return design
 
 
 def platform_for(name):
@@ -74,14 +94,19 @@ class BoardTop(wiring.Component):
         The UART's rate (the divisor is the board's clock over it, within 2%).
     clock_hz : float
         The board's clock.
+    design : str
+        ``"single"``: one learner (:class:`HostLink`); ``"multi"``: the many-learner build
+        (:class:`hdl.link.sweep_link.SweepLink`, :data:`MULTI_LANES` lanes of
+        :data:`MULTI_LEARNERS`), the ECP5 boards only.
 
     The LEDs (as many as the board has; ``docs/board.md``): the learner's mode (2 bits),
     the RPs stored (saturating), a command running, and a refused frame or the core's
     error. No ports of its own: the pins are the platform's resources.
     """
 
-    def __init__(self, board, params, baud, clock_hz):
+    def __init__(self, board, params, baud, clock_hz, design="single"):
         _, _, self.world_on_chip, self.button, _, _ = check_board(board)
+        self.design = check_design(board, design)
         self.board = board
         self.params = params
         self.divide = CLOCK_DIVIDE[board]
@@ -115,7 +140,12 @@ class BoardTop(wiring.Component):
             m.submodules.button_sync = FFSynchronizer(button.i, pressed, o_domain="slow")
         else:
             m.submodules.button_sync = FFSynchronizer(button.i, pressed)
-        link = HostLink(self.params, self.world_on_chip, self.divisor)
+        if self.design == "multi":
+            from .sweep_link import SweepLink
+            link = SweepLink(self.params, self.divisor, MULTI_LEARNERS,
+                             MULTI_LANES[self.board])
+        else:
+            link = HostLink(self.params, self.world_on_chip, self.divisor)
         m.submodules.link = DomainRenamer(domain)(ResetInserter(pressed)(link))
         uart = platform.request("uart", 0)
         m.d.comb += [link.rx.eq(uart.rx.i), uart.tx.o.eq(link.tx)]
@@ -126,6 +156,13 @@ class BoardTop(wiring.Component):
             m.d[domain] += lit.eq(stretch)
         with m.Elif(lit != 0):
             m.d[domain] += lit.eq(lit - 1)
+        if self.design == "multi":
+            # the ULX3S's eight: a batch runs (0), it is done (1), a slot's records stream
+            # (2), a command running (6), a refused frame (7)
+            bits = [link.running, link.finished, link.tracing, 0, 0, 0, link.busy, lit != 0]
+            for i, b in enumerate(bits):
+                m.d.comb += platform.request("led", i).o.eq(b)
+            return m
         n_rps = Signal(3)
         m.d.comb += n_rps.eq(link.n_rps if len(link.n_rps) <= 3 else
                              (link.n_rps > 7).replicate(3) | link.n_rps[:3])

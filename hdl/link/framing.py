@@ -20,7 +20,8 @@ met, 0 when none), or :data:`TRACE` (one trace record, streamed during ``RUN``).
 
 __all__ = ["SYNC", "CRC_POLY", "CRC_INIT", "MAX_PAYLOAD", "NAK", "TRACE", "Cmd", "Nak",
            "REQUEST_LEN", "crc16_update", "crc16", "ack_code", "VERSION", "STATUS_LEN",
-           "INFO_LEN", "RUN_DONE_LEN", "trace_fields", "trace_bits", "trace_bytes",
+           "INFO_LEN", "RUN_DONE_LEN", "SLOT_READ_LEN", "SWEEP_STATUS_LEN", "SWEEP_COMMANDS",
+           "trace_fields", "trace_bits", "trace_bytes",
            "q_row_bytes", "rp_word_bytes", "response_len", "MAX_STATE_BITS"]
 
 #: The byte that starts every frame.
@@ -31,10 +32,11 @@ CRC_POLY = 0x1021
 CRC_INIT = 0xFFFF
 
 #: The longest payload a command may carry (the gateware's frame buffer).
-MAX_PAYLOAD = 13
+MAX_PAYLOAD = 19
 
-#: The framing's version (``INFO`` reports it).
-VERSION = 1
+#: The framing's version (``INFO`` reports it). 2: the many-learner build's commands
+#: (``SLOT_CONFIG`` to ``SWEEP_STATUS``), ``INFO``'s slot count, ``MAX_PAYLOAD`` 19.
+VERSION = 2
 
 #: The widest state a frame's state byte holds (a 16x16 grid).
 MAX_STATE_BITS = 8
@@ -50,14 +52,24 @@ class Cmd:
     READ_RP = 0x06  # state u8: every RP slot's action in that state
     STATUS = 0x07   # (none): counters and the learner's state
     INFO = 0x08     # (none): what the chip was built for
+    # the many-learner build's (``INFO``'s slots above 1): a batch of runs, one per slot
+    SLOT_CONFIG = 0x09  # slot u16, learner u8, seed u32, world_seed u32, nc u32, steps u32
+    START = 0x0A        # flags u8 (bit 0: stream slot trace_slot's records), trace_slot u16
+    SLOT_READ = 0x0B    # slot u16: that slot's totals
+    SWEEP_STATUS = 0x0C  # (none): the batch's progress and the link's counters
 
     NAMES = {0x01: "config", 0x02: "reset", 0x03: "run", 0x04: "step", 0x05: "read_q",
-             0x06: "read_rp", 0x07: "status", 0x08: "info"}
+             0x06: "read_rp", 0x07: "status", 0x08: "info", 0x09: "slot_config",
+             0x0A: "start", 0x0B: "slot_read", 0x0C: "sweep_status"}
 
+
+#: The many-learner build's own commands (the single builds refuse them as UNSUPPORTED).
+SWEEP_COMMANDS = (Cmd.SLOT_CONFIG, Cmd.START, Cmd.SLOT_READ, Cmd.SWEEP_STATUS)
 
 #: Each command's payload length; any other length is refused.
 REQUEST_LEN = {Cmd.CONFIG: 13, Cmd.RESET: 0, Cmd.RUN: 5, Cmd.STEP: 2, Cmd.READ_Q: 1,
-               Cmd.READ_RP: 1, Cmd.STATUS: 0, Cmd.INFO: 0}
+               Cmd.READ_RP: 1, Cmd.STATUS: 0, Cmd.INFO: 0, Cmd.SLOT_CONFIG: 19,
+               Cmd.START: 3, Cmd.SLOT_READ: 2, Cmd.SWEEP_STATUS: 0}
 
 #: Response codes besides the acknowledgements.
 NAK = 0xFF
@@ -80,19 +92,26 @@ class Nak:
     CORE_ERROR = 9    # the core's sticky error is up (RESET first)
     BUSY = 10         # bytes that came while a command ran (one at a time: wait for its
                       # answer)
+    RUNNING = 11      # a batch runs (many-learner build: SLOT_CONFIG, START wait for RESET)
 
     NAMES = {1: "bad CRC", 2: "unknown command", 3: "bad length", 4: "truncated frame",
              5: "noise", 6: "value outside the contract", 7: "not supported by this build",
              8: "UART framing error", 9: "core error (reset it)",
-             10: "bytes while busy"}
+             10: "bytes while busy", 11: "a batch is running (reset it)"}
 
 
 #: Payload lengths of the fixed responses.
 STATUS_LEN = 16     # steps u32, reward u32, frames_ok u16, frames_bad u16,
                     # mode u8, cursor u8, n_rps u8, error_code u8
-INFO_LEN = 8        # version u8, world_on_chip u8, state_bits u8, q_width u8, rp_slots u8,
-                    # n_mazes u8, trace_bytes u8, trace bits u8 (the record's width)
+INFO_LEN = 10       # version u8, world_on_chip u8, state_bits u8, q_width u8, rp_slots u8,
+                    # n_mazes u8, trace_bytes u8, trace bits u8 (the record's width),
+                    # slots u16 (learners on the chip: 1 but in the many-learner build)
 RUN_DONE_LEN = 8    # steps u32 (since reset), reward u32 (since reset)
+SLOT_READ_LEN = 17  # steps u32, reward u32, trials u32, rps_built u16, mode u8, n_rps u8,
+                    # flags u8 (bit 0 configured, bit 1 done)
+SWEEP_STATUS_LEN = 15  # running u8, configured u16, done u16, frames_ok u16,
+                       # frames_bad u16, clocks u32 (since START, saturating), tracing u8,
+                       # 0 u8
 
 
 def crc16_update(crc, byte):
@@ -157,4 +176,5 @@ def response_len(cmd, params, world_on_chip):
     return {Cmd.CONFIG: 0, Cmd.RESET: 0, Cmd.RUN: RUN_DONE_LEN,
             Cmd.STEP: 1 + trace_bytes(params, world_on_chip),
             Cmd.READ_Q: q_row_bytes(params), Cmd.READ_RP: rp_word_bytes(params),
-            Cmd.STATUS: STATUS_LEN, Cmd.INFO: INFO_LEN}[cmd]
+            Cmd.STATUS: STATUS_LEN, Cmd.INFO: INFO_LEN, Cmd.SLOT_CONFIG: 0, Cmd.START: 0,
+            Cmd.SLOT_READ: SLOT_READ_LEN, Cmd.SWEEP_STATUS: SWEEP_STATUS_LEN}[cmd]

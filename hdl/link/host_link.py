@@ -89,7 +89,7 @@ class HostLink(wiring.Component):
         if net.chip:
             with m.If(net.brain.stepped):           # a step ran: count it off
                 m.d.sync += net.remaining.eq(net.remaining - 1)
-        m.d.comb += self.busy.eq(net.frames.event.valid)
+        m.d.comb += self.busy.eq(net.frames.event.valid | net.running)
         return m
 
     def _receiver(self, m, net):
@@ -152,7 +152,7 @@ class HostLink(wiring.Component):
         info = Cat(Const(lf.VERSION, 8), Const(int(chip), 8), Const(p.state_bits, 8),
                    Const(p.q_width, 8), Const(p.rp_slots, 8),
                    Const(len(self.mazes) if chip else 0, 8), Const(tb, 8),
-                   Const(lf.trace_bits(p, chip), 8))
+                   Const(lf.trace_bits(p, chip), 8), Const(1, 16))
         status = Cat(net.steps, net.reward, net.frames_ok, net.frames_bad, brain.mode,
                      Const(0, 6), brain.cursor, Const(0, 8 - p.rp_index_bits),
                      brain.n_rps, Const(0, 8 - p.rp_count_bits), brain.error_code,
@@ -243,6 +243,7 @@ class HostLink(wiring.Component):
         net.records = Signal(32)        # records still to come (RUN)
         net.stream_trace = Signal()
         net.wait = wait = Signal(range(net.p.n_states + 16))
+        net.running = Signal()          # a RUN's states (its frame already taken)
         with m.FSM():
             with m.State("IDLE"):
                 self._idle(m, net)
@@ -293,6 +294,8 @@ class HostLink(wiring.Component):
                         self._ack(m, net, C.STATUS, "status")
                     with m.Case(C.INFO):
                         self._ack(m, net, C.INFO, "info")
+                    with m.Case(*lf.SWEEP_COMMANDS):
+                        self._refuse(m, net, lf.Nak.UNSUPPORTED, ev.cmd)
 
     def _config(self, m, net):
         """``CONFIG``: the learner, the seeds and Nc checked and written to ``cfg_*``."""
@@ -325,6 +328,8 @@ class HostLink(wiring.Component):
         with m.Else():
             m.d.sync += [net.remaining.eq(net.arg32), net.records.eq(net.arg32),
                          net.stream_trace.eq(net.ev.payload[4][0])]
+            # the RUN's frame is taken now, so that the receiver hears a RESET during it
+            m.d.comb += net.frames.event.ready.eq(1)
             m.next = "RUN"
 
     def _step(self, m, net):
@@ -341,14 +346,21 @@ class HostLink(wiring.Component):
             m.next = "STEP_OBS"
 
     def _run_states(self, m, net):
-        """``RUN`` and ``RUN_SEND``: the steps let through, each record sent (or only
-        counted) until the last; then the RUN's acknowledgement."""
-        brain = net.brain
+        """``RUN`` to ``RUN_END``: the steps let through, each record sent (or only
+        counted) until the last or a RESET; then the RUN's acknowledgement."""
+        brain, ev = net.brain, net.ev
+        # a RESET during the run stops it: the record under way sent, the run answered
+        # (its steps so far), then the RESET done from IDLE; any other frame is refused
+        # (busy, or the receiver's own reason), its NAK between two records
+        stop = net.frames.event.valid & ~ev.nak & (ev.cmd == lf.Cmd.RESET)
         with m.State("RUN"):
-            m.d.comb += brain.allow.eq(net.remaining != 0)
-            with m.If(net.records == 0):
+            m.d.comb += [brain.allow.eq((net.remaining != 0) & ~stop), net.running.eq(1)]
+            with m.If((net.records == 0) | stop):
                 self._ack(m, net, lf.Cmd.RUN, "run")
-                m.next = "RESPOND"
+                m.next = "RUN_END"
+            with m.Elif(net.frames.event.valid):
+                self._refuse(m, net, Mux(ev.nak, ev.reason, lf.Nak.BUSY), ev.cmd)
+                m.next = "RUN_NAK"
             with m.Elif(brain.trace.valid):
                 with m.If(net.stream_trace):
                     self._respond(m, net, "trace", lf.TRACE, net.tb)
@@ -357,11 +369,21 @@ class HostLink(wiring.Component):
                     m.d.comb += brain.trace.ready.eq(1)
                     m.d.sync += net.records.eq(net.records - 1)
         with m.State("RUN_SEND"):
-            m.d.comb += brain.allow.eq(net.remaining != 0)
+            m.d.comb += [brain.allow.eq((net.remaining != 0) & ~stop), net.running.eq(1)]
             with m.If(net.done):
                 m.d.comb += brain.trace.ready.eq(1)
                 m.d.sync += net.records.eq(net.records - 1)
                 m.next = "RUN"
+        with m.State("RUN_NAK"):
+            m.d.comb += [brain.allow.eq(net.remaining != 0), net.running.eq(1)]
+            with m.If(net.done):
+                m.d.comb += net.frames.event.ready.eq(1)
+                m.next = "RUN"
+        with m.State("RUN_END"):
+            # the RUN's frame was taken when it started: a frame waiting now is the next
+            m.d.comb += net.running.eq(1)
+            with m.If(net.done):
+                m.next = "IDLE"
 
     def _step_states(self, m, net):
         """``STEP_OBS`` to ``STEP_SEND``: the observation given, the action taken, the

@@ -19,7 +19,7 @@ from .sweep import (FIG4_NC, FIG4_SEEDS, Progress, check_counts, ci95, engine_ru
 
 # The sweep's names, used from here by the rest of the project and its users.
 __all__ = ["FIG4_NC", "FIG4_SEEDS", "ALL_LEARNERS", "check_counts", "run_jobs", "sweep",
-           "trial_runs", "fig3", "fig4", "oracle_reward", "memory_table", "memory_totals",
+           "trial_runs", "fig3", "fig4", "fig4_from", "oracle_reward", "memory_table", "memory_totals",
            "sensitivity", "ci95", "learner_mode", "mmrl_modules", "mmrl_sensitivity",
            "param_docs", "Progress"]
 
@@ -31,6 +31,13 @@ def fig4(ncs=FIG4_NC, seeds=FIG4_SEEDS, steps=20000, mode="fixed", params=None, 
     arithmetic it ran in (``"float"`` for MMRL whatever ``mode`` is)."""
     res = sweep(tuple(learners) + ("oracle",), ncs, seeds, steps, mode, params, workers,
                 progress, mazes)
+    return fig4_from(res, learners, ncs, seeds, steps, mode)
+
+
+def fig4_from(res, learners, ncs, seeds, steps, mode="fixed"):
+    """Fig. 4's dictionary from the runs' totals ``res`` (``{(learner, nc): [(reward,
+    rps), ...]}`` in seed order, ``"oracle"`` among the learners), however they ran (the
+    model's sweep, or the chip's: ``python -m host sweep``)."""
     oracle = [statistics.mean(r for r, _ in res[("oracle", nc)]) for nc in ncs]
     out = {"nc": list(ncs), "seeds": seeds, "steps": steps, "mode": mode, "learners": {},
            "oracle": oracle}
