@@ -4,18 +4,17 @@ NAKs; stray SYNC bytes; a frame split by a pause longer than the receiver's time
 followed by the check that nothing changed and that the next request's answer is its own.
 """
 
-import time
-
 from hdl.core.controller import LEARNER_CODES
 from hdl.link import framing as lf
 from host.codec import ReferenceReceiver, config_payload, encode
 from host.link import NAK_QUIET_S, LinkError
 
-__all__ = ["PAUSE_S", "bad_frames", "line_faults", "expected_naks", "inject"]
+__all__ = ["PAUSE", "bad_frames", "line_faults", "expected_naks", "inject"]
 
-#: A pause on the line: far longer than the receiver's timeout (40 bit times) at any rate
-#: the simulated board runs.
-PAUSE_S = 0.05
+#: A pause on the line longer than the receiver's timeout (40 bit times): the host waits
+#: for the chip to refuse what came before it (its NAK), so that the pause is one in the
+#: simulated board's time, however slowly the simulation runs.
+PAUSE = "pause"
 
 
 def bad_frames(world_on_chip, n_states):
@@ -51,7 +50,7 @@ def bad_frames(world_on_chip, n_states):
 
 
 def line_faults():
-    """The line faults a run injects: ``(name, items)``, each item bytes or :data:`PAUSE_S`
+    """The line faults a run injects: ``(name, items)``, each item bytes or :data:`PAUSE`
     (quiet on the line); what the chip must answer is the reference receiver's
     (:func:`expected_naks`)."""
     status = encode(lf.Cmd.STATUS)
@@ -60,8 +59,8 @@ def line_faults():
         ("a noise byte before the CRC (two NAKs)", [config[:-2] + b"\x5a" + config[-2:]]),
         ("a stray SYNC", [bytes([lf.SYNC])]),
         ("a stray SYNC before a frame", [bytes([lf.SYNC]) + status]),
-        ("a frame split by a pause", [status[:3], PAUSE_S, status[3:]]),
-        ("a pause inside a frame's payload", [config[:9], PAUSE_S, config[9:]]),
+        ("a frame split by a pause", [status[:3], PAUSE, status[3:]]),
+        ("a pause inside a frame's payload", [config[:9], PAUSE, config[9:]]),
     ]
 
 
@@ -71,7 +70,7 @@ def expected_naks(items):
     ref = ReferenceReceiver()
     out = []
     for item in items:
-        if isinstance(item, float):
+        if item is PAUSE:
             out += ref.quiet()
         else:
             for b in item:
@@ -83,23 +82,24 @@ def expected_naks(items):
 
 
 def inject(link, items, reasons, counts, status, moving=()):
-    """Put ``items`` (bytes, or a pause in seconds) on the line; count them refused if the
-    chip answers with the NAKs of ``reasons`` (the first exactly; a later one may be
-    ``BUSY`` instead: bytes that came while the chip sent the NAK before), then nothing
-    else: its figures from ``status`` unchanged but the frame counters and ``moving``, and
-    the next request's answer its own."""
+    """Put ``items`` (bytes, or :data:`PAUSE`) on the line; count them refused if the chip
+    answers with the NAKs of ``reasons`` (the first exactly; a later one may be ``BUSY``
+    instead: bytes that came while the chip sent the NAK before), then nothing else: its
+    figures from ``status`` unchanged but the frame counters and ``moving``, and the next
+    request's answer its own."""
     before = status()
     counts["injected"] += 1
-    for item in items:
-        if isinstance(item, float):
-            time.sleep(item)
-        else:
-            link.send_raw(item)
     got = []
     try:
-        got.append(link.read_frame())
-        while True:             # a second NAK comes within the line's quiet
-            got.append(link.read_frame(timeout=5 * NAK_QUIET_S))
+        for item in items:
+            if item is PAUSE:
+                got.append(link.read_frame())
+            else:
+                link.send_raw(item)
+        while len(got) < len(reasons):
+            got.append(link.read_frame())
+        # one more would be the chip's fault
+        got.append(link.read_frame(timeout=5 * NAK_QUIET_S))
     except LinkError:
         pass
     after = status()

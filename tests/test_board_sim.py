@@ -80,6 +80,11 @@ def test_a_reset_stops_a_run_and_a_second_host_is_told_of_it(chip_board, capsys)
         link.check()
         link.config(LEARNER_CODES["q"], seed_state(4), world_seed_state(4), 100)
         link.reset()
+        # RUN's flags beyond bit 0 are refused, as STEP's beyond bit 1 are
+        link.send_raw(encode(lf.Cmd.RUN, bytes([1, 0, 0, 0, 2])))
+        code, payload = link.read_frame()
+        assert code == lf.NAK and payload[0] == lf.Nak.VALUE
+        link.drain(0.02)
         # a RUN of 2**32 - 1 steps (about 74 days at the board's rate with the trace)
         link.send_raw(encode(lf.Cmd.RUN, run_payload(0xFFFFFFFF, trace=True)))
         link.read_frame()
