@@ -14,6 +14,7 @@ every run's totals are compared with the golden model's run of the same closed l
 import time
 
 from hdl.core.controller import LEARNER_CODES
+from hdl.link import framing as lf
 from hdl.world.reference import WorldReference, world_seed_state
 from model.lfsr import seed_state
 from model.run import oracle_walk
@@ -22,7 +23,11 @@ from model.trace import Event, FIELD_NAMES
 
 from .link import LinkError
 
-__all__ = ["TOTALS", "golden_totals", "run_batches", "fig4_data", "compare"]
+__all__ = ["TOTALS", "FRAME_BYTES", "golden_totals", "run_batches", "sweep_bytes",
+           "fig4_data", "compare"]
+
+#: A frame's bytes besides its payload: SYNC, CODE, LEN and the CRC's two.
+FRAME_BYTES = 5
 
 #: The totals a slot reports and the golden model's run gives.
 TOTALS = ("steps", "reward", "trials", "rps_built", "mode", "n_rps")
@@ -77,6 +82,18 @@ def run_batches(link, runs, steps, report=print, poll_s=0.05, timeout_s=600.0):
     link.reset()
     return results, {"batches": len(batches), "clocks": clocks,
                      "wall_s": round(time.monotonic() - t0, 2), "wait_s": round(wait_s, 2)}
+
+
+def sweep_bytes(params, runs, batches):
+    """The bytes both ways of a sweep of ``runs`` in ``batches`` on the link (requests and
+    answers, one ``SWEEP_STATUS`` a batch: a board done before the first poll), from the
+    framing's lengths: what bounds the sweep's time on a board."""
+    C = lf.Cmd
+
+    def both(cmd):
+        return 2 * FRAME_BYTES + lf.REQUEST_LEN[cmd] + lf.response_len(cmd, params, True)
+    return (runs * (both(C.SLOT_CONFIG) + both(C.SLOT_READ))
+            + batches * (both(C.RESET) + both(C.START) + both(C.SWEEP_STATUS)))
 
 
 def fig4_data(params, results, learners, ncs, seeds, steps, mazes=None):

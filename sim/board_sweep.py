@@ -19,7 +19,7 @@ from hdl.link import framing as lf
 from hdl.world.reference import world_seed_state
 from host.codec import encode, slot_config_payload, start_payload
 from host.link import Link, LinkError, open_port
-from host.sweep import compare, fig4_data, golden_totals, run_batches
+from host.sweep import compare, fig4_data, golden_totals, run_batches, sweep_bytes
 from model.lfsr import seed_state
 from model.studies.experiments import FIG4_NC
 
@@ -148,14 +148,16 @@ def run_sweep(binary, params, learners=("q", "ppc", "rp"), ncs=FIG4_NC, seeds=20
     mismatches += check["first"] if check["mismatches"] else []
     chip_s = figures["clocks"] / CLOCK_HZ
     rep = sim.report or {}
-    link_s = 10 * (rep.get("bytes_in", 0) + rep.get("bytes_out", 0)) / BAUD
+    link_s = 10 * sweep_bytes(params, len(runs), figures["batches"]) / BAUD
     return {"slots": link.slots, "runs": len(runs), "steps_per_run": steps,
             "run_mismatches": check["mismatches"], "mismatches": len(mismatches),
             "mismatch_text": mismatches[:10], "bad_frames_injected": counts["injected"],
             "bad_frames_rejected": counts["rejected"], "streamed_records": traced,
             "batches": figures["batches"], "chip_clocks": figures["clocks"],
-            "sim_clocks": rep.get("clocks"), "bytes": [rep.get("bytes_in"),
-                                                       rep.get("bytes_out")],
+            "sim_clocks": rep.get("clocks"),
+            # all that crossed the simulated line: the faults, the streamed slot, the polls
+            "bytes": [rep.get("bytes_in"), rep.get("bytes_out")],
+            # the sweep's own frames (sweep_bytes) at the board's rate, beside the chip's clocks
             "on_a_board": {"clock_hz": CLOCK_HZ, "baud": BAUD, "chip_s": round(chip_s, 4),
                            "link_s": round(link_s, 2),
                            "link_share": round(link_s / (link_s + chip_s), 4)},

@@ -60,9 +60,10 @@ def main(argv=None):
     ap.add_argument("--no-layout", dest="layout", action="store_false",
                     help="stop after the synthesis: its timing, its gate-level run and the "
                          "power from it (no placement or routing)")
-    ap.add_argument("--density", type=float, default=PLACE.density,
+    ap.add_argument("--density", type=float, default=None,
                     help="the cells' share of the rows before placement (qflow's "
-                         f"initial_density; default {PLACE.density})")
+                         "initial_density; default the design's: " + ", ".join(
+                             f"{name} {d.density}" for name, d in DESIGNS.items()) + ")")
     ap.add_argument("--via-stack", type=positive, default=PLACE.via_stack,
                     help="vias qrouter may stack at a point (default qflow's "
                          f"{PLACE.via_stack} for these cells)")
@@ -75,7 +76,8 @@ def main(argv=None):
             raise ParamError(f"--routed-steps {args.routed_steps}: the routed run is the "
                              f"first steps of the synthesized run's {args.steps}")
         check_writable(args.out, folder=True)
-        place = PlaceOptions(fast=args.fast, seed=args.seed, density=args.density,
+        density = DESIGNS[args.design].density if args.density is None else args.density
+        place = PlaceOptions(fast=args.fast, seed=args.seed, density=density,
                              via_stack=args.via_stack)
         entry = run(args.design, args.out, clock_ns=args.clock_ns, assignments=args.set,
                     place=place, steps=args.steps, routed_steps=args.routed_steps,

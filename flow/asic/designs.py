@@ -33,11 +33,15 @@ class Design:
         netlists are simulated against the golden model.
     about : str
         One line for the summary and the docs.
+    density : float
+        The placement's initial density (:class:`flow.asic.project.PlaceOptions`) when the
+        command line gives none: what the router has room to finish on.
     """
     top: str
     overrides: dict
     gate_level: bool
     about: str
+    density: float = 0.6
 
 
 #: The paper-sized core (16-bit Q values, two RP slots: what the paper's 150 words hold),
@@ -47,7 +51,9 @@ DESIGNS = {
     "core-small": Design("learner_core",
                          {"q_width": 16, "q_frac": 14, "rounding": "floor", "rp_slots": 2},
                          True, "the paper-sized core: Q in 16 bits (14 fraction), 2 RP slots, "
-                               "TD step rounded down"),
+                               "TD step rounded down",
+                         # at 0.5 qrouter left 1,719 of 22,183 nets after its first stage
+                         density=0.35),
     "core": Design("learner_core", {}, True,
                    "the default core: Q in 24 bits (22 fraction), 8 RP slots"),
     "closed-loop": Design("closed_loop", {}, False,

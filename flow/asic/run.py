@@ -212,7 +212,7 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
     synthesizes with ABC's area mapping under that delay target, and sizing."""
     params = design_params(design, assignments)
     spec = DESIGNS[design]
-    place = place or PlaceOptions()
+    place = place or PlaceOptions(density=spec.density)
     made_by = manifest(params, design=design)
     ensure_packages(progress)
     versions = tool_versions()

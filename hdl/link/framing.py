@@ -110,7 +110,8 @@ RUN_DONE_LEN = 8    # steps u32 (since reset), reward u32 (since reset)
 SLOT_READ_LEN = 17  # steps u32, reward u32, trials u32, rps_built u16, mode u8, n_rps u8,
                     # flags u8 (bit 0 configured, bit 1 done)
 SWEEP_STATUS_LEN = 15  # running u8, configured u16, done u16, frames_ok u16,
-                       # frames_bad u16, clocks u32 (since START, saturating), tracing u8,
+                       # frames_bad u16, clocks u32 (from START until every configured
+                       # slot is done; saturating), tracing u8,
                        # 0 u8
 
 

@@ -142,7 +142,7 @@ class HostLink(wiring.Component):
         p, chip, brain = net.p, net.chip, net.brain
         net.kinds = kinds = ["none", "nak", "run", "step", "trace", "q", "rp", "status",
                              "info"]
-        net.kind = kind = Signal(range(len(kinds)))
+        net.kind = Signal(range(len(kinds)))
         net.code = Signal(8)
         net.length = Signal(8)
         net.nak_reason = Signal(8)
@@ -162,10 +162,16 @@ class HostLink(wiring.Component):
                    "step": Cat(net.action, Const(0, 6), rec_bytes), "trace": rec_bytes,
                    "q": brain.q_rb_data, "rp": brain.rp_rb_data, "status": status,
                    "info": info}
-        width = 8 * max(len(v) // 8 + (len(v) % 8 > 0) for v in sources.values())
+        self._payload_mux(m, net, sources)
+
+    @staticmethod
+    def _payload_mux(m, net, sources):
+        """``net.resp``, the response's payload: the one of ``sources`` (a name of
+        ``net.kinds``: a value) that ``net.kind`` selects, as wide as the widest in bytes."""
+        width = 8 * max((len(v) + 7) // 8 for v in sources.values())
         net.resp = resp = Signal(width)
-        with m.Switch(kind):
-            for i, k in enumerate(kinds):
+        with m.Switch(net.kind):
+            for i, k in enumerate(net.kinds):
                 if k in sources:
                     with m.Case(i):
                         m.d.comb += resp.eq(sources[k])

@@ -120,8 +120,9 @@ class SweepLink(HostLink):
                      records.w_data.eq(totals.tap.payload.as_value())]
         # registered, so that the stop's fan-out starts at a flip-flop
         m.d.sync += advance.eq(records.level < TRACE_BUFFER - 3)
+        # the batch's clocks: from START until its last run's last step is counted
         net.clocks = Signal(32)
-        with m.If(lanes.running & (net.clocks != 0xFFFFFFFF)):
+        with m.If(lanes.running & ~self.finished & (net.clocks != 0xFFFFFFFF)):
             m.d.sync += net.clocks.eq(net.clocks + 1)
         m.d.comb += [self.running.eq(lanes.running), self.tracing.eq(net.trace_on),
                      self.finished.eq((totals.configured != 0)
@@ -131,8 +132,8 @@ class SweepLink(HostLink):
         """The response payloads: a NAK's reason, a streamed record, a slot's totals, the
         batch's status, the information."""
         p, totals = net.p, net.totals
-        net.kinds = kinds = ["none", "nak", "trace", "slot", "sweep", "info"]
-        net.kind = kind = Signal(range(len(kinds)))
+        net.kinds = ["none", "nak", "trace", "slot", "sweep", "info"]
+        net.kind = Signal(range(len(net.kinds)))
         net.code, net.length = Signal(8), Signal(8)
         net.nak_reason, net.nak_cmd = Signal(8), Signal(8)
         net.frames_ok, net.frames_bad = Signal(16), Signal(16)
@@ -154,13 +155,7 @@ class SweepLink(HostLink):
         sources = {"nak": Cat(net.nak_reason, net.nak_cmd),
                    "trace": Cat(record, Const(0, 8 * tb - len(record))), "slot": slot,
                    "sweep": sweep, "info": info}
-        width = 8 * max((len(v) + 7) // 8 for v in sources.values())
-        net.resp = resp = Signal(width)
-        with m.Switch(kind):
-            for i, k in enumerate(kinds):
-                if k in sources:
-                    with m.Case(i):
-                        m.d.comb += resp.eq(sources[k])
+        self._payload_mux(m, net, sources)
 
     def _sweep_engine(self, m, net):
         """The command engine: a checked frame's command run, its response sent; between
