@@ -289,6 +289,23 @@ def test_cli_refuses_bad_input(args, message, capsys, monkeypatch):
     assert len(err) == 1 and err[0].startswith("error: ") and message in err[0]
 
 
+def test_the_placement_density_is_the_designs_unless_given(monkeypatch, capsys):
+    from flow.asic.designs import DESIGNS
+    seen = []
+
+    def fake_run(design, *a, place=None, **k):
+        seen.append((design, place.density))
+        raise tools.FlowError("stopped here")
+    monkeypatch.setattr(cli, "run", fake_run)
+    for design in ("core-small", "lfsr"):
+        assert cli.main(["--design", design]) == 2
+    assert cli.main(["--design", "core-small", "--density", "0.5"]) == 2
+    capsys.readouterr()
+    # the paper-sized core's own (at 0.5 the router did not finish it), the others' 0.6
+    assert seen == [("core-small", 0.35), ("lfsr", 0.6), ("core-small", 0.5)]
+    assert DESIGNS["lfsr"].density == 0.6
+
+
 def test_the_power_window_lies_in_the_routed_run():
     assert power_window(20_000) == (2_000, 3_999)
     assert power_window(20_000, 4_000) == (2_000, 3_999)

@@ -50,6 +50,16 @@ def test_board_unknown_and_bad_baud():
     assert rc == 2 and "too fast" in one_error(err)
 
 
+def test_the_many_learner_build_is_the_ecp5_boards(tmp_path):
+    rc, _, err = cli("-m", "flow.board", "bitstream", "--board", "icebreaker", "--design",
+                     "multi")
+    assert rc == 2 and "the ECP5 boards'" in one_error(err)
+    rc, _, err = cli("-m", "flow.board", "program", "--board", "ulx3s-85f", "--design",
+                     "multi", "--out", str(tmp_path), "--dry-run")
+    assert rc == 2 and "make bitstream BOARD=ulx3s-85f DESIGN=multi" in one_error(err)
+    assert "ulx3s-85f-multi" in err
+
+
 def test_bitstream_refuses_an_output_folder_it_cannot_make(tmp_path):
     (tmp_path / "f").write_text("")
     rc, _, err = cli("-m", "flow.board", "bitstream", "--board", "icebreaker", "--out",
