@@ -96,7 +96,7 @@ def _running_batch(link, params, steps, counts, mismatches, mazes):
         mismatches.append(f"the running batch's run: {got}, expected {want}")
 
 
-def _traced_batch(link, params, steps, mismatches, mazes):
+def _traced_batch(link, params, steps, counts, mismatches, mazes):
     """A batch of three runs, the middle one's records streamed: each against the model's
     record. Returns the records compared."""
     runs = [("q", 200, 1), ("rp", 100, 2), ("ppc", 500, 4)]
@@ -104,6 +104,10 @@ def _traced_batch(link, params, steps, mismatches, mazes):
     for slot, (learner, nc, seed) in enumerate(runs):
         link.slot_config(slot, LEARNER_CODES[learner], seed_state(seed),
                          world_seed_state(seed), nc, steps)
+    if not inject(link, [encode(lf.Cmd.START, start_payload(len(runs)))], [lf.Nak.VALUE],
+                  counts, link.sweep_status):
+        mismatches.append("bad frame 'START tracing a slot not configured' not refused as "
+                          "expected")
     link.start(trace_slot=1)
     got = link.records(steps)
     want, _ = golden_records(params, "rp", 100, 2, steps, mazes)
@@ -136,7 +140,7 @@ def run_sweep(binary, params, learners=("q", "ppc", "rp"), ncs=FIG4_NC, seeds=20
                     mismatches.append(f"bad frame '{name}' not refused as expected")
             report(f"  {counts['rejected']} of {counts['injected']} bad frames refused")
             _running_batch(link, params, min(steps, 500), counts, mismatches, mazes)
-            traced = _traced_batch(link, params, min(steps, 300), mismatches, mazes)
+            traced = _traced_batch(link, params, min(steps, 300), counts, mismatches, mazes)
             report(f"  a batch's commands refused while it runs; {traced} streamed records "
                    f"compared; {len(mismatches)} mismatches")
             runs = [(l, nc, s) for l in learners for nc in ncs for s in range(seeds)]

@@ -69,6 +69,9 @@ def test_totals_match_a_count_of_the_same_records():
         await ctx.tick()
         ctx.set(dut.cfg_we, 0)
         assert ctx.get(dut.configured) == len(targets)
+        for slot in range(P * L):
+            ctx.set(dut.ask_slot, slot)
+            assert ctx.get(dut.ask_configured) == (slot in targets)
         for i, clock in enumerate(records):
             for lane in range(L):
                 ctx.set(dut.trace[lane].valid, 0)

@@ -48,6 +48,8 @@ class SlotTotals(wiring.Component):
         Slot ``rd_slot``'s entry, the clock after (zero when it is not configured).
     configured, done : Out(range(slots + 1))
         Slots configured, and of them those whose run has counted all its steps.
+    ask_slot : In(range(slots)), ask_configured : Out(1)
+        Whether slot ``ask_slot`` is configured (the same clock).
     tap_slot : In(range(slots)), tap : Out(stream.Signature(loop_trace_layout, always_ready=True))
         The records slot ``tap_slot`` counts, as they are counted.
     """
@@ -63,6 +65,7 @@ class SlotTotals(wiring.Component):
             "rd_slot": In(range(slots)), "rd_data": Out(totals_layout(params)),
             "rd_configured": Out(1),
             "configured": Out(range(slots + 1)), "done": Out(range(slots + 1)),
+            "ask_slot": In(range(slots)), "ask_configured": Out(1),
             "tap_slot": In(range(slots)),
             "tap": Out(stream.Signature(loop_trace_layout(params), always_ready=True)),
         })
@@ -112,7 +115,8 @@ class SlotTotals(wiring.Component):
         m.d.sync += rd_on.eq(configured.bit_select(self.rd_slot, 1))
         with m.If(rd_on):
             m.d.comb += self.rd_data.eq(Cat(*rd_entries).word_select(rd_lane, layout.size))
-        m.d.comb += self.rd_configured.eq(rd_on)
+        m.d.comb += [self.rd_configured.eq(rd_on),
+                     self.ask_configured.eq(configured.bit_select(self.ask_slot, 1))]
         m.d.sync += self.done.eq(self.done + sum(finished))
         with m.If(self.clear):
             m.d.sync += [configured.eq(0), self.configured.eq(0), self.done.eq(0)]

@@ -205,15 +205,16 @@ class SweepLink(HostLink):
             with m.Case(C.SLOT_CONFIG):
                 self._slot_config(m, net, ev, arg16)
             with m.Case(C.START):
-                flags = ev.payload[0]
+                flags, traced = ev.payload[0], Cat(ev.payload[1], ev.payload[2])
+                m.d.comb += totals.ask_slot.eq(traced)
                 with m.If(self.running):
                     self._refuse(m, net, lf.Nak.RUNNING, C.START)
-                with m.Elif((flags >> 1 != 0) | (Cat(ev.payload[1], ev.payload[2])
-                                                 >= self.slots) | (totals.configured == 0)):
+                with m.Elif((flags >> 1 != 0) | (traced >= self.slots)
+                            | (totals.configured == 0)
+                            | (flags[0] & ~totals.ask_configured)):
                     self._refuse(m, net, lf.Nak.VALUE, C.START)
                 with m.Else():
-                    m.d.sync += [net.trace_on.eq(flags[0]),
-                                 net.trace_slot.eq(Cat(ev.payload[1], ev.payload[2])),
+                    m.d.sync += [net.trace_on.eq(flags[0]), net.trace_slot.eq(traced),
                                  net.clocks.eq(0)]
                     m.next = "STARTING"
             with m.Case(C.SLOT_READ):
