@@ -1,15 +1,17 @@
 """The faults :mod:`sim.board_sim` puts on the simulated board's line: bad frames (each
 refused with its NAK), and line faults (a noise byte before a frame's CRC, which draws two
 NAKs; stray SYNC bytes; a frame split by a pause longer than the receiver's timeout), each
-followed by the check that nothing changed and that the next request's answer is its own.
+followed by the check that nothing changed and that the next request's answer is its own;
+and a second host opening the port during a RUN.
 """
 
 from hdl.core.controller import LEARNER_CODES
 from hdl.link import framing as lf
-from host.codec import ReferenceReceiver, config_payload, encode
-from host.link import NAK_QUIET_S, LinkError
+from host.codec import ReferenceReceiver, config_payload, encode, run_payload
+from host.link import NAK_QUIET_S, Link, LinkError, open_port
 
-__all__ = ["PAUSE", "bad_frames", "line_faults", "expected_naks", "inject"]
+__all__ = ["PAUSE", "bad_frames", "line_faults", "expected_naks", "inject",
+           "reopen_during_run"]
 
 #: A pause on the line longer than the receiver's timeout (40 bit times): the host waits
 #: for the chip to refuse what came before it (its NAK), so that the pause is one in the
@@ -113,3 +115,30 @@ def inject(link, items, reasons, counts, status, moving=()):
     counts["rejected"] += ok
     counts["naks"] = counts.get("naks", 0) + codes.count(lf.NAK)
     return ok
+
+
+def reopen_during_run(link, port, params, steps):
+    """A RUN streaming its records when a second host opens ``port``: told so in one
+    error, it stops the run (``Link.stop``: a RESET during the RUN); then a RUN that would
+    take 2**32 - 1 steps, untraced, stopped the same way; then ``steps`` steps run again
+    from the configured run's first. Returns ``(the link now open, the records, problems
+    found)``."""
+    problems = []
+    link.send_raw(encode(lf.Cmd.RUN, run_payload(5000, trace=True)))
+    link.read_frame()
+    link.close()
+    link = Link(open_port(port), params, timeout=20)
+    try:
+        link.check()
+        problems.append("a host opening the port during a RUN was not told of it")
+    except LinkError as e:
+        if "in a RUN started before this host" not in str(e):
+            problems.append(f"a host opening the port during a RUN: {e}")
+    link.stop()
+    link.check()
+    link.send_raw(encode(lf.Cmd.RUN, run_payload(0xFFFFFFFF, trace=False)))
+    link.stop()
+    if link.status()["steps"] != 0:
+        problems.append("RESET during a RUN: the steps did not start again from 0")
+    got, _, _ = link.run(steps)
+    return link, got, problems

@@ -44,10 +44,8 @@ from amaranth.back import verilog
 from eda.lock import build_lock
 from eda.verilator import verilator_bin, verilator_env
 from hdl.core.controller import LEARNER_CODES
-from hdl.link import framing as lf
 from hdl.link.host_link import HostLink, check_link
 from hdl.world.reference import WorldReference, world_seed_state
-from host.codec import encode, run_payload
 from host.link import Link, LinkError, open_port
 from model.cli.options import Parser, positive
 from model.learner import Learner
@@ -58,7 +56,7 @@ from model.params import LEARNERS, Params, ParamError
 from model.studies.sweep import ENGINE, ENGINES, set_engine
 from model.trace import FIELD_NAMES
 
-from .board_faults import bad_frames, expected_naks, inject, line_faults
+from .board_faults import bad_frames, expected_naks, inject, line_faults, reopen_during_run
 from .native_build import QUICK_MAKE_VARS, VERILATOR_FLAGS, _key
 from .tracefile import golden_records
 
@@ -271,7 +269,10 @@ def run_board(binary, params, board, learner, nc, seed, steps, chunks, report=pr
                 want = agent.records
             mismatches += [f"after the reset: {t}" for t in _compare(got, want[:again], 0)]
             if chip:
-                link = _reopen_during_run(link, sim, params, want[:again], mismatches)
+                link, got, problems = reopen_during_run(link, sim.pty, params, again)
+                mismatches += problems
+                mismatches += [f"after a RUN was stopped: {t}"
+                               for t in _compare(got, want[:again], 0)]
         finally:
             link.close()
     reward = sum(r[FIELD_NAMES.index("reward")] for r in records)
@@ -282,33 +283,6 @@ def run_board(binary, params, board, learner, nc, seed, steps, chunks, report=pr
             "bad_frames_rejected": counts["rejected"], "naks": counts.get("naks", 0),
             "status": status,
             "clocks": (sim.report or {}).get("clocks"), "wall_s": round(time.monotonic() - t0, 2)}
-
-
-def _reopen_during_run(link, sim, params, want, mismatches):
-    """A RUN streaming its records when a second host opens the port: told so in one
-    error, it stops the run (``Link.stop``: a RESET during the RUN); then a RUN that would
-    take 2**32 - 1 steps, untraced, stopped the same way; then the run is the configured
-    one again from its first step. Returns the link that is open."""
-    link.send_raw(encode(lf.Cmd.RUN, run_payload(5000, trace=True)))
-    link.read_frame()
-    link.close()
-    link = Link(open_port(sim.pty), params, timeout=20)
-    try:
-        link.check()
-        mismatches.append("a host opening the port during a RUN was not told of it")
-    except LinkError as e:
-        if "in a RUN started before this host" not in str(e):
-            mismatches.append(f"a host opening the port during a RUN: {e}")
-    link.stop()
-    link.check()
-    link.send_raw(encode(lf.Cmd.RUN, run_payload(0xFFFFFFFF, trace=False)))
-    time.sleep(0.2)
-    link.stop()
-    if link.status()["steps"] != 0:
-        mismatches.append("RESET during a RUN: the steps did not start again from 0")
-    got, _, _ = link.run(len(want))
-    mismatches += [f"after a RUN was stopped: {t}" for t in _compare(got, want, 0)]
-    return link
 
 
 def run(out="build/board-sim", boards=("chip", "host"), learner="rp", nc=200, seed=0,
