@@ -29,7 +29,7 @@ outcome of the action taken, the context and the trace record written
 
 from types import SimpleNamespace
 
-from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal, Value, signed
+from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal, signed
 from amaranth.lib import data, memory, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -42,6 +42,7 @@ from model.trace import Event
 
 from .context import (Choice, Phase, TrialEnd, config_layout, context_layout, lfsr_value,
                       moves_table, rate_next)
+from .carry import CONTEXT_READS, carry, carry_context, pick_context
 from .last_stage import last_stage
 from .td_split import TdConstant, TdFinish
 
@@ -50,6 +51,10 @@ __all__ = ["MultiLoop", "DEPTH", "multi_trace_layout", "burst_rounds", "learner_
 
 #: Pipeline stages of a round; the fewest learners the loop takes.
 DEPTH = 9
+
+#: The pairs ``(i, j)``, ``i != j``, of a row's entries, in the order of
+#: :class:`hdl.multi.context.Choice`'s compares.
+PAIRS = [(i, j) for i in range(4) for j in range(4) if i != j]
 
 #: Clocks from the first clock of running (learner 0's first round issued) to the record
 #: of learner ``i``'s round ``r`` on the trace output: ``START_CLOCKS + i + P * r``.
@@ -148,18 +153,6 @@ class MultiLoop(wiring.Component):
         last_stage(m, self, ctx, s, net.ctx_wr)
         return m
 
-    @staticmethod
-    def _reg(m, value, name, shape=None):
-        """``value`` registered: the next stage's copy of it."""
-        r = Signal(shape if shape is not None else Value.cast(value).shape(), name=name)
-        m.d.sync += r.eq(value)
-        return r
-
-    def _carry(self, m, src, stage):
-        """The values of ``src`` (a dict) one stage later."""
-        return {key: self._reg(m, v, f"s{stage}_{key}", getattr(v, "shape", lambda: None)())
-                for key, v in src.items()}
-
     def _memories(self, m, net):
         """The memories, indexed by the learner (the configurations, the contexts, the
         Q-tables, the RP memories) or by the maze (the move table), and the configuration
@@ -178,11 +171,13 @@ class MultiLoop(wiring.Component):
             shape=4 * (sb + 1), depth=n_mazes << sb, init=moves_table(self.mazes, sb))
         # (the read ports are named after the variables they are assigned to)
         cfg_wr, cfg_rd = cfg_mem.write_port(), cfg_mem.read_port()
-        ctx_wr, ctx_rd = ctx_mem.write_port(), ctx_mem.read_port()
+        ctx_wr, ctx_rd, ctx_rd8 = ctx_mem.write_port(), ctx_mem.read_port(), ctx_mem.read_port()
+        cfg_rd8 = cfg_mem.read_port()
         q_wr, q_rd = q_mem.write_port(granularity=qw), q_mem.read_port()
         rp_wr, rp_rd = rp_mem.write_port(granularity=2), rp_mem.read_port()
         mv_rd = mv_mem.read_port()
         net.cfg_rd, net.ctx_wr, net.ctx_rd, net.mv_rd = cfg_rd, ctx_wr, ctx_rd, mv_rd
+        net.ctx_rd8, net.cfg_rd8 = ctx_rd8, cfg_rd8
         net.q_wr, net.q_rd, net.rp_wr, net.rp_rd = q_wr, q_rd, rp_wr, rp_rd
 
         cfg = self.cfg
@@ -209,57 +204,46 @@ class MultiLoop(wiring.Component):
                 m.d.sync += first.eq(0)
         m.d.comb += [self.running.eq(running), net.ctx_rd.addr.eq(c0),
                      net.cfg_rd.addr.eq(c0)]
-        v1, c1, fresh1 = (self._reg(m, running, "v1"), self._reg(m, c0, "c1"),
-                          self._reg(m, first, "fresh1"))
-        return None, {"v": v1, "c": c1, "fresh": fresh1}
+        return None, carry(m, {"v": running, "c": c0, "fresh": first}, 1)
 
     def _context_and_reads(self, m, net, _, s1):
         """Stage 1: the context (from the configuration on the first round), the Q row's,
         the RP row's and the move table's reads addressed, the R counter's next values."""
         p, ctx_l = self.params, net.ctx_l
         c1 = s1["c"]
-        ctx1 = Signal(ctx_l)
-        m.d.comb += ctx1.eq(net.ctx_rd.data)
-        with m.If(s1["fresh"]):
-            st = net.cfg_rd.data
-            m.d.comb += [ctx1.eq(0), ctx1.phase.eq(Phase.CLEAR), ctx1.kind.eq(st.kind),
-                         ctx1.lfsr.eq(st.lfsr), ctx1.wlfsr.eq(st.wlfsr),
-                         ctx1.nc_last.eq(st.nc_last), ctx1.bad.eq(st.bad)]
+        ctx1 = pick_context(m, ctx_l, net.ctx_rd.data, net.cfg_rd.data, s1["fresh"], "ctx1")
         row_addr = Mux(ctx1.phase == Phase.RUN, ctx1.state, ctx1.scan)
         m.d.comb += [net.q_rd.addr.eq(Cat(row_addr, c1)), net.rp_rd.addr.eq(Cat(ctx1.scan, c1)),
                      net.mv_rd.addr.eq(Cat(ctx1.state, ctx1.maze))]
         # the R counter after the trial's outcome (emptied instead on a load, stage 8)
         window1, count1, filled1, below1 = rate_next(m, p, ctx1, ctx1.reward, 0, "s1rate")
-        s2 = {"v": s1["v"], "c": c1, "window": window1, "count": count1, "filled": filled1,
-              "below": below1}
-        s2 = self._carry(m, s2, 2)
-        return self._reg(m, ctx1, "ctx2", ctx_l), s2
+        draw1 = lfsr_value(ctx1.lfsr, p.random_bits)
+        s2 = {**s1, "window": window1, "count": count1, "filled": filled1, "below": below1,
+              "draw": draw1, "explore": draw1[4:] < p.epsilon_count,
+              "switch": ctx1.wphase == ctx1.nc_last,
+              "at_limit": ctx1.trial_steps == p.trial_limit - 1,
+              "over": Array(ctx1.visits[s] for s in range(p.n_states))[ctx1.scan]
+              == p.visit_threshold}
+        return carry_context(m, ctx1, ctx_l, 2), carry(m, s2, 2)
 
     def _trial_end_and_td_constant(self, m, net, ctx2, s2):
         """Stage 2: the reads registered, the trial-end decision, the TD step's constant
         part, the draw, the world's switch and step limit."""
         p = self.params
         m.submodules.trial_end = tend = TrialEnd(p, len(self.mazes))
-        m.d.comb += [tend.ctx.eq(ctx2), tend.below.eq(s2["below"])]
+        m.d.comb += [tend.ctx[f].eq(ctx2[f]) for f in CONTEXT_READS[2]]
+        m.d.comb += tend.below.eq(s2["below"])
         m.submodules.td_constant = tdc = TdConstant(p)
         m.d.comb += [tdc.q.eq(ctx2.prev_q), tdc.reward.eq(ctx2.reward), tdc.end.eq(ctx2.end)]
-        draw2 = lfsr_value(ctx2.lfsr, p.random_bits)
         s3 = {**s2, "row": net.q_rd.data, "rp": net.rp_rd.data, "mv": net.mv_rd.data,
               "td": (ctx2.phase == Phase.RUN) & ctx2.started & ~ctx2.done,
-              "const": tdc.const, "draw": draw2,
-              "switch": ctx2.wphase == ctx2.nc_last,
-              "at_limit": ctx2.trial_steps == p.trial_limit - 1,
+              "const": tdc.const,
               # the entry the TD write patches in the observed row, one-hot (0: none)
               "patch": Cat(*(((ctx2.phase == Phase.RUN) & ctx2.started & ~ctx2.done
                               & (ctx2.prev_state == ctx2.state) & (ctx2.prev_action == a))
                              for a in range(4))),
-              "explore": draw2[4:] < p.epsilon_count,
-              "over": Array(ctx2.visits[s] for s in range(p.n_states))[ctx2.scan]
-              == p.visit_threshold,
               **{f"te_{key}": getattr(tend, key) for key in TrialEnd.OUTPUTS}}
-        del s3["below"]
-        s3 = self._carry(m, s3, 3)
-        return self._reg(m, ctx2, "ctx3", net.ctx_l), s3
+        return carry_context(m, ctx2, net.ctx_l, 3), carry(m, s3, 3)
 
     def _compares_and_outcomes(self, m, net, ctx3, s3):
         """Stage 3: the row's pairwise compares, each action's outcome in the world, the
@@ -269,21 +253,20 @@ class MultiLoop(wiring.Component):
         ge3 = pairwise_ge(m, q3, "s3ge")
         outcomes3 = self._outcomes(m, ctx3, s3["mv"], s3["switch"], s3["at_limit"])
         s4 = {**s3, "lane": Array(s3["rp"][2 * i:2 * i + 2] for i in range(slots))[ctx3.cursor],
-              "outcomes": outcomes3}
-        s4 = self._carry(m, s4, 4)
-        net.ge4 = [[None if i == j else self._reg(m, ge3[i][j], f"s4ge{i}{j}")
-                    for j in range(4)] for i in range(4)]
-        return self._reg(m, ctx3, "ctx4", net.ctx_l), s4
+              "outcomes": outcomes3, "row_ge": Cat(*(ge3[i][j] for i, j in PAIRS))}
+        return carry_context(m, ctx3, net.ctx_l, 4), carry(m, s4, 4)
 
     def _row_maximum(self, m, net, ctx4, s4):
         """Stage 4: the row's maximum and greedy action."""
         qw = self.params.q_width
         q4 = [s4["row"][a * qw:(a + 1) * qw].as_signed() for a in range(4)]
-        rowmax4, winner4 = max_select(m, q4, net.ge4, range(4), "s4row")
+        ge4 = [[None] * 4 for _ in range(4)]
+        for k, (i, j) in enumerate(PAIRS):
+            ge4[i][j] = s4["row_ge"][k]
+        rowmax4, winner4 = max_select(m, q4, ge4, range(4), "s4row")
         s5 = {**s4, "rowmax": rowmax4,
               "greedy": Mux(winner4[0], 0, Mux(winner4[1], 1, Mux(winner4[2], 2, 3)))}
-        s5 = self._carry(m, s5, 5)
-        return self._reg(m, ctx4, "ctx5", net.ctx_l), s5
+        return carry_context(m, ctx4, net.ctx_l, 5), carry(m, s5, 5)
 
     def _td_finish_and_counts(self, m, net, ctx5, s5):
         """Stage 5: the TD step's end, the correlation counts."""
@@ -298,38 +281,48 @@ class MultiLoop(wiring.Component):
                      for i in range(slots)]
         counts5 = Cat(*counts5)     # each exactly a count field wide
         s6 = {**s5, "q_new": tdf.q_new, "counts": counts5}
-        del s6["const"], s6["rowmax"]
-        s6 = self._carry(m, s6, 6)
-        return self._reg(m, ctx5, "ctx6", net.ctx_l), s6
+        return carry_context(m, ctx5, net.ctx_l, 6), carry(m, s6, 6)
 
     def _writes_and_patched_row(self, m, net, ctx6, s6):
-        """Stage 6: the Q and RP writes (:meth:`_writes`), the row as the write leaves it
-        and its compares, whether every stored RP's count is below the match threshold."""
+        """Stage 6: the Q and RP writes (:meth:`_writes`), the row as the write leaves it,
+        the TD value's compares with each of the row's entries (beside the row's own, taken
+        at stage 3: the patch picks among them at stage 7), whether every stored RP's count
+        is below the match threshold."""
         p = self.params
         qw, slots = p.q_width, p.rp_slots
         self._writes(m, ctx6, s6, net.q_wr, net.rp_wr)
         q6 = [s6["row"][a * qw:(a + 1) * qw].as_signed() for a in range(4)]
+        q_new = s6["q_new"]
+        new_ge = [Signal(name=f"s6new_ge{a}") for a in range(4)]    # q_new >= q[a]
+        old_ge = [Signal(name=f"s6old_ge{a}") for a in range(4)]    # q[a] >= q_new
+        for a in range(4):
+            m.d.comb += [new_ge[a].eq(q_new >= q6[a]), old_ge[a].eq(~new_ge[a] | (q_new == q6[a]))]
         rowp6 = [Signal(signed(qw), name=f"s6rowp{a}") for a in range(4)]
-        m.d.comb += [rowp6[a].eq(Mux(s6["patch"][a], s6["q_new"], q6[a])) for a in range(4)]
-        ge6 = pairwise_ge(m, rowp6, "s6ge")
-        width = len(Value.cast(ctx6.counts[0]))
+        m.d.comb += [rowp6[a].eq(Mux(s6["patch"][a], q_new, q6[a])) for a in range(4)]
+        width = len(s6["counts"]) // slots
         counts6 = [s6["counts"][i * width:(i + 1) * width] for i in range(slots)]
-        s7 = {**s6, "rowp": Cat(*rowp6),
+        s7 = {**s6, "rowp": Cat(*rowp6), "new_ge": Cat(*new_ge), "old_ge": Cat(*old_ge),
               "all_below": Cat(*((ctx6.n_rps <= i) | (counts6[i] < p.corr_match_threshold)
                                  for i in range(slots))).all()}
-        del s7["row"]
-        s7 = self._carry(m, s7, 7)
-        net.ge7 = Cat(*(self._reg(m, ge6[i][j], f"s7ge{i}{j}") for i in range(4)
-                        for j in range(4) if i != j))
-        return self._reg(m, ctx6, "ctx7", net.ctx_l), s7
+        return None, carry(m, s7, 7)
 
-    def _decision(self, m, net, ctx7, s7):
-        """Stage 7: the epsilon-greedy decision."""
+    def _decision(self, m, net, _, s7):
+        """Stage 7: the patched row's compares picked, the epsilon-greedy decision, the
+        context (and the configuration) read again for stage 8."""
+        patch = s7["patch"]
+        ge7 = []
+        for k, (i, j) in enumerate(PAIRS):
+            # row[i] >= row[j] as the TD write leaves the row (patch: one-hot or none)
+            ge7.append(Mux(patch[i], s7["new_ge"][j],
+                           Mux(patch[j], s7["old_ge"][i], s7["row_ge"][k])))
         m.submodules.choice = choice = Choice(self.params)
-        m.d.comb += [choice.ge.eq(net.ge7), choice.draw.eq(s7["draw"]),
-                     choice.explore.eq(s7["explore"])]
-        s8 = self._carry(m, {**s7, "action": choice.action}, 8)
-        return self._reg(m, ctx7, "ctx8", net.ctx_l), s8
+        m.d.comb += [choice.ge.eq(Cat(*ge7)), choice.draw.eq(s7["draw"]),
+                     choice.explore.eq(s7["explore"]),
+                     net.ctx_rd8.addr.eq(s7["c"]), net.cfg_rd8.addr.eq(s7["c"])]
+        s8 = carry(m, {**s7, "action": choice.action}, 8)
+        ctx8 = pick_context(m, net.ctx_l, net.ctx_rd8.data, net.cfg_rd8.data, s8["fresh"],
+                            "ctx8")
+        return ctx8, s8
 
     def _outcomes(self, m, c, moves, switch, at_limit):
         """For each action, the next observation ``(state, goal, end)`` in the world of
