@@ -1,13 +1,14 @@
 """What the multi-learner loop's round (:mod:`hdl.multi.loop`) carries from one stage to the
 next: each of its values only as far as the last stage that reads it.
 
-The learner's context is read twice: at stage 0 for the stages up to 7, which carry only the
-fields they read (:data:`CONTEXT_READS`), and again at stage 7 for the last stage, which
-takes all of it (the context write-back copies every field it leaves). The two reads of a
-learner's round return the same word: the only write of that word between them would be the
-round's own, at stage 8 (the learner's previous round wrote it at least ``P - DEPTH + 1``
-clocks before its stage 0). The configuration is read twice the same way on a learner's
-first round (so it must not change while the loop runs, as the loop's contract says).
+The learner's context is read twice, combinationally (LUT RAM) into a register: at stage 0
+for the stages up to 7, which carry only the fields they read (:data:`CONTEXT_READS`), and
+again at stage 7 for the last stage, which takes all of it (its write-back copies every field
+it leaves as it was). The two reads of a round return the same word: the learner's previous
+round wrote it on the clock before this round's stage 0 at the latest (``P >= DEPTH``), and
+its next write is this round's own, at stage 8. On a learner's first round both reads take
+the context from its configuration, read twice the same way (so the configuration must not
+change while the loop runs: the loop takes it before ``start``).
 """
 
 from amaranth.hdl import Signal
@@ -18,9 +19,12 @@ from .context import Phase
 __all__ = ["CONTEXT_READS", "LAST_READ", "context_fields", "carry_context", "carry",
            "pick_context"]
 
-#: The context fields each stage from 2 to 7 reads (stage 1 reads the whole context it
-#: picks, stage 8 the whole context read again at stage 7).
+#: The context fields each stage from 1 to 7 reads (stage 8 reads the whole context, read
+#: again at stage 7).
 CONTEXT_READS = {
+    # the reads' addresses, the R counter, the draw, the switch, the step limit, the visits
+    1: ("phase", "state", "scan", "maze", "reward", "count", "window", "filled", "lfsr",
+        "wphase", "nc_last", "trial_steps", "visits"),
     # the trial end, the TD step's constant part, the TD write and its patch of the row
     2: ("kind", "mode", "reward", "consec", "in_episode", "tries", "ppc_done", "cursor",
         "n_rps", "prev_q", "end", "phase", "started", "done", "prev_state", "state",
@@ -32,7 +36,7 @@ CONTEXT_READS = {
 
 #: The last stage that reads each of the round's other values (``te_...``: the trial end's).
 LAST_READ = {
-    "v": 8, "c": 8, "fresh": 8, "window": 8, "count": 8, "filled": 8, "below": 2,
+    "v": 8, "c": 8, "fresh": 7, "window": 8, "count": 8, "filled": 8, "below": 2,
     "draw": 7, "explore": 7, "switch": 8, "at_limit": 3, "over": 6,
     "row": 6, "rp": 5, "mv": 3, "td": 8, "const": 5, "patch": 7, "row_ge": 7,
     "lane": 6, "outcomes": 8, "rowmax": 5, "greedy": 6, "q_new": 8, "counts": 8,

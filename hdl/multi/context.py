@@ -7,7 +7,7 @@ Each function mirrors a component of the single core or world: :func:`trial_end_
 :class:`hdl.core.rate_counter.RateCounter`'s, :func:`lfsr_value` and :func:`lfsr_advance`
 are :class:`hdl.core.lfsr.Lfsr`'s, :func:`moves_table` is
 :class:`hdl.world.maze_world.MazeWorld`'s move table. :class:`TrialEnd` and :class:`Choice`
-are the loop's stage-2 trial end and stage-6 decision as components. The reference for all
+are the loop's stage-2 trial end and stage-7 decision as components. The reference for all
 of it is the golden model (``tests/test_multi_loop.py``).
 """
 

@@ -17,14 +17,18 @@ those of :class:`hdl.world.closed_loop.ClosedLoop` with the same configuration: 
 (``tests/test_multi_loop.py``).
 
 Stages (``c`` the learner), each at most about one carry chain or a few levels of logic
-deep: 0 read the context; 1 pick it (the configuration on the first round), address the Q
-row, the RP row and the world's move table, the R counter's next values; 2 the reads
-registered, the trial-end decision, the TD step's constant part; 3 the row's pairwise
-compares, the world's outcome of each action; 4 the row's maximum and greedy action; 5 the
-TD step's end (:mod:`hdl.multi.td_split`), the correlation counts; 6 the Q and RP writes, the row
-as the write leaves it and its compares; 7 the epsilon-greedy decision; 8 the world's
-outcome of the action taken, the context and the trace record written
-(:func:`hdl.multi.last_stage.last_stage`).
+deep: 0 read the context and pick it (the configuration on the first round); 1 address the
+Q row, the RP row and the world's move table, the R counter's next values, the draw, the
+world's switch and step limit, the visit count's test; 2 the reads registered, the
+trial-end decision, the TD step's constant part; 3 the row's pairwise compares, the world's
+outcome of each action; 4 the row's maximum and greedy action; 5 the TD step's end
+(:mod:`hdl.multi.td_split`), the correlation counts; 6 the Q and RP writes, the row as the
+write leaves it, the TD value's compares with each entry; 7 the compares of the row as the
+write leaves it picked (no multiplexer before a compare), the epsilon-greedy decision, the
+context read again; 8 the world's outcome of the action taken, the context and the trace
+record written (:func:`hdl.multi.last_stage.last_stage`). Each value travels only as far as
+the last stage that reads it (:mod:`hdl.multi.carry`): the stages carry a few of the
+context's fields, stage 8 takes all of them from the second read.
 """
 
 from types import SimpleNamespace
@@ -169,10 +173,11 @@ class MultiLoop(wiring.Component):
                                                         init=[])
         m.submodules.moves = mv_mem = memory.Memory(
             shape=4 * (sb + 1), depth=n_mazes << sb, init=moves_table(self.mazes, sb))
-        # (the read ports are named after the variables they are assigned to)
-        cfg_wr, cfg_rd = cfg_mem.write_port(), cfg_mem.read_port()
-        ctx_wr, ctx_rd, ctx_rd8 = ctx_mem.write_port(), ctx_mem.read_port(), ctx_mem.read_port()
-        cfg_rd8 = cfg_mem.read_port()
+        # (the read ports are named after the variables they are assigned to; the context's
+        # and the configuration's are read at stages 0 and 7, combinationally: LUT RAM)
+        cfg_wr, ctx_wr = cfg_mem.write_port(), ctx_mem.write_port()
+        cfg_rd, cfg_rd8 = cfg_mem.read_port(domain="comb"), cfg_mem.read_port(domain="comb")
+        ctx_rd, ctx_rd8 = ctx_mem.read_port(domain="comb"), ctx_mem.read_port(domain="comb")
         q_wr, q_rd = q_mem.write_port(granularity=qw), q_mem.read_port()
         rp_wr, rp_rd = rp_mem.write_port(granularity=2), rp_mem.read_port()
         mv_rd = mv_mem.read_port()
@@ -190,8 +195,8 @@ class MultiLoop(wiring.Component):
         ]
 
     def _learner_counter(self, m, net):
-        """Stage 0: the learner counter, the start, and the context's and the
-        configuration's reads."""
+        """Stage 0: the learner counter, the start, and the context (from the configuration
+        on the first round)."""
         P = self.learners
         c0 = Signal(range(P))
         running = Signal()
@@ -204,14 +209,16 @@ class MultiLoop(wiring.Component):
                 m.d.sync += first.eq(0)
         m.d.comb += [self.running.eq(running), net.ctx_rd.addr.eq(c0),
                      net.cfg_rd.addr.eq(c0)]
-        return None, carry(m, {"v": running, "c": c0, "fresh": first}, 1)
+        ctx0 = pick_context(m, net.ctx_l, net.ctx_rd.data, net.cfg_rd.data, first, "ctx0")
+        return (carry_context(m, ctx0, net.ctx_l, 1),
+                carry(m, {"v": running, "c": c0, "fresh": first}, 1))
 
-    def _context_and_reads(self, m, net, _, s1):
-        """Stage 1: the context (from the configuration on the first round), the Q row's,
-        the RP row's and the move table's reads addressed, the R counter's next values."""
+    def _context_and_reads(self, m, net, ctx1, s1):
+        """Stage 1: the Q row's, the RP row's and the move table's reads addressed, the R
+        counter's next values, the draw, the world's switch and step limit, the visit
+        count's test."""
         p, ctx_l = self.params, net.ctx_l
         c1 = s1["c"]
-        ctx1 = pick_context(m, ctx_l, net.ctx_rd.data, net.cfg_rd.data, s1["fresh"], "ctx1")
         row_addr = Mux(ctx1.phase == Phase.RUN, ctx1.state, ctx1.scan)
         m.d.comb += [net.q_rd.addr.eq(Cat(row_addr, c1)), net.rp_rd.addr.eq(Cat(ctx1.scan, c1)),
                      net.mv_rd.addr.eq(Cat(ctx1.state, ctx1.maze))]
@@ -319,10 +326,11 @@ class MultiLoop(wiring.Component):
         m.d.comb += [choice.ge.eq(Cat(*ge7)), choice.draw.eq(s7["draw"]),
                      choice.explore.eq(s7["explore"]),
                      net.ctx_rd8.addr.eq(s7["c"]), net.cfg_rd8.addr.eq(s7["c"])]
-        s8 = carry(m, {**s7, "action": choice.action}, 8)
-        ctx8 = pick_context(m, net.ctx_l, net.ctx_rd8.data, net.cfg_rd8.data, s8["fresh"],
-                            "ctx8")
-        return ctx8, s8
+        ctx7 = pick_context(m, net.ctx_l, net.ctx_rd8.data, net.cfg_rd8.data, s7["fresh"],
+                            "ctx7")
+        ctx8 = Signal(net.ctx_l, name="ctx8")
+        m.d.sync += ctx8.eq(ctx7)
+        return ctx8, carry(m, {**s7, "action": choice.action}, 8)
 
     def _outcomes(self, m, c, moves, switch, at_limit):
         """For each action, the next observation ``(state, goal, end)`` in the world of
