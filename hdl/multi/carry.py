@@ -41,6 +41,9 @@ LAST_READ = {
     "row": 6, "rp": 5, "mv": 3, "td": 8, "const": 5, "patch": 7, "row_ge": 7,
     "lane": 6, "outcomes": 8, "rowmax": 5, "greedy": 6, "q_new": 8, "counts": 8,
     "new_ge": 7, "old_ge": 7, "rowp": 8, "all_below": 8, "action": 8,
+    # stage 7's decode of stage 8's cases (hdl.multi.last_stage.decode)
+    "k_clear": 8, "k_burst": 8, "k_commit": 8, "k_scan": 8, "k_corr": 8, "k_add": 8,
+    "trial_end": 8, "last": 8, "early": 8, "restart": 8, "at_state": 8,
 }
 
 

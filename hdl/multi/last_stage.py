@@ -2,7 +2,7 @@
 answer to the action taken, the learner's context after the round, written back, and the
 step's trace record. Logic built into the loop's module, from the round's registers."""
 
-from amaranth.hdl import Array, Const, Mux, Signal
+from amaranth.hdl import Array, Cat, Const, Mux, Signal
 from amaranth.lib import data
 
 from hdl.world.reference import DRAW_BITS
@@ -10,19 +10,38 @@ from model.trace import Event
 
 from .context import Phase, context_layout, lfsr_advance, lfsr_value
 
-__all__ = ["last_stage"]
+__all__ = ["decode", "last_stage"]
 
 
-def last_stage(m, loop, c, s, ctx_wr):
+def decode(p, c, s):
+    """Stage 7's share of stage 8: what steers the round's write-back, from the context
+    ``c`` (read again at stage 7) and the round's registers ``s``, by name (registered
+    into stage 8, so that no decode lies on its paths). ``k_...``: which case the round
+    is (at most one: none on a round that is not valid or of a halted learner)."""
+    run = s["v"] & (c.phase == Phase.RUN)
+    trial_end = s["td"] & c.end
+    burst = trial_end & (s["te_load"] | s["te_ppc"] | s["te_correlate"])
+    return {
+        "k_clear": s["v"] & (c.phase == Phase.CLEAR), "k_burst": run & burst,
+        "k_commit": run & ~burst,
+        "k_scan": s["v"] & ((c.phase == Phase.LOAD) | (c.phase == Phase.PPC)),
+        "k_corr": s["v"] & (c.phase == Phase.CORR), "k_add": s["v"] & (c.phase == Phase.ADD),
+        "trial_end": trial_end, "last": c.scan == p.n_states - 1, "early": c.scan < 2,
+        "restart": c.end & c.started,
+        "at_state": Cat(*(c.state == st for st in range(p.n_states))),
+    }
+
+
+def last_stage(m, loop, c, s):
     """Build stage 8 of ``loop`` (a :class:`hdl.multi.loop.MultiLoop`) into ``m``: ``c`` is
-    the round's context, ``s`` its other registers by name, ``ctx_wr`` the context memory's
-    write port."""
+    the round's context, ``s`` its other registers by name. Returns the context to write
+    back (``c`` itself on a round that is not valid, ``s["v"]`` 0)."""
     p, P = loop.params, loop.learners
-    n, sb, slots, qw = p.n_states, p.state_bits, p.rp_slots, p.q_width
+    sb, slots, qw = p.state_bits, p.rp_slots, p.q_width
     n_mazes = len(loop.mazes)
     te = {key[3:]: v for key, v in s.items() if key.startswith("te_")}
     nx = Signal(context_layout(p, n_mazes))
-    m.d.comb += [nx.eq(c), ctx_wr.addr.eq(s["c"]), ctx_wr.en.eq(s["v"]), ctx_wr.data.eq(nx)]
+    m.d.comb += nx.eq(c)
 
     starts = Array(Const(mz.start, sb) for mz in loop.mazes)
     u = lfsr_value(c.wlfsr, DRAW_BITS)
@@ -34,10 +53,7 @@ def last_stage(m, loop, c, s, ctx_wr):
         m.d.comb += [nx.maze.eq(c.next_maze), nx.next_maze.eq(drawn),
                      nx.wlfsr.eq(lfsr_advance(c.wlfsr, DRAW_BITS))]
 
-    last = c.scan == n - 1
-    trial_end = s["td"] & c.end
-    burst = te["load"] | te["ppc"] | te["correlate"]
-    action = s["action"]
+    last, trial_end, action = s["last"], s["trial_end"], s["action"]
 
     def take_trial_end():
         m.d.comb += [nx.mode.eq(te["mode"]), nx.cursor.eq(te["cursor"]),
@@ -50,54 +66,52 @@ def last_stage(m, loop, c, s, ctx_wr):
     commit = Signal()
     errors = Signal(P)
     m.d.comb += loop.errors.eq(errors)
-    with m.If(s["v"]):
-        with m.Switch(c.phase):
-            with m.Case(Phase.CLEAR):
-                m.d.comb += nx.scan.eq(c.scan + 1)
-                with m.If(c.scan < 2):
-                    draw_maze()
-                with m.If(last):
-                    m.d.comb += [nx.scan.eq(0), nx.state.eq(starts[c.maze]),
-                                 nx.phase.eq(Mux(c.bad, Phase.HALT, Phase.RUN))]
-                    with m.If(c.bad):
-                        m.d.sync += errors.eq(errors | (1 << s["c"]))
-            with m.Case(Phase.RUN):
-                with m.If(trial_end & burst):
-                    take_trial_end()
-                    m.d.comb += [nx.done.eq(1), nx.scan.eq(0), nx.t_qstate.eq(c.prev_state),
-                                 nx.t_qaction.eq(c.prev_action), nx.t_qvalue.eq(s["q_new"]),
-                                 nx.t_events.eq(te["events"]),
-                                 nx.phase.eq(Mux(te["load"], Phase.LOAD,
-                                                 Mux(te["ppc"], Phase.PPC, Phase.CORR)))]
-                with m.Else():
-                    m.d.comb += commit.eq(1)
-                    with m.If(trial_end):
-                        take_trial_end()
-                    _commit(m, p, c, nx, s, draw_maze)
-            with m.Case(Phase.LOAD, Phase.PPC):
-                m.d.comb += nx.scan.eq(c.scan + 1)
-                with m.If(last):
-                    m.d.comb += [nx.scan.eq(0), nx.phase.eq(Phase.RUN)]
-            with m.Case(Phase.CORR):
-                width = len(s["counts"]) // slots
-                m.d.comb += [nx.scan.eq(c.scan + 1)]
-                m.d.comb += [nx.counts[i].eq(s["counts"][i * width:(i + 1) * width])
-                             for i in range(slots)]
-                with m.If(last):
-                    m.d.comb += nx.scan.eq(0)
-                    with m.If(s["all_below"]):
-                        m.d.comb += nx.phase.eq(Phase.ADD)
-                    with m.Else():
-                        m.d.comb += [nx.phase.eq(Phase.RUN),
-                                     nx.t_events.eq(c.t_events | Event.ELIMINATE)]
-            with m.Case(Phase.ADD):
-                m.d.comb += nx.scan.eq(c.scan + 1)
-                with m.If(last):
-                    m.d.comb += [
-                        nx.scan.eq(0), nx.phase.eq(Phase.RUN),
-                        nx.t_events.eq(c.t_events | Event.ADD), nx.cursor.eq(c.write_slot),
-                        nx.write_slot.eq(Mux(c.write_slot == slots - 1, 0, c.write_slot + 1)),
-                        nx.n_rps.eq(Mux(c.n_rps == slots, slots, c.n_rps + 1))]
+    # (the cases exclude each other: decoded at stage 7, see decode)
+    with m.If(s["k_clear"]):
+        m.d.comb += nx.scan.eq(c.scan + 1)
+        with m.If(s["early"]):
+            draw_maze()
+        with m.If(last):
+            m.d.comb += [nx.scan.eq(0), nx.state.eq(starts[c.maze]),
+                         nx.phase.eq(Mux(c.bad, Phase.HALT, Phase.RUN))]
+            with m.If(c.bad):
+                m.d.sync += errors.eq(errors | (1 << s["c"]))
+    with m.Elif(s["k_burst"]):
+        take_trial_end()
+        m.d.comb += [nx.done.eq(1), nx.scan.eq(0), nx.t_qstate.eq(c.prev_state),
+                     nx.t_qaction.eq(c.prev_action), nx.t_qvalue.eq(s["q_new"]),
+                     nx.t_events.eq(te["events"]),
+                     nx.phase.eq(Mux(te["load"], Phase.LOAD,
+                                     Mux(te["ppc"], Phase.PPC, Phase.CORR)))]
+    with m.Elif(s["k_commit"]):
+        m.d.comb += commit.eq(1)
+        with m.If(trial_end):
+            take_trial_end()
+        _commit(m, p, c, nx, s, draw_maze)
+    with m.Elif(s["k_scan"]):
+        m.d.comb += nx.scan.eq(c.scan + 1)
+        with m.If(last):
+            m.d.comb += [nx.scan.eq(0), nx.phase.eq(Phase.RUN)]
+    with m.Elif(s["k_corr"]):
+        width = len(s["counts"]) // slots
+        m.d.comb += [nx.scan.eq(c.scan + 1)]
+        m.d.comb += [nx.counts[i].eq(s["counts"][i * width:(i + 1) * width])
+                     for i in range(slots)]
+        with m.If(last):
+            m.d.comb += nx.scan.eq(0)
+            with m.If(s["all_below"]):
+                m.d.comb += nx.phase.eq(Phase.ADD)
+            with m.Else():
+                m.d.comb += [nx.phase.eq(Phase.RUN),
+                             nx.t_events.eq(c.t_events | Event.ELIMINATE)]
+    with m.Elif(s["k_add"]):
+        m.d.comb += nx.scan.eq(c.scan + 1)
+        with m.If(last):
+            m.d.comb += [
+                nx.scan.eq(0), nx.phase.eq(Phase.RUN),
+                nx.t_events.eq(c.t_events | Event.ADD), nx.cursor.eq(c.write_slot),
+                nx.write_slot.eq(Mux(c.write_slot == slots - 1, 0, c.write_slot + 1)),
+                nx.n_rps.eq(Mux(c.n_rps == slots, slots, c.n_rps + 1))]
 
     # The record: the values after the step (a burst step's from before the burst).
     done = c.done
@@ -118,6 +132,7 @@ def last_stage(m, loop, c, s, ctx_wr):
     m.d.sync += [loop.trace.valid.eq(commit), out.learner.eq(s["c"])]
     m.d.sync += [getattr(out.record, key).eq(v) for key, v in rec.items()]
     del qw
+    return nx
 
 
 def _commit(m, p, c, nx, s, draw_maze):
@@ -125,11 +140,10 @@ def _commit(m, p, c, nx, s, draw_maze):
     outcome of the action taken, from the outcomes of stage 3)."""
     sb, qw, v_max = p.state_bits, p.q_width, p.visit_threshold
     action = s["action"]
-    restart = c.end & c.started
     for st in range(p.n_states):
-        base = Mux(restart, 0, c.visits[st])
-        m.d.comb += nx.visits[st].eq(Mux(c.state == st, Mux(base == v_max, v_max, base + 1),
-                                         base))
+        base = Mux(s["restart"], 0, c.visits[st])
+        m.d.comb += nx.visits[st].eq(Mux(s["at_state"][st],
+                                         Mux(base == v_max, v_max, base + 1), base))
     chosen = s["rowp"].word_select(action, qw).as_signed()
     m.d.comb += [nx.lfsr.eq(lfsr_advance(c.lfsr, p.random_bits)),
                  nx.prev_state.eq(c.state), nx.prev_action.eq(action),

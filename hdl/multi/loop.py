@@ -47,7 +47,8 @@ from model.trace import Event
 from .context import (Choice, Phase, TrialEnd, config_layout, context_layout, lfsr_value,
                       moves_table, rate_next)
 from .carry import CONTEXT_READS, carry, carry_context, pick_context
-from .last_stage import last_stage
+from .last_stage import decode, last_stage
+from .store import ContextStore
 from .td_split import TdConstant, TdFinish
 
 __all__ = ["MultiLoop", "DEPTH", "multi_trace_layout", "burst_rounds", "learner_rounds",
@@ -154,7 +155,7 @@ class MultiLoop(wiring.Component):
         ctx, s = self._writes_and_patched_row(m, net, ctx, s)
         ctx, s = self._decision(m, net, ctx, s)
         # stage 8: the world's answer, the context and the record
-        last_stage(m, self, ctx, s, net.ctx_wr)
+        net.store.write(m, last_stage(m, self, ctx, s))
         return m
 
     def _memories(self, m, net):
@@ -167,22 +168,21 @@ class MultiLoop(wiring.Component):
         store_l = data.StructLayout({"kind": 2, "lfsr": 31, "wlfsr": 31, "nc_last": NC_BITS,
                                      "bad": 1})
         m.submodules.config = cfg_mem = memory.Memory(shape=store_l, depth=P, init=[])
-        m.submodules.context = ctx_mem = memory.Memory(shape=net.ctx_l, depth=P, init=[])
+        net.store = ContextStore(m, net.ctx_l, P, DEPTH - 1)
         m.submodules.qtable = q_mem = memory.Memory(shape=4 * qw, depth=P << sb, init=[])
         m.submodules.rp_memory = rp_mem = memory.Memory(shape=2 * slots, depth=P << sb,
                                                         init=[])
         m.submodules.moves = mv_mem = memory.Memory(
             shape=4 * (sb + 1), depth=n_mazes << sb, init=moves_table(self.mazes, sb))
-        # (the read ports are named after the variables they are assigned to; the context's
-        # and the configuration's are read at stages 0 and 7, combinationally: LUT RAM)
-        cfg_wr, ctx_wr = cfg_mem.write_port(), ctx_mem.write_port()
+        # (the read ports are named after the variables they are assigned to; the
+        # configuration's, like the context's, are read at stages 0 and 7, combinationally:
+        # LUT RAM)
+        cfg_wr = cfg_mem.write_port()
         cfg_rd, cfg_rd8 = cfg_mem.read_port(domain="comb"), cfg_mem.read_port(domain="comb")
-        ctx_rd, ctx_rd8 = ctx_mem.read_port(domain="comb"), ctx_mem.read_port(domain="comb")
         q_wr, q_rd = q_mem.write_port(granularity=qw), q_mem.read_port()
         rp_wr, rp_rd = rp_mem.write_port(granularity=2), rp_mem.read_port()
         mv_rd = mv_mem.read_port()
-        net.cfg_rd, net.ctx_wr, net.ctx_rd, net.mv_rd = cfg_rd, ctx_wr, ctx_rd, mv_rd
-        net.ctx_rd8, net.cfg_rd8 = ctx_rd8, cfg_rd8
+        net.cfg_rd, net.cfg_rd8, net.mv_rd = cfg_rd, cfg_rd8, mv_rd
         net.q_wr, net.q_rd, net.rp_wr, net.rp_rd = q_wr, q_rd, rp_wr, rp_rd
 
         cfg = self.cfg
@@ -207,9 +207,9 @@ class MultiLoop(wiring.Component):
                 m.d.sync += [running.eq(1), first.eq(1)]
             with m.Else():
                 m.d.sync += first.eq(0)
-        m.d.comb += [self.running.eq(running), net.ctx_rd.addr.eq(c0),
-                     net.cfg_rd.addr.eq(c0)]
-        ctx0 = pick_context(m, net.ctx_l, net.ctx_rd.data, net.cfg_rd.data, first, "ctx0")
+        m.d.comb += [self.running.eq(running), net.cfg_rd.addr.eq(c0)]
+        ctx0 = pick_context(m, net.ctx_l, net.store.read_early(m, c0), net.cfg_rd.data, first,
+                            "ctx0")
         return (carry_context(m, ctx0, net.ctx_l, 1),
                 carry(m, {"v": running, "c": c0, "fresh": first}, 1))
 
@@ -325,12 +325,13 @@ class MultiLoop(wiring.Component):
         m.submodules.choice = choice = Choice(self.params)
         m.d.comb += [choice.ge.eq(Cat(*ge7)), choice.draw.eq(s7["draw"]),
                      choice.explore.eq(s7["explore"]),
-                     net.ctx_rd8.addr.eq(s7["c"]), net.cfg_rd8.addr.eq(s7["c"])]
-        ctx7 = pick_context(m, net.ctx_l, net.ctx_rd8.data, net.cfg_rd8.data, s7["fresh"],
-                            "ctx7")
+                     net.cfg_rd8.addr.eq(s7["c"])]
+        ctx7 = pick_context(m, net.ctx_l, net.store.read_all(m, s7["c"]), net.cfg_rd8.data,
+                            s7["fresh"], "ctx7")
         ctx8 = Signal(net.ctx_l, name="ctx8")
         m.d.sync += ctx8.eq(ctx7)
-        return ctx8, carry(m, {**s7, "action": choice.action}, 8)
+        return ctx8, carry(m, {**s7, "action": choice.action,
+                               **decode(self.params, ctx7, s7)}, 8)
 
     def _outcomes(self, m, c, moves, switch, at_limit):
         """For each action, the next observation ``(state, goal, end)`` in the world of
