@@ -33,7 +33,8 @@ FORBIDDEN_INSIDE = {
     "hdl.core": {"hdl.world", "hdl.multi", "hdl.link"},
     "hdl.world": {"hdl.multi", "hdl.link"},
     "hdl.multi": {"hdl.link"},
-    "hdl.link": {"hdl.multi"},
+    # the board link carries the one-learner builds and the many-learner build: above both
+    "hdl.link": set(),
     # the golden model (model's top modules) and the engines
     "model": {"model.studies", "model.cli"},
     "model.engine": {"model.studies", "model.cli"},
@@ -134,6 +135,7 @@ def test_every_package_is_covered():
     ("hdl.core.step", "from ..world.maze_world import NC_BITS",
      "hdl.core may not import hdl.world"),
     ("hdl.world.closed_loop", "from hdl.link import brain", "hdl.world may not import hdl.link"),
+    ("hdl.multi.loop", "from hdl.link import framing", "hdl.multi may not import hdl.link"),
     ("model.run", "from .studies.experiments import fig4",
      "model may not import model.studies"),
     ("model.engine.batch", "from model.cli.options import positive",
@@ -155,6 +157,7 @@ def test_an_import_that_runs_back_up_is_caught(module, source, rule):
     ("sim.cosim", "from flow.generate import build"),
     ("hdl.multi.loop", "from hdl.world.closed_loop import loop_mazes"),
     ("hdl.link.brain", "from ..core.learner_core import LearnerCore"),
+    ("hdl.link.sweep_link", "from hdl.multi.lanes import MultiLanes"),
     ("model.studies.random_source", "from model.cli.options import Parser"),
     ("model.__main__", "from .cli.parser import main"),
     ("model.mmrl", "from model.engine.batch import WorldBatch"),
