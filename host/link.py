@@ -209,8 +209,9 @@ class Link:
 
     def stop(self, timeout=None):
         """``RESET`` whatever the chip is doing (a ``RUN`` streaming its records, a batch):
-        the frames before its answer (records, the run's answer, a frame cut by the port's
-        opening) are dropped. Returns how many were."""
+        the frames before its answer (records, the run's answer, the NAK of a request sent
+        during the run, a frame cut by the port's opening) are dropped. Returns how many
+        were."""
         self.drain()
         self.send_raw(encode(lf.Cmd.RESET))
         dropped = 0
@@ -225,9 +226,9 @@ class Link:
                 continue
             if code == lf.ack_code(lf.Cmd.RESET):
                 return dropped
-            if code == lf.NAK:
+            if code == lf.NAK and payload[1] == lf.Cmd.RESET:
                 raise self._refused(payload)
-            dropped += 1
+            dropped += 1        # a record, the run's answer, another request's NAK
 
     def run(self, steps, trace=True, on_record=None, timeout=None):
         """Run ``steps`` steps on the chip's world; with ``trace``, returns the records

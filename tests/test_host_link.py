@@ -282,3 +282,20 @@ def test_a_host_that_opens_the_port_during_a_run_is_told_so():
     link = Link(_StreamingChip(), Params(), timeout=2)
     with pytest.raises(LinkError, match="in a RUN started before this host"):
         link.info()
+
+
+class _RunningChip(_LateNakChip):
+    """A chip in a RUN when the host's RESET comes: a record, the NAK of an INFO another
+    host sent during the run, the RUN's answer, then the RESET's."""
+
+    def write(self, data):
+        assert data == encode(lf.Cmd.RESET)
+        self.out += (encode(lf.TRACE, bytes(12)) + encode(lf.NAK, bytes([lf.Nak.BUSY,
+                                                                         lf.Cmd.INFO]))
+                     + encode(lf.ack_code(lf.Cmd.RUN), bytes(8))
+                     + encode(lf.ack_code(lf.Cmd.RESET)))
+
+
+def test_stop_drops_what_came_before_the_resets_answer():
+    link = Link(_RunningChip(), Params(), timeout=2)
+    assert link.stop() == 3
