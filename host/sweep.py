@@ -23,8 +23,8 @@ from model.trace import Event, FIELD_NAMES
 
 from .link import LinkError
 
-__all__ = ["TOTALS", "FRAME_BYTES", "golden_totals", "run_batches", "sweep_bytes",
-           "fig4_data", "compare"]
+__all__ = ["TOTALS", "FRAME_BYTES", "golden_totals", "configure_batch", "wait_for_batch",
+           "run_batches", "sweep_bytes", "fig4_data", "compare"]
 
 #: A frame's bytes besides its payload: SYNC, CODE, LEN and the CRC's two.
 FRAME_BYTES = 5
@@ -49,6 +49,29 @@ def golden_totals(params, learner, nc, seed, steps, mazes=None):
             "mode": int(rec[-1, _COL["mode"]]), "n_rps": int(rec[-1, _COL["n_rps"]])}
 
 
+def configure_batch(link, batch, steps):
+    """A new batch on the chip: ``RESET``, then slot ``i`` configured for ``batch[i]``
+    (``(learner, nc, seed)``), ``steps`` steps."""
+    link.reset()
+    for slot, (learner, nc, seed) in enumerate(batch):
+        link.slot_config(slot, LEARNER_CODES[learner], seed_state(seed),
+                         world_seed_state(seed), nc, steps)
+
+
+def wait_for_batch(link, runs, poll_s=0.05, timeout_s=600.0, label="the batch"):
+    """``SWEEP_STATUS`` until ``runs`` slots are done; returns the last status.
+    :class:`LinkError` after ``timeout_s``."""
+    t = time.monotonic()
+    while True:
+        status = link.sweep_status()
+        if status["done"] >= runs:
+            return status
+        if time.monotonic() - t > timeout_s:
+            raise LinkError(f"{label}: {status['done']} of {runs} runs done after "
+                            f"{timeout_s:g} s")
+        time.sleep(poll_s)
+
+
 def run_batches(link, runs, steps, report=print, poll_s=0.05, timeout_s=600.0):
     """Run ``runs`` (``(learner, nc, seed)``) on the chip behind ``link`` (checked: its
     ``slots``), ``steps`` steps each, a batch of ``link.slots`` at a time. Returns
@@ -59,20 +82,10 @@ def run_batches(link, runs, steps, report=print, poll_s=0.05, timeout_s=600.0):
     batches = [runs[i:i + slots] for i in range(0, len(runs), slots)]
     wait_s = 0.0
     for b, batch in enumerate(batches):
-        link.reset()
-        for slot, (learner, nc, seed) in enumerate(batch):
-            link.slot_config(slot, LEARNER_CODES[learner], seed_state(seed),
-                             world_seed_state(seed), nc, steps)
+        configure_batch(link, batch, steps)
         link.start()
         t = time.monotonic()
-        while True:
-            status = link.sweep_status()
-            if status["done"] == len(batch):
-                break
-            if time.monotonic() - t > timeout_s:
-                raise LinkError(f"batch {b + 1}: {status['done']} of {len(batch)} runs done "
-                                f"after {timeout_s:g} s")
-            time.sleep(poll_s)
+        status = wait_for_batch(link, len(batch), poll_s, timeout_s, f"batch {b + 1}")
         wait_s += time.monotonic() - t
         clocks += status["clocks"]
         for slot, run in enumerate(batch):

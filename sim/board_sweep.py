@@ -14,13 +14,11 @@ record by record with the golden model's.
 
 import time
 
-from hdl.core.controller import LEARNER_CODES
 from hdl.link import framing as lf
-from hdl.world.reference import world_seed_state
 from host.codec import encode, slot_config_payload, start_payload
-from host.link import Link, LinkError, open_port
-from host.sweep import compare, fig4_data, golden_totals, run_batches, sweep_bytes
-from model.lfsr import seed_state
+from host.link import Link, open_port
+from host.sweep import (compare, configure_batch, fig4_data, golden_totals, run_batches,
+                        sweep_bytes, wait_for_batch)
 from model.studies.experiments import FIG4_NC
 
 from .board_faults import bad_frames, expected_naks, inject, line_faults
@@ -68,28 +66,18 @@ def sweep_bad_frames(slots, framing_frames):
     ]]
 
 
-def _wait(link, n, timeout_s=600):
-    t = time.monotonic()
-    while link.sweep_status()["done"] < n:
-        if time.monotonic() - t > timeout_s:
-            raise LinkError(f"the batch did not finish in {timeout_s} s")
-        time.sleep(0.05)
-
-
 def _running_batch(link, params, steps, counts, mismatches, mazes):
     """A batch of one run, with a batch's commands refused while it runs (RUNNING), then
     its totals against the model's."""
     learner, nc, seed = "rp", 100, 3
-    link.reset()
-    link.slot_config(0, LEARNER_CODES[learner], seed_state(seed), world_seed_state(seed),
-                     nc, steps)
+    configure_batch(link, [(learner, nc, seed)], steps)
     link.start()
     for name, frame in (("SLOT_CONFIG while running", _cfg(1)),
                         ("START while running", encode(lf.Cmd.START, start_payload()))):
         if not inject(link, [frame], [lf.Nak.RUNNING], counts, link.sweep_status,
                       moving=("done",)):
             mismatches.append(f"bad frame '{name}' not refused as expected")
-    _wait(link, 1)
+    wait_for_batch(link, 1)
     got = link.slot_read(0)
     want = golden_totals(params, learner, nc, seed, steps, mazes)
     if any(got[k] != want[k] for k in want):
@@ -100,10 +88,7 @@ def _traced_batch(link, params, steps, counts, mismatches, mazes):
     """A batch of three runs, the middle one's records streamed: each against the model's
     record. Returns the records compared."""
     runs = [("q", 200, 1), ("rp", 100, 2), ("ppc", 500, 4)]
-    link.reset()
-    for slot, (learner, nc, seed) in enumerate(runs):
-        link.slot_config(slot, LEARNER_CODES[learner], seed_state(seed),
-                         world_seed_state(seed), nc, steps)
+    configure_batch(link, runs, steps)
     if not inject(link, [encode(lf.Cmd.START, start_payload(len(runs)))], [lf.Nak.VALUE],
                   counts, link.sweep_status):
         mismatches.append("bad frame 'START tracing a slot not configured' not refused as "
@@ -115,8 +100,8 @@ def _traced_batch(link, params, steps, counts, mismatches, mazes):
         if tuple(g) != tuple(int(v) for v in w):
             mismatches.append(f"the streamed slot's record {i} differs from the model's")
             break
-    _wait(link, len(runs))
-    for slot, (learner, nc, seed) in enumerate(runs):
+    wait_for_batch(link, len(runs))
+    for slot in range(len(runs)):
         if link.slot_read(slot)["steps"] != steps:
             mismatches.append(f"traced batch: slot {slot} did not count {steps} steps")
     return len(got)

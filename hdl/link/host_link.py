@@ -303,17 +303,24 @@ class HostLink(wiring.Component):
                     with m.Case(*lf.SWEEP_COMMANDS):
                         self._refuse(m, net, lf.Nak.UNSUPPORTED, ev.cmd)
 
+    @staticmethod
+    def _run_config(ev, at):
+        """A run's configuration as ``CONFIG`` lays it out (``SLOT_CONFIG`` too, after its
+        slot), from payload byte ``at``: ``(learner, seed, world seed, Nc, outside)``, the
+        last true for a value outside the contract."""
+        learner = ev.payload[at]
+        seed, wseed, nc = (Cat(*(ev.payload[i] for i in range(k, k + 4)))
+                           for k in (at + 1, at + 5, at + 9))
+        outside = ((learner > 2) | (seed == 0) | (seed >> LFSR_WIDTH != 0) | (wseed == 0)
+                   | (wseed >> LFSR_WIDTH != 0) | (nc == 0))
+        return learner, seed, wseed, nc, outside
+
     def _config(self, m, net):
         """``CONFIG``: the learner, the seeds and Nc checked and written to ``cfg_*``."""
-        ev, cfg = net.ev, net.cfg
-        learner = ev.payload[0]
-        seed = Cat(*(ev.payload[i] for i in range(1, 5)))
-        wseed = Cat(*(ev.payload[i] for i in range(5, 9)))
-        nc = Cat(*(ev.payload[i] for i in range(9, 13)))
+        cfg = net.cfg
         # the world's seed and Nc are checked in both builds (the host's world does not use
         # them, but a value outside the contract is refused wherever it comes)
-        bad = ((learner > 2) | (seed == 0) | (seed >> LFSR_WIDTH != 0) | (wseed == 0)
-               | (wseed >> LFSR_WIDTH != 0) | (nc == 0))
+        learner, seed, wseed, nc, bad = self._run_config(net.ev, 0)
         with m.If(bad):
             self._refuse(m, net, lf.Nak.VALUE, lf.Cmd.CONFIG)
         with m.Else():

@@ -19,7 +19,6 @@ from amaranth.lib.wiring import In, Out
 
 from hdl.multi.lanes import MultiLanes
 from hdl.multi.loop import DEPTH
-from model.lfsr import WIDTH as LFSR_WIDTH
 from model.params import ParamError
 
 from . import framing as lf
@@ -233,10 +232,9 @@ class SweepLink(HostLink):
     def _slot_config(self, m, net, ev, slot):
         """``SLOT_CONFIG``: a slot's run checked, written to its lane and its totals."""
         lanes, totals = net.lanes, net.totals
-        word = [Cat(*(ev.payload[i] for i in range(k, k + 4))) for k in (3, 7, 11, 15)]
-        learner, (seed, wseed, nc, steps) = ev.payload[2], word
-        bad = ((slot >= self.slots) | (learner > 2) | (seed == 0) | (seed >> LFSR_WIDTH != 0)
-               | (wseed == 0) | (wseed >> LFSR_WIDTH != 0) | (nc == 0) | (steps == 0))
+        learner, seed, wseed, nc, outside = self._run_config(ev, 2)
+        steps = Cat(*(ev.payload[i] for i in range(15, 19)))
+        bad = (slot >= self.slots) | outside | (steps == 0)
         with m.If(self.running):
             self._refuse(m, net, lf.Nak.RUNNING, lf.Cmd.SLOT_CONFIG)
         with m.Elif(bad):
