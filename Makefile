@@ -178,8 +178,8 @@ board-sim: $(STAMP)
 
 # The LSI flow (docs/lsi.md): make asic [DESIGN=core-small|core|closed-loop|lfsr]
 # [CLOCK_NS=n] [STEPS=n] [ROUTED_STEPS=n] [SET="NAME=VALUE ..."] [LAYOUT=0] [FAST=f] [PLACE_SEED=s]
-# [DENSITY=d] [VIA_STACK=n] [ABC_DELAY=ps] (LAYOUT=0: synthesis, its timing, gate-level run and power
-# only; ABC_DELAY: ABC's area mapping under that delay target, and sizing):
+# [DENSITY=d] [VIA_STACK=n] [STAGE3=1] [ABC_DELAY=ps] (LAYOUT=0: synthesis, its timing,
+# gate-level run and power only; STAGE3=1: qrouter's stage 3, hours here; ABC_DELAY: ABC's area mapping under that delay target, and sizing):
 # build/asic/DESIGN/ and build/asic/summary.json. Installs Debian's qflow,
 # qflow-tech-osu018 and opensta first when they are missing (as root; else it says how).
 asic: $(STAMP)
@@ -189,5 +189,5 @@ asic: $(STAMP)
 	    $(if $(ROUTED_STEPS),--routed-steps $(ROUTED_STEPS)) \
 	    $(foreach a,$(SET),--set $(a)) $(if $(FAST),--fast $(FAST)) \
 	    $(if $(PLACE_SEED),--seed $(PLACE_SEED)) $(if $(DENSITY),--density $(DENSITY)) \
-	    $(if $(VIA_STACK),--via-stack $(VIA_STACK)) \
+	    $(if $(VIA_STACK),--via-stack $(VIA_STACK)) $(if $(filter 1 yes true,$(STAGE3)),--stage3) \
 	    $(if $(filter 0 no false,$(LAYOUT)),--no-layout) $(if $(ABC_DELAY),--abc-delay $(ABC_DELAY))

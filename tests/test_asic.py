@@ -301,8 +301,8 @@ def test_the_placement_density_is_the_designs_unless_given(monkeypatch, capsys):
         assert cli.main(["--design", design]) == 2
     assert cli.main(["--design", "core-small", "--density", "0.5"]) == 2
     capsys.readouterr()
-    # the paper-sized core's own (at 0.5 the router did not finish it), the others' 0.6
-    assert seen == [("core-small", 0.35), ("lfsr", 0.6), ("core-small", 0.5)]
+    # the paper-sized core's own (at 0.5 and 0.35 the router took hours), the others' 0.6
+    assert seen == [("core-small", 0.28), ("lfsr", 0.6), ("core-small", 0.5)]
     assert DESIGNS["lfsr"].density == 0.6
 
 
@@ -313,19 +313,32 @@ def test_the_power_window_lies_in_the_routed_run():
     assert power_window(2_000, 2_000) == (200, 399)
 
 
-def test_via_stack_is_the_routers_and_keys_the_routing_only(tmp_path):
-    from flow.asic.project import PlaceOptions, TECH_VIA_STACK, set_via_stack
+def test_the_router_script_takes_the_via_stack_and_stage3_and_they_key_the_routing_only(
+        tmp_path):
+    from flow.asic.project import PlaceOptions, TECH_VIA_STACK, set_router_script
     cfg = tmp_path / "top.cfg"
-    cfg.write_text("read_lef x.lef\nvia stack 1\nvdd vdd\n")
-    set_via_stack(tmp_path, "top", 3)
-    assert cfg.read_text() == "read_lef x.lef\nvia stack 3\nvdd vdd\n"
+    # as qflow's placement writes it for these cells
+    script = ("read_lef x.lef\nvia stack 1\nvdd vdd\nread_def top.def\n"
+              "qrouter::standard_route top_route.def false\nquit\n")
+    cfg.write_text(script)
+    set_router_script(tmp_path, "top", PlaceOptions(via_stack=3))
+    assert cfg.read_text() == script.replace("stack 1", "stack 3").replace(
+        "def false", "def false true")
+    set_router_script(tmp_path, "top", PlaceOptions(stage3=True))     # and back
+    assert cfg.read_text() == script.replace("def false", "def false false")
     default, stacked = PlaceOptions(), PlaceOptions(via_stack=2)
-    assert default.via_stack == TECH_VIA_STACK and default.route_dict() == default.as_dict()
-    assert stacked.as_dict() == default.as_dict()              # the placement is the same
-    assert stacked.route_dict() == {**default.as_dict(), "via_stack": 2}
-    cfg.write_text("read_lef x.lef\n")
+    cleaned = PlaceOptions(stage3=True)
+    assert default.via_stack == TECH_VIA_STACK and not default.stage3
+    assert default.route_dict() == {**default.as_dict(), "stage3": False}
+    assert stacked.as_dict() == cleaned.as_dict() == default.as_dict()  # the same placement
+    assert stacked.route_dict() == {**default.as_dict(), "stage3": False, "via_stack": 2}
+    assert cleaned.route_dict() == {**default.as_dict(), "stage3": True}
+    cfg.write_text("read_lef x.lef\nqrouter::standard_route top_route.def false\n")
     with pytest.raises(tools.FlowError, match="no 'via stack' line"):
-        set_via_stack(tmp_path, "top", 2)
+        set_router_script(tmp_path, "top", default)
+    cfg.write_text("read_lef x.lef\nvia stack 1\n")
+    with pytest.raises(tools.FlowError, match="no 'qrouter::standard_route' line"):
+        set_router_script(tmp_path, "top", default)
 
 
 def test_a_running_stage_says_how_far_it_is(tmp_path):

@@ -1,6 +1,6 @@
 """``python -m flow.asic [--design core-small|core|closed-loop|lfsr] [--clock-ns N]
 [--set NAME=VALUE] [--steps N] [--routed-steps N] [--abc-delay PS] [--no-layout] [--fast F]
-[--seed S] [--density D] [--via-stack N] [--out build/asic]``:
+[--seed S] [--density D] [--via-stack N] [--stage3] [--out build/asic]``:
 the LSI flow of a design (see :mod:`flow.asic.run` and docs/lsi.md), its summary in
 ``OUT/DESIGN/summary.json``, and every design's in ``OUT/summary.json`` and
 ``OUT/summary.md``."""
@@ -67,6 +67,9 @@ def main(argv=None):
     ap.add_argument("--via-stack", type=positive, default=PLACE.via_stack,
                     help="vias qrouter may stack at a point (default qflow's "
                          f"{PLACE.via_stack} for these cells)")
+    ap.add_argument("--stage3", action="store_true",
+                    help="run qrouter's stage 3 once every net is routed (each net routed "
+                         "again for shorter wires; hours on the paper-sized core)")
     args = ap.parse_args(argv)
     try:
         design_params(args.design, args.set)
@@ -78,7 +81,7 @@ def main(argv=None):
         check_writable(args.out, folder=True)
         density = DESIGNS[args.design].density if args.density is None else args.density
         place = PlaceOptions(fast=args.fast, seed=args.seed, density=density,
-                             via_stack=args.via_stack)
+                             via_stack=args.via_stack, stage3=args.stage3)
         entry = run(args.design, args.out, clock_ns=args.clock_ns, assignments=args.set,
                     place=place, steps=args.steps, routed_steps=args.routed_steps,
                     layout=args.layout,

@@ -52,8 +52,10 @@ DESIGNS = {
                          {"q_width": 16, "q_frac": 14, "rounding": "floor", "rp_slots": 2},
                          True, "the paper-sized core: Q in 16 bits (14 fraction), 2 RP slots, "
                                "TD step rounded down",
-                         # at 0.5 qrouter left 1,719 of 22,183 nets after its first stage
-                         density=0.35),
+                         # at 0.5 qrouter left 1,719 of 22,183 nets after its first stage,
+                         # at 0.35 811 and its second stage took hours; at 0.28 514, and
+                         # the second stage routed them all in 7 minutes
+                         density=0.28),
     "core": Design("learner_core", {}, True,
                    "the default core: Q in 24 bits (22 fraction), 8 RP slots"),
     "closed-loop": Design("closed_loop", {}, False,

@@ -22,7 +22,7 @@ from model.output import write_atomic
 
 from .tools import TECH, FlowError
 
-__all__ = ["STAGES", "PlaceOptions", "TECH_VIA_STACK", "set_via_stack", "write_project",
+__all__ = ["STAGES", "PlaceOptions", "TECH_VIA_STACK", "set_router_script", "write_project",
            "stage_key", "run_stage", "read_done"]
 
 #: The qflow processes the flow runs, in order (static timing is OpenSTA's, run by
@@ -55,30 +55,43 @@ class PlaceOptions:
         these cells sets 1, :data:`TECH_VIA_STACK`; with 2 the router converges faster but
         magic's DRC fails the stacked vias); written into the router's script before
         routing.
+    stage3 : bool
+        Run qrouter's stage 3 once every net is routed (``standard_route``'s cleanup: each
+        net ripped up and routed again, to shorten the wires). Off by default: on the
+        paper-sized core it rerouted about 55 nets a minute, hours for its 22,000.
     """
 
-    def __init__(self, fast=8, seed=12345, density=0.6, via_stack=TECH_VIA_STACK):
+    def __init__(self, fast=8, seed=12345, density=0.6, via_stack=TECH_VIA_STACK,
+                 stage3=False):
         self.fast, self.seed, self.density = int(fast), int(seed), density
-        self.via_stack = int(via_stack)
+        self.via_stack, self.stage3 = int(via_stack), bool(stage3)
 
     def as_dict(self):
         """The placement's options (its stage's key)."""
         return {"fast": self.fast, "seed": self.seed, "density": self.density}
 
     def route_dict(self):
-        """The routing's options (its stage's key): the placement's, and the via stacking
-        where it is not qflow's."""
+        """The routing's options (its stage's key): the placement's, whether stage 3 runs,
+        and the via stacking where it is not qflow's."""
         extra = {} if self.via_stack == TECH_VIA_STACK else {"via_stack": self.via_stack}
-        return {**self.as_dict(), **extra}
+        return {**self.as_dict(), "stage3": self.stage3, **extra}
 
 
-def set_via_stack(folder, top, stack):
-    """Set ``via stack`` in the router's script (``TOP.cfg``, which the placement writes)."""
+def set_router_script(folder, top, options):
+    """Set ``via stack`` and whether ``standard_route`` runs stage 3 (its third argument,
+    ``nocleanup``) in the router's script (``TOP.cfg``, which the placement writes) from
+    :class:`PlaceOptions` ``options``."""
     path = Path(folder, f"{top}.cfg")
     text = path.read_text()
-    new, found = re.subn(r"^via stack \S+$", f"via stack {stack}", text, flags=re.MULTILINE)
+    new, found = re.subn(r"^via stack \S+$", f"via stack {options.via_stack}", text,
+                         flags=re.MULTILINE)
     if not found:
         raise FlowError(f"{path}: no 'via stack' line for the router")
+    skip = "false" if options.stage3 else "true"
+    new, found = re.subn(r"^(qrouter::standard_route \S+ \S+)( \S+)?$", rf"\1 {skip}", new,
+                         flags=re.MULTILINE)
+    if not found:
+        raise FlowError(f"{path}: no 'qrouter::standard_route' line for the router")
     if new != text:
         write_atomic(str(path), new)
 

@@ -23,7 +23,7 @@ from model.output import manifest, write_atomic
 
 from . import gate_level_runs, reports
 from .designs import DESIGNS, design_params, design_verilog
-from .project import PlaceOptions, run_stage, set_via_stack, stage_key, write_project
+from .project import PlaceOptions, run_stage, set_router_script, stage_key, write_project
 from .netlist import instances, register_outputs
 from .timing import Constraints, parse_path, parse_results, run_sta, sta_script
 from .layout_png import render
@@ -158,7 +158,7 @@ def _layout(folder, top, key, place, versions, constraints, seconds, reused, pro
     picture. Returns the summary's entries of the layout and the routed timing."""
     for stage in ("place", "route"):
         if stage == "route":
-            set_via_stack(folder, top, place.via_stack)
+            set_router_script(folder, top, place)
         options = place.as_dict() if stage == "place" else place.route_dict()
         key = stage_key(key, stage, options, versions)
         seconds[stage], was = run_stage(folder, top, stage, key, progress)
