@@ -18,10 +18,11 @@ from test_hdl_closed_loop import golden
 BUSY = Params(trial_limit=30, success_run=2, rp_slots=2)
 
 
-def run_multi(params, runs, steps, mazes=None, learners=None, idle=()):
+def run_multi(params, runs, steps, mazes=None, learners=None, idle=(), rewrite=None):
     """The records of each learner slot (``runs[i]`` = (kind, nc, seed)) and the clock,
     counted from the first clock of running, on which each record left, until every slot
-    but those of ``idle`` has ``steps``."""
+    but those of ``idle`` has ``steps``. ``rewrite``: configurations written to the slots
+    in turn while the loop runs, from its clock 100."""
     learners = learners or len(runs)
     dut = MultiLoop(params, learners, mazes)
     got = [[] for _ in range(learners)]
@@ -42,6 +43,12 @@ def run_multi(params, runs, steps, mazes=None, learners=None, idle=()):
             await ctx.tick()
         clock = 0
         while any(len(got[i]) < steps for i in range(len(runs)) if i not in idle):
+            k = clock - 100
+            if rewrite and 0 <= k <= len(rewrite):
+                ctx.set(dut.cfg_we, k < len(rewrite))
+                if k < len(rewrite):
+                    ctx.set(dut.cfg_addr, k)
+                    ctx.set(dut.cfg, rewrite[k])
             if ctx.get(dut.trace.valid):
                 rec = ctx.get(dut.trace.payload)
                 i = rec.learner
@@ -123,6 +130,21 @@ def test_lanes_are_each_their_golden_runs(tier):
     sim.run()
     for i, (kind, nc, seed) in enumerate(runs):
         assert got[i][:steps] == golden(SMALL, kind, nc, seed, steps, SMALL_MAZES)[0], i
+
+
+def test_a_configuration_written_while_the_loop_runs_is_refused():
+    # every slot rewritten mid-run with another kind, seeds and Nc (one of them outside the
+    # contract): each round reads its kind and Nc from the configuration, so a write taken
+    # would show at once; the runs go on as configured before the start
+    runs = [("rp", 10, 87), ("ppc", 10, 3), ("q", 7, 3), ("rp", 10, 5), ("rp", 20, 1),
+            ("ppc", 5, 9), ("q", 10, 11), ("rp", 3, 87), ("ppc", 8, 87)]
+    others = [{"learner": LEARNER_CODES[("q", "rp", "ppc")[i % 3]], "seed": seed_state(40 + i),
+               "world_seed": world_seed_state(40 + i), "nc": 2 + i} for i in range(len(runs))]
+    others[4] = {"learner": 3, "seed": 0, "world_seed": 0, "nc": 0}
+    got, when, errors = run_multi(SMALL, runs, 60, SMALL_MAZES, rewrite=others)
+    assert errors == 0
+    for i, r in enumerate(runs):
+        check_learner(SMALL, r, got[i], when[i], 60, i, len(runs), SMALL_MAZES)
 
 
 def test_bad_configuration_is_refused_and_flagged():

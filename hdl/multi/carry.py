@@ -7,8 +7,9 @@ again at stage 7 for the last stage, which takes all of it (its write-back copie
 it leaves as it was). The two reads of a round return the same word: the learner's previous
 round wrote it on the clock before this round's stage 0 at the latest (``P >= DEPTH``), and
 its next write is this round's own, at stage 8. On a learner's first round both reads take
-the context from its configuration, read twice the same way (so the configuration must not
-change while the loop runs: the loop takes it before ``start``).
+the context from its configuration's seeds. What the configuration sets for the whole run
+(the learner's kind, Nc - 1, the refusal) is not in the context: each round reads it from the
+configuration (the loop refuses configuration writes while it runs).
 """
 
 from amaranth.hdl import Signal
@@ -24,9 +25,9 @@ __all__ = ["CONTEXT_READS", "LAST_READ", "context_fields", "carry_context", "car
 CONTEXT_READS = {
     # the reads' addresses, the R counter, the draw, the switch, the step limit, the visits
     1: ("phase", "state", "scan", "maze", "reward", "count", "window", "filled", "lfsr",
-        "wphase", "nc_last", "trial_steps", "visits"),
+        "wphase", "trial_steps", "visits"),
     # the trial end, the TD step's constant part, the TD write and its patch of the row
-    2: ("kind", "mode", "reward", "consec", "in_episode", "tries", "ppc_done", "cursor",
+    2: ("mode", "reward", "consec", "in_episode", "tries", "ppc_done", "cursor",
         "n_rps", "prev_q", "end", "phase", "started", "done", "prev_state", "state",
         "prev_action"),
     3: ("cursor", "maze", "next_maze"),                 # the RP's lane, the outcomes
@@ -37,6 +38,8 @@ CONTEXT_READS = {
 #: The last stage that reads each of the round's other values (``te_...``: the trial end's).
 LAST_READ = {
     "v": 8, "c": 8, "fresh": 7, "window": 8, "count": 8, "filled": 8, "below": 2,
+    # the configuration's (read at stage 0: the kind, Nc - 1; at stage 7: the refusal)
+    "kind": 2, "nc_last": 1, "bad": 8,
     "draw": 7, "explore": 7, "switch": 8, "at_limit": 3, "over": 6,
     "row": 6, "rp": 5, "mv": 3, "td": 8, "const": 5, "patch": 7, "row_ge": 7,
     "lane": 6, "outcomes": 8, "rowmax": 5, "greedy": 6, "q_new": 8, "counts": 8,
@@ -74,13 +77,13 @@ def carry(m, src, stage):
     return out
 
 
-def pick_context(m, ctx_l, stored, cfg, fresh, name):
+def pick_context(m, ctx_l, stored, fresh, seeds, name):
     """The context of a round: ``stored``, the context memory's word, or on the learner's
-    first round (``fresh``) the one its configuration ``cfg`` starts from."""
+    first round (``fresh``) the one its configuration starts from: 0 but for the phase and
+    the LFSR registers ``seeds`` (a dict: field to the configuration's value)."""
     ctx = Signal(ctx_l, name=name)
     m.d.comb += ctx.eq(stored)
     with m.If(fresh):
-        m.d.comb += [ctx.eq(0), ctx.phase.eq(Phase.CLEAR), ctx.kind.eq(cfg.kind),
-                     ctx.lfsr.eq(cfg.lfsr), ctx.wlfsr.eq(cfg.wlfsr),
-                     ctx.nc_last.eq(cfg.nc_last), ctx.bad.eq(cfg.bad)]
+        m.d.comb += [ctx.eq(0), ctx.phase.eq(Phase.CLEAR)]
+        m.d.comb += [ctx[f].eq(v) for f, v in seeds.items()]
     return ctx

@@ -44,14 +44,14 @@ def config_layout():
 
 
 def context_layout(p, n_mazes):
-    """Everything of one learner that lives from one round to the next: the core's
+    """Everything of one learner that changes from one round to the next: the core's
     registers (controller, R counter, visit counters, correlator, LFSR, the previous
-    decision, what a burst step reports) and the world's."""
+    decision, what a burst step reports) and the world's. What stays as the configuration
+    set it (the learner's kind, Nc - 1, the refusal) is read from the configuration."""
     n, slots = p.n_states, p.rp_slots
     sb, qw = p.state_bits, p.q_width
     return data.StructLayout({
-        "phase": Phase, "scan": sb, "kind": 2, "bad": 1,
-        "lfsr": ref_lfsr.WIDTH, "wlfsr": ref_lfsr.WIDTH, "nc_last": NC_BITS,
+        "phase": Phase, "scan": sb, "lfsr": ref_lfsr.WIDTH, "wlfsr": ref_lfsr.WIDTH,
         # the world
         "maze": range(n_mazes), "next_maze": range(n_mazes), "state": sb, "reward": 1,
         "end": 1, "trial_steps": range(p.trial_limit), "wphase": NC_BITS,
@@ -103,15 +103,15 @@ def rate_next(m, p, c, success, clear, name):
     return window, count, filled, below
 
 
-def trial_end_logic(m, p, c, success, below, name):
-    """The controller's trial-end decision from a context ``c`` (as
+def trial_end_logic(m, p, c, kind, success, below, name):
+    """The controller's trial-end decision from a context ``c`` of a learner of ``kind`` (as
     :class:`hdl.core.controller.Controller` computes it from its registers): returns a dict of
     the registers' next values (``mode``, ``cursor``, ``in_episode``, ``tries``,
     ``ppc_done``, ``consec``), the bursts it sets off (``load``, ``ppc``, ``correlate``) and
     its ``events``."""
     s_max = p.success_run
-    detect = c.kind != LEARNER_CODES["q"]
-    use_rp = c.kind == LEARNER_CODES["rp"]
+    detect = kind != LEARNER_CODES["q"]
+    use_rp = kind == LEARNER_CODES["rp"]
     sig = {key: Signal(shape, name=f"{name}_{key}") for key, shape in (
         ("consec", range(s_max + 1)), ("mode_a", 2), ("in_episode_a", 1),
         ("tries_e", range(p.rp_slots + 1)), ("ppc_done_e", 1),
@@ -193,6 +193,8 @@ class TrialEnd(wiring.Component):
     ----------
     ctx : In(context_layout)
         The context; its ``reward`` is the trial's outcome.
+    kind : In(2)
+        The learner's code (its configuration's).
     below : In(1)
         R is below Rg once the outcome is counted (:func:`rate_next`).
     mode, cursor, in_episode, tries, ppc_done, consec : Out
@@ -210,7 +212,7 @@ class TrialEnd(wiring.Component):
         self.params = params
         p = params
         super().__init__({
-            "ctx": In(context_layout(p, n_mazes)), "below": In(1),
+            "ctx": In(context_layout(p, n_mazes)), "kind": In(2), "below": In(1),
             "mode": Out(2), "cursor": Out(p.rp_index_bits), "in_episode": Out(1),
             "tries": Out(range(p.rp_slots + 1)), "ppc_done": Out(1),
             "consec": Out(range(p.success_run + 1)), "load": Out(1), "ppc": Out(1),
@@ -219,7 +221,8 @@ class TrialEnd(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        te = trial_end_logic(m, self.params, self.ctx, self.ctx.reward, self.below, "ctl")
+        te = trial_end_logic(m, self.params, self.ctx, self.kind, self.ctx.reward,
+                             self.below, "ctl")
         m.d.comb += [getattr(self, key).eq(v) for key, v in te.items()]
         return m
 

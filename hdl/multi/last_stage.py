@@ -73,8 +73,8 @@ def last_stage(m, loop, c, s):
             draw_maze()
         with m.If(last):
             m.d.comb += [nx.scan.eq(0), nx.state.eq(starts[c.maze]),
-                         nx.phase.eq(Mux(c.bad, Phase.HALT, Phase.RUN))]
-            with m.If(c.bad):
+                         nx.phase.eq(Mux(s["bad"], Phase.HALT, Phase.RUN))]
+            with m.If(s["bad"]):
                 m.d.sync += errors.eq(errors | (1 << s["c"]))
     with m.Elif(s["k_burst"]):
         take_trial_end()

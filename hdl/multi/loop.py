@@ -25,8 +25,8 @@ outcome of each action; 4 the row's maximum and greedy action; 5 the TD step's e
 (:mod:`hdl.multi.td_split`), the correlation counts; 6 the Q and RP writes, the row as the
 write leaves it, the TD value's compares with each entry; 7 the compares of the row as the
 write leaves it picked (no multiplexer before a compare), the epsilon-greedy decision, the
-context read again and stage 8's cases decoded; 8 the world's outcome of the action taken, the context and the trace
-record written (:func:`hdl.multi.last_stage.last_stage`). Each value travels only as far as
+context read again (its block-RAM part addressed at stage 6) and stage 8's cases decoded; 8
+the world's outcome of the action taken, the context and the trace record written (:func:`hdl.multi.last_stage.last_stage`). Each value travels only as far as
 the last stage that reads it (:mod:`hdl.multi.carry`): the stages carry a few of the
 context's fields, stage 8 takes all of them from the second read.
 """
@@ -107,7 +107,7 @@ class MultiLoop(wiring.Component):
     ----------
     cfg_we, cfg_addr, cfg : In(1), In(range(P)), In(config_layout)
         Write learner ``cfg_addr``'s configuration (learner code, LFSR seed, world seed, Nc),
-        before ``start``.
+        before ``start`` (a write while the loop runs is refused: it changes nothing).
     start : In(1)
         Start every learner from its configuration (sampled once a round of P clocks ends;
         then running until reset).
@@ -165,9 +165,13 @@ class MultiLoop(wiring.Component):
         p, P = self.params, self.learners
         sb, qw, slots = p.state_bits, p.q_width, p.rp_slots
         n_mazes = len(self.mazes)
-        store_l = data.StructLayout({"kind": 2, "lfsr": 31, "wlfsr": 31, "nc_last": NC_BITS,
-                                     "bad": 1})
-        m.submodules.config = cfg_mem = memory.Memory(shape=store_l, depth=P, init=[])
+        # the configuration in two memories: what stage 0 reads (the kind and Nc - 1 on
+        # every round, the seed on the first) and what stage 7 reads (the refusal on every
+        # round, both seeds on the first)
+        m.submodules.config = cfg_mem = memory.Memory(shape=data.StructLayout(
+            {"kind": 2, "lfsr": 31, "nc_last": NC_BITS}), depth=P, init=[])
+        m.submodules.config_seeds = seeds_mem = memory.Memory(shape=data.StructLayout(
+            {"lfsr": 31, "wlfsr": 31, "bad": 1}), depth=P, init=[])
         net.store = ContextStore(m, net.ctx_l, P, DEPTH - 1)
         m.submodules.qtable = q_mem = memory.Memory(shape=4 * qw, depth=P << sb, init=[])
         m.submodules.rp_memory = rp_mem = memory.Memory(shape=2 * slots, depth=P << sb,
@@ -175,23 +179,26 @@ class MultiLoop(wiring.Component):
         m.submodules.moves = mv_mem = memory.Memory(
             shape=4 * (sb + 1), depth=n_mazes << sb, init=moves_table(self.mazes, sb))
         # (the read ports are named after the variables they are assigned to; the
-        # configuration's, like the context's, are read at stages 0 and 7, combinationally:
-        # LUT RAM)
-        cfg_wr = cfg_mem.write_port()
-        cfg_rd, cfg_rd8 = cfg_mem.read_port(domain="comb"), cfg_mem.read_port(domain="comb")
+        # configuration's are read combinationally: LUT RAM)
+        cfg_wr, seeds_wr = cfg_mem.write_port(), seeds_mem.write_port()
+        cfg_rd, cfg_rd8 = cfg_mem.read_port(domain="comb"), seeds_mem.read_port(domain="comb")
         q_wr, q_rd = q_mem.write_port(granularity=qw), q_mem.read_port()
         rp_wr, rp_rd = rp_mem.write_port(granularity=2), rp_mem.read_port()
         mv_rd = mv_mem.read_port()
         net.cfg_rd, net.cfg_rd8, net.mv_rd = cfg_rd, cfg_rd8, mv_rd
         net.q_wr, net.q_rd, net.rp_wr, net.rp_rd = q_wr, q_rd, rp_wr, rp_rd
 
+        # a write while the loop runs is refused: each round reads the configuration
         cfg = self.cfg
+        net.running = Signal()
+        for wr in (cfg_wr, seeds_wr):
+            m.d.comb += [wr.en.eq(self.cfg_we & ~net.running), wr.addr.eq(self.cfg_addr)]
         m.d.comb += [
-            cfg_wr.en.eq(self.cfg_we), cfg_wr.addr.eq(self.cfg_addr),
             cfg_wr.data.kind.eq(cfg.learner), cfg_wr.data.lfsr.eq(cfg.seed),
-            cfg_wr.data.wlfsr.eq(cfg.world_seed), cfg_wr.data.nc_last.eq(cfg.nc - 1),
-            cfg_wr.data.bad.eq((cfg.learner >= 3) | (cfg.seed == 0) | (cfg.world_seed == 0)
-                               | (cfg.nc == 0)),
+            cfg_wr.data.nc_last.eq(cfg.nc - 1),
+            seeds_wr.data.lfsr.eq(cfg.seed), seeds_wr.data.wlfsr.eq(cfg.world_seed),
+            seeds_wr.data.bad.eq((cfg.learner >= 3) | (cfg.seed == 0) | (cfg.world_seed == 0)
+                                 | (cfg.nc == 0)),
         ]
 
     def _learner_counter(self, m, net):
@@ -199,7 +206,7 @@ class MultiLoop(wiring.Component):
         on the first round)."""
         P = self.learners
         c0 = Signal(range(P))
-        running = Signal()
+        running = net.running
         first = Signal()            # the first round: contexts from the configuration
         m.d.sync += c0.eq(Mux(c0 == P - 1, 0, c0 + 1))
         with m.If(c0 == P - 1):
@@ -208,10 +215,12 @@ class MultiLoop(wiring.Component):
             with m.Else():
                 m.d.sync += first.eq(0)
         m.d.comb += [self.running.eq(running), net.cfg_rd.addr.eq(c0)]
-        ctx0 = pick_context(m, net.ctx_l, net.store.read_early(m, c0), net.cfg_rd.data, first,
-                            "ctx0")
+        cfg0 = net.cfg_rd.data
+        ctx0 = pick_context(m, net.ctx_l, net.store.read_early(m, c0), first,
+                            {"lfsr": cfg0.lfsr}, "ctx0")
         return (carry_context(m, ctx0, net.ctx_l, 1),
-                carry(m, {"v": running, "c": c0, "fresh": first}, 1))
+                carry(m, {"v": running, "c": c0, "fresh": first, "kind": cfg0.kind,
+                          "nc_last": cfg0.nc_last}, 1))
 
     def _context_and_reads(self, m, net, ctx1, s1):
         """Stage 1: the Q row's, the RP row's and the move table's reads addressed, the R
@@ -227,7 +236,7 @@ class MultiLoop(wiring.Component):
         draw1 = lfsr_value(ctx1.lfsr, p.random_bits)
         s2 = {**s1, "window": window1, "count": count1, "filled": filled1, "below": below1,
               "draw": draw1, "explore": draw1[4:] < p.epsilon_count,
-              "switch": ctx1.wphase == ctx1.nc_last,
+              "switch": ctx1.wphase == s1["nc_last"],
               "at_limit": ctx1.trial_steps == p.trial_limit - 1,
               "over": Array(ctx1.visits[s] for s in range(p.n_states))[ctx1.scan]
               == p.visit_threshold}
@@ -239,7 +248,7 @@ class MultiLoop(wiring.Component):
         p = self.params
         m.submodules.trial_end = tend = TrialEnd(p, len(self.mazes))
         m.d.comb += [tend.ctx[f].eq(ctx2[f]) for f in CONTEXT_READS[2]]
-        m.d.comb += tend.below.eq(s2["below"])
+        m.d.comb += [tend.kind.eq(s2["kind"]), tend.below.eq(s2["below"])]
         m.submodules.td_constant = tdc = TdConstant(p)
         m.d.comb += [tdc.q.eq(ctx2.prev_q), tdc.reward.eq(ctx2.reward), tdc.end.eq(ctx2.end)]
         s3 = {**s2, "row": net.q_rd.data, "rp": net.rp_rd.data, "mv": net.mv_rd.data,
@@ -298,6 +307,7 @@ class MultiLoop(wiring.Component):
         p = self.params
         qw, slots = p.q_width, p.rp_slots
         self._writes(m, ctx6, s6, net.q_wr, net.rp_wr)
+        net.store.address_block(m, s6["c"])
         q6 = [s6["row"][a * qw:(a + 1) * qw].as_signed() for a in range(4)]
         q_new = s6["q_new"]
         new_ge = [Signal(name=f"s6new_ge{a}") for a in range(4)]    # q_new >= q[a]
@@ -326,11 +336,12 @@ class MultiLoop(wiring.Component):
         m.d.comb += [choice.ge.eq(Cat(*ge7)), choice.draw.eq(s7["draw"]),
                      choice.explore.eq(s7["explore"]),
                      net.cfg_rd8.addr.eq(s7["c"])]
-        ctx7 = pick_context(m, net.ctx_l, net.store.read_all(m, s7["c"]), net.cfg_rd8.data,
-                            s7["fresh"], "ctx7")
+        seeds7 = net.cfg_rd8.data
+        ctx7 = pick_context(m, net.ctx_l, net.store.read_all(m, s7["c"]), s7["fresh"],
+                            {"lfsr": seeds7.lfsr, "wlfsr": seeds7.wlfsr}, "ctx7")
         ctx8 = Signal(net.ctx_l, name="ctx8")
         m.d.sync += ctx8.eq(ctx7)
-        return ctx8, carry(m, {**s7, "action": choice.action,
+        return ctx8, carry(m, {**s7, "action": choice.action, "bad": seeds7.bad,
                                **decode(self.params, ctx7, s7)}, 8)
 
     def _outcomes(self, m, c, moves, switch, at_limit):

@@ -1,6 +1,7 @@
-"""The contexts of the multi-learner loop's learners (:mod:`hdl.multi.loop`): LUT RAM, one
-word per learner, read at stage 0 (the fields stages 1 to 7 read) and again at stage 7 (all
-of them, for stage 8), written at stage 8.
+"""The contexts of the multi-learner loop's learners (:mod:`hdl.multi.loop`), one word per
+learner: read at stage 0 (the fields stages 1 to 7 read, LUT RAM) and again for stage 8
+(all of them: a part in LUT RAM read at stage 7, the rest in block RAM, its read addressed
+at stage 6 and registered), written at stage 8.
 
 The words are split over a few memories, each with a write address of its own: a counter
 that runs ``lag`` clocks behind the learner counter (it equals stage 8's learner index
@@ -8,6 +9,10 @@ whenever the loop runs), so that no one register drives the write address of eve
 cell of a lane (one did, and that wire was a lane's critical path). The counters are not
 copies of one register but loops of their own, so synthesis keeps them apart; the
 write enable is constant (:meth:`ContextStore.write`).
+
+Only an eighth of an ECP5's LUTs can be LUT RAM, and the two reads of a word at two
+addresses take two copies of it there: the block-RAM part moves most of the second copy
+where the chip has memory to spare (a block RAM is 36 bits wide at these 16 words).
 """
 
 from amaranth.hdl import Mux, Signal
@@ -15,7 +20,10 @@ from amaranth.lib import data, memory
 
 from .carry import context_fields
 
-__all__ = ["ContextStore"]
+__all__ = ["ContextStore", "BLOCK_BITS"]
+
+#: Bits of the second read's word in block RAM: seven ECP5 block RAMs, 36 bits each.
+BLOCK_BITS = 7 * 36
 
 
 class ContextStore:
@@ -30,29 +38,35 @@ class ContextStore:
         P.
     lag : int
         Clocks from a round's stage 0 to its write (stage 8).
-    parts : int
-        Memories the second read's words are split over.
+    block_bits : int
+        At most this many bits of the word in the block-RAM memory (the fields in layout
+        order while they fit); the others in LUT RAM.
     """
 
-    def __init__(self, m, ctx_l, learners, lag, parts=2):
+    def __init__(self, m, ctx_l, learners, lag, block_bits=BLOCK_BITS):
         self.ctx_l = ctx_l
         early = context_fields(1)
-        # the second read's fields in parts of about equal width, in layout order
-        groups = [[] for _ in range(parts)]
+        block, lut, used = [], [], 0
         for name, field in ctx_l:
-            groups[min(parts - 1, (field.offset + field.width // 2) * parts // ctx_l.size)
-                   ].append(name)
+            if used + field.width <= block_bits and not lut:
+                block.append(name)
+                used += field.width
+            else:
+                lut.append(name)
         self._mems = []
-        for k, fields in enumerate([early] + groups):
+        for name, fields, style in (("context_early", early, "distributed"),
+                                    ("context_lut", lut, "distributed"),
+                                    ("context_block", block, "block")):
             layout = data.StructLayout({f: ctx_l.members[f] for f in fields})
-            mem = memory.Memory(shape=layout, depth=learners, init=[])
-            name = "context_early" if k == 0 else f"context{k}"
+            mem = memory.Memory(shape=layout, depth=learners, init=[],
+                                attrs={"ram_style": style})
             m.submodules[name] = mem
             waddr = Signal(range(learners), init=-lag % learners, name=f"{name}_waddr")
             m.d.sync += waddr.eq(Mux(waddr == learners - 1, 0, waddr + 1))
             wr = mem.write_port()
             m.d.comb += wr.addr.eq(waddr)
-            self._mems.append((fields, mem.read_port(domain="comb"), wr))
+            rd = mem.read_port(domain="sync" if style == "block" else "comb")
+            self._mems.append((fields, rd, wr))
 
     def read_early(self, m, addr):
         """The fields stages 1 to 7 read of learner ``addr``'s context (the others 0),
@@ -63,11 +77,19 @@ class ContextStore:
         m.d.comb += [out[f].eq(rd.data[f]) for f in fields]
         return out
 
+    def address_block(self, m, addr):
+        """Address the block-RAM part's read with learner ``addr`` (a clock before
+        :meth:`read_all`)."""
+        _, rd, _ = self._mems[2]
+        m.d.comb += rd.addr.eq(addr)
+
     def read_all(self, m, addr):
-        """Learner ``addr``'s whole context, combinational."""
+        """Learner ``addr``'s whole context: the LUT-RAM part combinational, the block-RAM
+        part as addressed on the clock before."""
         out = Signal(self.ctx_l, name="ctx_rd7")
+        _, lut_rd, _ = self._mems[1]
+        m.d.comb += lut_rd.addr.eq(addr)
         for fields, rd, _ in self._mems[1:]:
-            m.d.comb += rd.addr.eq(addr)
             m.d.comb += [out[f].eq(rd.data[f]) for f in fields]
         return out
 
