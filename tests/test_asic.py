@@ -306,6 +306,23 @@ def test_the_placement_density_is_the_designs_unless_given(monkeypatch, capsys):
     assert DESIGNS["lfsr"].density == 0.6
 
 
+def test_the_routed_delays_opensta_could_not_apply_are_counted():
+    # as OpenSTA 2.0.17 printed them for the paper-sized core's rc2dly SDF (11 of 50,373)
+    out = ("Warning: learner_core.rtlnopwr.v line 9, module FILL not found.\n"
+           "Error: learner_core_routed.sdf, line 2829 pin ERROR not found.\n"
+           "Error: other.sdf, line 7 pin ERROR not found.\n"
+           "Error: learner_core_routed.sdf, line 25808 INTERCONNECT from DFFPOSX1_636/Q to "
+           "DFFPOSX1_636/Q not found.\nperiod_ns 11.706\n")
+    assert reports.sdf_unread(out, "learner_core_routed.sdf") == [
+        "line 2829: pin ERROR not found",
+        "line 25808: INTERCONNECT from DFFPOSX1_636/Q to DFFPOSX1_636/Q not found"]
+    assert reports.sdf_unread("period_ns 10\n", "learner_core_routed.sdf") == []
+    sdf = ("(CELL (CELLTYPE \"learner_core\") (INSTANCE) (DELAY (ABSOLUTE\n"
+           "  (INTERCONNECT BUFX4_1104/Y NOR2X1_432/A (23.0205))\n"
+           "  (INTERCONNECT BUFX4_1104/Y ERROR (32.3256))\n)))\n")
+    assert reports.sdf_interconnects(sdf) == 2
+
+
 def test_the_power_window_lies_in_the_routed_run():
     assert power_window(20_000) == (2_000, 3_999)
     assert power_window(20_000, 4_000) == (2_000, 3_999)

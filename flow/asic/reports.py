@@ -104,6 +104,18 @@ def route_failures(route_log):
     return int(found[-1])
 
 
+def sdf_unread(sta_out, sdf_name):
+    """OpenSTA's complaints about the lines of SDF file ``sdf_name`` it could not apply
+    (``Error: NAME, line N ...``), each as ``line N: ...``."""
+    pattern = rf"^Error: {re.escape(sdf_name)}, (line \d+) (.*?)\.?$"
+    return [f"{m.group(1)}: {m.group(2)}" for m in re.finditer(pattern, sta_out, re.MULTILINE)]
+
+
+def sdf_interconnects(sdf_text):
+    """How many wire delays (``INTERCONNECT`` entries) an SDF file holds."""
+    return len(re.findall(r"\(INTERCONNECT\s", sdf_text))
+
+
 def drc_errors(drc_log):
     """magic's DRC error count from qflow's DRC log (its script prints ``drc = N``, magic's
     ``drc list count total``)."""

@@ -177,6 +177,14 @@ def _layout(folder, top, key, place, versions, constraints, seconds, reused, pro
     post = _timing(folder, top, f"{top}.rtlnopwr.v", ports_of(folder, top), constraints,
                    "sta_routed", sdf_in=sdf_in, sdf_out="gates_routed.sdf")
     seconds["sta_routed"] = time.perf_counter() - t
+    unread = reports.sdf_unread(Path(folder, "log", "sta_routed.out").read_text(),
+                                sdf_in)
+    delays = {"source": f"qflow's rc2dly on qrouter's RC ({sdf_in})",
+              "interconnects": reports.sdf_interconnects(Path(folder, sdf_in).read_text()),
+              "unread": len(unread), "unread_lines": unread[:20]}
+    if unread:
+        progress(f"  the routed delays: OpenSTA could not apply {len(unread)} of "
+                 f"{sdf_in}'s lines (the summary's routed_delays)")
     for stage in ("migrate", "drc", "lvs", "gdsii"):
         key = stage_key(key, stage, {}, versions)
         seconds[stage], was = run_stage(folder, top, stage, key, progress)
@@ -194,6 +202,7 @@ def _layout(folder, top, key, place, versions, constraints, seconds, reused, pro
         "die": (width, height, die), "wire_length_um": reports.wire_length_um(routed_def),
         "gds": str(Path(folder, f"{top}.gds")),
         "gds_cells": "abstract", "layout_png": picture, "sdf_in": sdf_in,
+        "routed_delays": delays,
     }
     return entries, pre, post
 
