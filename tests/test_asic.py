@@ -4,6 +4,7 @@ pieces, and, where Debian's qflow, OSU cells and OpenSTA are installed, the smal
 through the whole flow and a short gate-level run of the core against the golden model."""
 
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -304,6 +305,31 @@ def test_the_placement_density_is_the_designs_unless_given(monkeypatch, capsys):
     # the paper-sized core's own (at 0.5 and 0.35 the router took hours), the others' 0.6
     assert seen == [("core-small", 0.28), ("lfsr", 0.6), ("core-small", 0.5)]
     assert DESIGNS["lfsr"].density == 0.6
+
+
+def test_a_drc_that_finds_errors_has_not_failed_but_other_stop_lines_have(tmp_path,
+                                                                          monkeypatch):
+    from flow.asic.project import run_stage
+    # a qflow that prints what qflow 1.3.17's drc.sh prints on the paper-sized core, and
+    # exits 1 as it does
+    fake = tmp_path / "bin" / "qflow"
+    fake.parent.mkdir()
+    fake.write_text("#!/bin/sh\nprintf \"$QFLOW_SAYS\"\nexit 1\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{fake.parent}:{os.environ['PATH']}")
+    (tmp_path / "log").mkdir()
+    said = []
+    monkeypatch.setenv("QFLOW_SAYS", "drc = 5\nDRC failure:  There are 5 DRC errors in the "
+                       "layout.\nPremature exit.\n")
+    _, reused = run_stage(tmp_path, "top", "drc", "k1", progress=said.append)
+    assert not reused and json.loads((tmp_path / "drc.done").read_text())["key"] == "k1"
+    assert any("There are 5 DRC errors" in line for line in said)
+    with pytest.raises(tools.FlowError, match="qflow lvs failed"):
+        run_stage(tmp_path, "top", "lvs", "k2", progress=said.append)
+    monkeypatch.setenv("QFLOW_SAYS", "magic: no such cell\nPremature exit.\n")
+    with pytest.raises(tools.FlowError, match="qflow drc failed"):
+        run_stage(tmp_path, "top", "drc", "k3", progress=said.append)
+    assert not (tmp_path / "drc.done").exists()
 
 
 def test_the_routed_delays_opensta_could_not_apply_are_counted():

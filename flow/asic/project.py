@@ -23,7 +23,7 @@ from model.output import write_atomic
 from .tools import TECH, FlowError
 
 __all__ = ["STAGES", "PlaceOptions", "TECH_VIA_STACK", "set_router_script", "write_project",
-           "stage_key", "run_stage", "read_done"]
+           "stage_key", "run_stage", "read_done", "found_drc_errors"]
 
 #: The qflow processes the flow runs, in order (static timing is OpenSTA's, run by
 #: :mod:`flow.asic.timing`, between place and route and after route).
@@ -178,11 +178,18 @@ def read_done(folder, stage):
         return None
 
 
+def found_drc_errors(text):
+    """qflow's DRC stage's line when magic found errors (``DRC failure: There are N DRC
+    errors in the layout.``), else None."""
+    m = re.search(r"DRC failure:\s+There (?:are|is) \d+ DRC errors? in the layout\.", text)
+    return m.group(0) if m else None
+
+
 def run_stage(folder, top, stage, key, progress=print):
     """Run qflow's ``stage`` in ``folder`` unless its done record holds ``key``. Returns
     ``(seconds, reused)``: the stage's time (the recorded one when reused). qflow's own
     output goes to ``log/STAGE.out``; a stage that fails raises :class:`FlowError` naming
-    its log."""
+    its log (a DRC that finds errors has not failed: the summary counts them)."""
     done = read_done(folder, stage)
     if done is not None and done.get("key") == key:
         return done["seconds"], True
@@ -207,7 +214,11 @@ def run_stage(folder, top, stage, key, progress=print):
                     said = line
     seconds = time.perf_counter() - t
     text = log.read_text(errors="replace")
-    if rc != 0 or "Premature exit" in text or "flow stopped on error" in text:
+    if stage == "drc" and found_drc_errors(text):
+        # qflow stops on DRC errors; the flow goes on to LVS and the GDS, its summary
+        # counts the errors and its exit status says so
+        progress(f"  drc: {found_drc_errors(text)} (see {folder}/log/drc.log)")
+    elif rc != 0 or "Premature exit" in text or "flow stopped on error" in text:
         tail = "\n".join(text.splitlines()[-5:])
         raise FlowError(f"qflow {stage} failed (exit {rc}); see {log}:\n{tail}")
     write_atomic(str(Path(folder, f"{stage}.done")),
