@@ -307,8 +307,8 @@ def test_the_placement_density_is_the_designs_unless_given(monkeypatch, capsys):
     assert DESIGNS["lfsr"].density == 0.6
 
 
-def test_a_drc_that_finds_errors_has_not_failed_but_other_stop_lines_have(tmp_path,
-                                                                          monkeypatch):
+def test_drc_errors_and_an_lvs_mismatch_do_not_stop_the_flow_other_failures_do(
+        tmp_path, monkeypatch):
     from flow.asic.project import run_stage
     # a qflow that prints what qflow 1.3.17's drc.sh prints on the paper-sized core, and
     # exits 1 as it does
@@ -326,6 +326,13 @@ def test_a_drc_that_finds_errors_has_not_failed_but_other_stop_lines_have(tmp_pa
     assert any("There are 5 DRC errors" in line for line in said)
     with pytest.raises(tools.FlowError, match="qflow lvs failed"):
         run_stage(tmp_path, "top", "lvs", "k2", progress=said.append)
+    # and an LVS mismatch, as 1.3.17 said it on the same layout (19 errors)
+    lvs_says = ("Total errors = 19\nDesign fails LVS with 19 errors.\n"
+                "See lvs.log and comp.out for error details.\n")
+    monkeypatch.setenv("QFLOW_SAYS", lvs_says)
+    _, reused = run_stage(tmp_path, "top", "lvs", "k2", progress=said.append)
+    assert not reused and (tmp_path / "lvs.done").exists()
+    assert reports.lvs_errors(lvs_says) == 19 and reports.lvs_errors("Circuits match") == 0
     monkeypatch.setenv("QFLOW_SAYS", "magic: no such cell\nPremature exit.\n")
     with pytest.raises(tools.FlowError, match="qflow drc failed"):
         run_stage(tmp_path, "top", "drc", "k3", progress=said.append)

@@ -23,7 +23,8 @@ from model.output import write_atomic
 from .tools import TECH, FlowError
 
 __all__ = ["STAGES", "PlaceOptions", "TECH_VIA_STACK", "set_router_script", "write_project",
-           "stage_key", "run_stage", "read_done", "found_drc_errors"]
+           "stage_key", "run_stage", "read_done", "found_drc_errors",
+           "found_lvs_errors"]
 
 #: The qflow processes the flow runs, in order (static timing is OpenSTA's, run by
 #: :mod:`flow.asic.timing`, between place and route and after route).
@@ -185,11 +186,19 @@ def found_drc_errors(text):
     return m.group(0) if m else None
 
 
+def found_lvs_errors(text):
+    """qflow's LVS stage's line when netgen found the netlists different (``Design fails
+    LVS with N errors.``), else None."""
+    m = re.search(r"Design fails LVS with \d+ errors?\.", text)
+    return m.group(0) if m else None
+
+
 def run_stage(folder, top, stage, key, progress=print):
     """Run qflow's ``stage`` in ``folder`` unless its done record holds ``key``. Returns
     ``(seconds, reused)``: the stage's time (the recorded one when reused). qflow's own
     output goes to ``log/STAGE.out``; a stage that fails raises :class:`FlowError` naming
-    its log (a DRC that finds errors has not failed: the summary counts them)."""
+    its log (a DRC that finds errors or an LVS that finds a mismatch has not failed: the
+    summary counts them)."""
     done = read_done(folder, stage)
     if done is not None and done.get("key") == key:
         return done["seconds"], True
@@ -214,10 +223,11 @@ def run_stage(folder, top, stage, key, progress=print):
                     said = line
     seconds = time.perf_counter() - t
     text = log.read_text(errors="replace")
-    if stage == "drc" and found_drc_errors(text):
-        # qflow stops on DRC errors; the flow goes on to LVS and the GDS, its summary
-        # counts the errors and its exit status says so
-        progress(f"  drc: {found_drc_errors(text)} (see {folder}/log/drc.log)")
+    found = {"drc": found_drc_errors, "lvs": found_lvs_errors}.get(stage, lambda t: None)
+    if found(text):
+        # qflow stops on DRC errors and on an LVS mismatch; the flow goes on, its summary
+        # counts them and its exit status says so
+        progress(f"  {stage}: {found(text)} (see {folder}/log/{stage}.log)")
     elif rc != 0 or "Premature exit" in text or "flow stopped on error" in text:
         tail = "\n".join(text.splitlines()[-5:])
         raise FlowError(f"qflow {stage} failed (exit {rc}); see {log}:\n{tail}")

@@ -125,6 +125,13 @@ def drc_errors(drc_log):
     return int(found[-1])
 
 
+def lvs_errors(lvs_out):
+    """The errors qflow's LVS stage counted (``Design fails LVS with N errors.``; 0 when it
+    says none)."""
+    m = re.search(r"Design fails LVS with (\d+) errors?", lvs_out)
+    return int(m.group(1)) if m else 0
+
+
 def lvs_match(comp_out):
     """Whether netgen found the layout's netlist and the synthesized one equal."""
     if "Netlists do not match" in comp_out or "Netlists match with" in comp_out \

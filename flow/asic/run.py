@@ -199,6 +199,7 @@ def _layout(folder, top, key, place, versions, constraints, seconds, reused, pro
     entries = {
         "drc_errors": reports.drc_errors(Path(folder, "log", "drc.log").read_text()),
         "lvs_match": reports.lvs_match(comp.read_text() if comp.exists() else ""),
+        "lvs_errors": reports.lvs_errors(Path(folder, "log", "lvs.out").read_text()),
         "die": (width, height, die), "wire_length_um": reports.wire_length_um(routed_def),
         "gds": str(Path(folder, f"{top}.gds")),
         "gds_cells": "abstract", "layout_png": picture, "sdf_in": sdf_in,
