@@ -23,7 +23,8 @@ from model.output import manifest, write_atomic
 
 from . import gate_level_runs, reports
 from .designs import DESIGNS, design_params, design_verilog
-from .project import PlaceOptions, run_stage, set_router_script, stage_key, write_project
+from .project import (PlaceOptions, go_on_after_drc_errors, run_stage, set_router_script,
+                      stage_key, write_project)
 from .netlist import instances, register_outputs
 from .timing import Constraints, parse_path, parse_results, run_sta, sta_script
 from .layout_png import render
@@ -186,6 +187,8 @@ def _layout(folder, top, key, place, versions, constraints, seconds, reused, pro
         progress(f"  the routed delays: OpenSTA could not apply {len(unread)} of "
                  f"{sdf_in}'s lines (the summary's routed_delays)")
     for stage in ("migrate", "drc", "lvs", "gdsii"):
+        if stage == "gdsii":
+            go_on_after_drc_errors(folder)
         key = stage_key(key, stage, {}, versions)
         seconds[stage], was = run_stage(folder, top, stage, key, progress)
         if was:
