@@ -127,3 +127,22 @@ def test_missing_packages_without_root_name_the_command(monkeypatch):
     monkeypatch.setattr(tools.os, "geteuid", lambda: 1000)
     with pytest.raises(tools.FlowError, match="apt-get install -y qflow opensta"):
         tools.ensure_packages(progress=lambda text: None)
+
+
+def test_the_gds_stage_may_run_after_drc_errors_the_flow_counted(tmp_path):
+    from flow.asic.project import go_on_after_drc_errors
+    log = tmp_path / "log" / "drc.log"
+    log.parent.mkdir()
+    # qflow 1.3.17's drc.log on the paper-sized core: gdsii.sh refuses on its last line
+    stopped = ("drc = 5\nDRC failure:  There are 5 DRC errors in the layout.\n"
+               "Premature exit.\nSynthesis flow stopped due to error condition.\n")
+    log.write_text(stopped)
+    go_on_after_drc_errors(tmp_path)
+    lines = log.read_text().splitlines()
+    assert log.read_text().startswith(stopped) and "error condition" not in lines[-1]
+    go_on_after_drc_errors(tmp_path)                    # once is enough
+    assert log.read_text().splitlines() == lines
+    clean = "drc = 0\nDRC checking script ended\n"
+    log.write_text(clean)
+    go_on_after_drc_errors(tmp_path)
+    assert log.read_text() == clean
