@@ -57,6 +57,9 @@ class ContextStore:
         for name, fields, style in (("context_early", early, "distributed"),
                                     ("context_lut", lut, "distributed"),
                                     ("context_block", block, "block")):
+            if not fields:      # a small context fits in block RAM whole: no empty memory
+                self._mems.append(([], None, None))
+                continue
             layout = data.StructLayout({f: ctx_l.members[f] for f in fields})
             mem = memory.Memory(shape=layout, depth=learners, init=[],
                                 attrs={"ram_style": style})
@@ -81,14 +84,16 @@ class ContextStore:
         """Address the block-RAM part's read with learner ``addr`` (a clock before
         :meth:`read_all`)."""
         _, rd, _ = self._mems[2]
-        m.d.comb += rd.addr.eq(addr)
+        if rd is not None:
+            m.d.comb += rd.addr.eq(addr)
 
     def read_all(self, m, addr):
         """Learner ``addr``'s whole context: the LUT-RAM part combinational, the block-RAM
         part as addressed on the clock before."""
         out = Signal(self.ctx_l, name="ctx_rd7")
         _, lut_rd, _ = self._mems[1]
-        m.d.comb += lut_rd.addr.eq(addr)
+        if lut_rd is not None:
+            m.d.comb += lut_rd.addr.eq(addr)
         for fields, rd, _ in self._mems[1:]:
             m.d.comb += [out[f].eq(rd.data[f]) for f in fields]
         return out
@@ -100,4 +105,5 @@ class ContextStore:
         reads, since a learner's first round takes its context from the configuration and
         writes it before any round reads it."""
         for fields, _, wr in self._mems:
-            m.d.comb += [wr.en.eq(1)] + [wr.data[f].eq(ctx[f]) for f in fields]
+            if wr is not None:
+                m.d.comb += [wr.en.eq(1)] + [wr.data[f].eq(ctx[f]) for f in fields]
