@@ -26,9 +26,10 @@ outcome of each action; 4 the row's maximum and greedy action; 5 the TD step's e
 write leaves it, the TD value's compares with each entry; 7 the compares of the row as the
 write leaves it picked (no multiplexer before a compare), the epsilon-greedy decision, the
 context read again (its block-RAM part addressed at stage 6) and stage 8's cases decoded; 8
-the world's outcome of the action taken, the context and the trace record written (:func:`hdl.multi.last_stage.last_stage`). Each value travels only as far as
-the last stage that reads it (:mod:`hdl.multi.carry`): the stages carry a few of the
-context's fields, stage 8 takes all of them from the second read.
+the world's outcome of the action taken, the context and the trace record written
+(:func:`hdl.multi.last_stage.last_stage`). Each value travels only as far as the last stage
+that reads it (:mod:`hdl.multi.carry`): the stages carry a few of the context's fields,
+stage 8 takes all of them from the second read.
 """
 
 from types import SimpleNamespace
