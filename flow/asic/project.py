@@ -20,6 +20,7 @@ from pathlib import Path
 
 from model.output import write_atomic
 
+from .reports import LVS_FAILURE
 from .tools import TECH, FlowError
 
 __all__ = ["STAGES", "PlaceOptions", "TECH_VIA_STACK", "set_router_script", "write_project",
@@ -189,7 +190,7 @@ def found_drc_errors(text):
 def found_lvs_errors(text):
     """qflow's LVS stage's line when netgen found the netlists different (``Design fails
     LVS with N errors.``), else None."""
-    m = re.search(r"Design fails LVS with \d+ errors?\.", text)
+    m = re.search(LVS_FAILURE, text)
     return m.group(0) if m else None
 
 
@@ -235,11 +236,11 @@ def run_stage(folder, top, stage, key, progress=print):
                     said = line
     seconds = time.perf_counter() - t
     text = log.read_text(errors="replace")
-    found = {"drc": found_drc_errors, "lvs": found_lvs_errors}.get(stage, lambda t: None)
-    if found(text):
+    found = {"drc": found_drc_errors, "lvs": found_lvs_errors}.get(stage, lambda t: None)(text)
+    if found:
         # qflow stops on DRC errors and on an LVS mismatch; the flow goes on, its summary
         # counts them and its exit status says so
-        progress(f"  {stage}: {found(text)} (see {folder}/log/{stage}.log)")
+        progress(f"  {stage}: {found} (see {folder}/log/{stage}.log)")
     elif rc != 0 or "Premature exit" in text or "flow stopped on error" in text:
         tail = "\n".join(text.splitlines()[-5:])
         raise FlowError(f"qflow {stage} failed (exit {rc}); see {log}:\n{tail}")

@@ -125,10 +125,14 @@ def drc_errors(drc_log):
     return int(found[-1])
 
 
+#: qflow's LVS stage's line when netgen found the netlists different.
+LVS_FAILURE = r"Design fails LVS with (\d+) errors?\."
+
+
 def lvs_errors(lvs_out):
     """The errors qflow's LVS stage counted (``Design fails LVS with N errors.``; 0 when it
     says none)."""
-    m = re.search(r"Design fails LVS with (\d+) errors?", lvs_out)
+    m = re.search(LVS_FAILURE, lvs_out)
     return int(m.group(1)) if m else 0
 
 
