@@ -314,8 +314,8 @@ def test_small_design_through_the_whole_flow(tmp_path):
     # the paths between flip-flops are among those the period met
     assert entry["registers_only"]["routed"]["fmax_mhz"] >= entry["fmax_mhz"]["routed"]
     again = run("lfsr", tmp_path, progress=said.append)
-    assert set(again["reused"]) == {"synthesize", "place", "route", "migrate", "drc", "lvs",
-                                    "gdsii"}
+    assert set(again["reused"]) == {"synthesize", "place", "route", "migrate", "drc_repair",
+                                    "drc", "lvs", "gdsii"}
 
 
 @needs_tools

@@ -21,10 +21,10 @@ from pathlib import Path
 
 from model.output import manifest, write_atomic
 
-from . import gate_level_runs, reports
+from . import drc_repair, gate_level_runs, reports
 from .designs import DESIGNS, design_params, design_verilog
-from .project import (PlaceOptions, go_on_after_drc_errors, run_stage, set_router_script,
-                      stage_key, write_project)
+from .project import (PlaceOptions, go_on_after_drc_errors, read_done, run_stage,
+                      set_router_script, stage_key, write_project)
 from .netlist import instances, register_outputs
 from .timing import Constraints, parse_path, parse_results, run_sta, sta_script
 from .layout_png import render
@@ -154,6 +154,49 @@ def ports_of(folder, top):
     return {k: tuple(v) for k, v in json.loads(Path(folder, "ports.json").read_text()).items()}
 
 
+def _drc_repair(folder, top, key, versions, seconds, reused, progress, routed_now):
+    """qflow's migrate stage, then the DRC repair's rounds (:func:`.drc_repair.repair`) on
+    the router's layout, kept as ``TOP_routed.def`` and ``.rc`` when the router has just
+    written it; skipped when its record holds the key and the DEF it left. Returns the
+    key after it (of the layout it left) and its record. ``seconds`` gets ``migrate`` (all
+    its runs) and ``drc_repair`` (the rest)."""
+    folder = Path(folder)
+    pristine = {s: folder / f"{top}_routed.{s}" for s in ("def", "rc")}
+    if routed_now or not all(p.exists() for p in pristine.values()):
+        for suffix, path in pristine.items():
+            shutil.copyfile(folder / f"{top}.{suffix}", path)
+    key = stage_key(key, "drc_repair", {"rounds": drc_repair.ROUNDS,
+                                        "halo_um": drc_repair.HALO_UM}, versions)
+    done = read_done(folder, "drc_repair")
+    if (done is not None and done.get("key") == key
+            and done.get("def_sha256") == _sha((folder / f"{top}.def").read_text())):
+        seconds.update(done["seconds"])
+        reused += ["migrate", "drc_repair"]
+        return stage_key(key, "layout", {"def": done["def_sha256"]}, versions), done["record"]
+    (folder / "drc_repair.done").unlink(missing_ok=True)
+    t = time.perf_counter()
+    for suffix, path in pristine.items():
+        shutil.copyfile(path, folder / f"{top}.{suffix}")
+
+    spent = {"migrate": 0.0}
+
+    def migrate():
+        layout = _sha((folder / f"{top}.def").read_text())
+        spent["migrate"] += run_stage(folder, top, "migrate",
+                                      stage_key(key, "migrate", {"def": layout}, versions),
+                                      progress)[0]
+
+    migrate()
+    record = drc_repair.repair(folder, top, migrate, progress)
+    spent["drc_repair"] = time.perf_counter() - t - spent["migrate"]
+    spent = {k: round(v, 1) for k, v in spent.items()}
+    seconds.update(spent)
+    layout = _sha((folder / f"{top}.def").read_text())
+    write_atomic(str(folder / "drc_repair.done"), json.dumps(
+        {"key": key, "seconds": spent, "record": record, "def_sha256": layout}) + "\n")
+    return stage_key(key, "layout", {"def": layout}, versions), record
+
+
 def _layout(folder, top, key, place, versions, constraints, seconds, reused, progress):
     """Placement, timing before and after routing, routing, DRC, LVS, the GDS and its
     picture. Returns the summary's entries of the layout and the routed timing."""
@@ -173,6 +216,8 @@ def _layout(folder, top, key, place, versions, constraints, seconds, reused, pro
     failures = reports.route_failures(Path(folder, "log", "route.log").read_text())
     if failures:
         raise FlowError(f"qrouter left {failures} nets unrouted (see {folder}/log/route.log)")
+    key, repaired = _drc_repair(folder, top, key, versions, seconds, reused, progress,
+                                routed_now="route" not in reused)
     t = time.perf_counter()
     sdf_in = _routed_sdf(folder, top)
     post = _timing(folder, top, f"{top}.rtlnopwr.v", ports_of(folder, top), constraints,
@@ -186,7 +231,7 @@ def _layout(folder, top, key, place, versions, constraints, seconds, reused, pro
     if unread:
         progress(f"  the routed delays: OpenSTA could not apply {len(unread)} of "
                  f"{sdf_in}'s lines (the summary's routed_delays)")
-    for stage in ("migrate", "drc", "lvs", "gdsii"):
+    for stage in ("drc", "lvs", "gdsii"):
         if stage == "gdsii":
             go_on_after_drc_errors(folder)
         key = stage_key(key, stage, {}, versions)
@@ -206,7 +251,7 @@ def _layout(folder, top, key, place, versions, constraints, seconds, reused, pro
         "die": (width, height, die), "wire_length_um": reports.wire_length_um(routed_def),
         "gds": str(Path(folder, f"{top}.gds")),
         "gds_cells": "abstract", "layout_png": picture, "sdf_in": sdf_in,
-        "routed_delays": delays,
+        "routed_delays": delays, "drc_repair": repaired,
     }
     return entries, pre, post
 
