@@ -25,20 +25,22 @@ def test_cli_refuses_bad_input(args, message, capsys, monkeypatch):
     assert len(err) == 1 and err[0].startswith("error: ") and message in err[0]
 
 
-def test_the_placement_density_is_the_designs_unless_given(monkeypatch, capsys):
+def test_the_placement_density_and_seed_are_the_designs_unless_given(monkeypatch, capsys):
     from flow.asic.designs import DESIGNS
     seen = []
 
     def fake_run(design, *a, place=None, **k):
-        seen.append((design, place.density))
+        seen.append((design, place.density, place.seed))
         raise tools.FlowError("stopped here")
     monkeypatch.setattr(cli, "run", fake_run)
     for design in ("core-small", "lfsr"):
         assert cli.main(["--design", design]) == 2
-    assert cli.main(["--design", "core-small", "--density", "0.5"]) == 2
+    assert cli.main(["--design", "core-small", "--density", "0.5", "--seed", "7"]) == 2
     capsys.readouterr()
     # the paper-sized core's own (at 0.5 and 0.35 the router took hours), the others' 0.6
-    assert seen == [("core-small", 0.28), ("lfsr", 0.6), ("core-small", 0.5)]
+    small = DESIGNS["core-small"].seed
+    assert seen == [("core-small", 0.28, small), ("lfsr", 0.6, 12345),
+                    ("core-small", 0.5, 7)]
     assert DESIGNS["lfsr"].density == 0.6
 
 

@@ -53,7 +53,9 @@ def main(argv=None):
                          f"the same run (default {ROUTED_STEPS:,}; at most --steps)")
     ap.add_argument("--fast", type=positive, default=PLACE.fast,
                     help="graywolf's effort divided by this (1: its default, hours)")
-    ap.add_argument("--seed", type=int, default=PLACE.seed, help="graywolf's random seed")
+    ap.add_argument("--seed", type=int, default=None,
+                    help="graywolf's random seed (default the design's: " + ", ".join(
+                        f"{name} {d.seed}" for name, d in DESIGNS.items()) + ")")
     ap.add_argument("--abc-delay", type=positive, default=None, metavar="PS",
                     help="synthesize with ABC's area mapping under this delay target in ps and "
                          "cell sizing (default: qflow's script, which maps for delay)")
@@ -80,7 +82,8 @@ def main(argv=None):
                              f"first steps of the synthesized run's {args.steps}")
         check_writable(args.out, folder=True)
         density = DESIGNS[args.design].density if args.density is None else args.density
-        place = PlaceOptions(fast=args.fast, seed=args.seed, density=density,
+        seed = DESIGNS[args.design].seed if args.seed is None else args.seed
+        place = PlaceOptions(fast=args.fast, seed=seed, density=density,
                              via_stack=args.via_stack, stage3=args.stage3)
         entry = run(args.design, args.out, clock_ns=args.clock_ns, assignments=args.set,
                     place=place, steps=args.steps, routed_steps=args.routed_steps,

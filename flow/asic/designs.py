@@ -36,12 +36,15 @@ class Design:
     density : float
         The placement's initial density (:class:`flow.asic.project.PlaceOptions`) when the
         command line gives none: what the router has room to finish on.
+    seed : int
+        graywolf's random seed when the command line gives none.
     """
     top: str
     overrides: dict
     gate_level: bool
     about: str
     density: float = 0.6
+    seed: int = 12345
 
 
 #: The paper-sized core (16-bit Q values, two RP slots: what the paper's 150 words hold),

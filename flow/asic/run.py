@@ -2,9 +2,10 @@
 ``OUT/summary.json``.
 
 Stages: the Verilog (plain names), qflow's synthesis (checked whole against Yosys's
-count), placement, static timing before routing, routing, the routed delays (qflow's
-``rc2dly`` from qrouter's RC) and static timing after it (the SDF for the gate-level run
-at the reported period), magic's DRC, netgen's LVS, the GDS, the gate-level simulations
+count), placement, static timing before routing, routing, the DRC repair (qrouter again on
+the nets at magic's errors, :mod:`.drc_repair`), the routed delays (qflow's ``rc2dly`` from
+qrouter's RC) and static timing after it (the SDF for the gate-level run at the reported
+period), magic's DRC, netgen's LVS, the GDS, the gate-level simulations
 against the golden model (the synthesized netlist without delays, the routed one with the
 SDF), power from the routed run's switching activity, and the picture of the layout. Every
 tool stage is skipped when its inputs have not changed (:mod:`.project`), and so is a
@@ -270,7 +271,7 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
     synthesizes with ABC's area mapping under that delay target, and sizing."""
     params = design_params(design, assignments)
     spec = DESIGNS[design]
-    place = place or PlaceOptions(density=spec.density)
+    place = place or PlaceOptions(density=spec.density, seed=spec.seed)
     made_by = manifest(params, design=design)
     ensure_packages(progress)
     versions = tool_versions()
