@@ -4,6 +4,7 @@ progress, the packages it needs. No tool runs: qflow is a stand-in where one is 
 
 import json
 import os
+from pathlib import Path
 
 import pytest
 
@@ -148,3 +149,29 @@ def test_the_gds_stage_may_run_after_drc_errors_the_flow_counted(tmp_path):
     log.write_text(clean)
     go_on_after_drc_errors(tmp_path)
     assert log.read_text() == clean
+
+
+def test_the_synthesized_run_beside_the_layout_runs_in_a_process_of_its_own(monkeypatch,
+                                                                            tmp_path):
+    import time
+    from flow.asic import gate_level_runs
+
+    def fake_run(folder, name, params, netlist, steps, progress):
+        Path(folder, "ran").write_text(f"{name} {steps} {os.getpid()}")
+        if steps == 13:
+            raise tools.FlowError("the run failed")
+        if steps == 99:
+            time.sleep(60)
+        return {"steps": steps, "mismatches": 0}
+    monkeypatch.setattr(gate_level_runs, "gate_level_run", fake_run)
+    seconds, summary = gate_level_runs.SynthesizedRunBeside(tmp_path, None, "n.v", 7).result()
+    assert summary == {"steps": 7, "mismatches": 0} and seconds >= 0
+    name, steps, pid = Path(tmp_path, "ran").read_text().split()
+    assert (name, steps) == ("synthesized", "7") and int(pid) != os.getpid()
+    # its error reaches the flow; a run the flow no longer needs is ended, not waited for
+    with pytest.raises(tools.FlowError, match="the run failed"):
+        gate_level_runs.SynthesizedRunBeside(tmp_path, None, "n.v", 13).result()
+    beside = gate_level_runs.SynthesizedRunBeside(tmp_path, None, "n.v", 99)
+    t = time.perf_counter()
+    beside.stop()
+    assert time.perf_counter() - t < 30

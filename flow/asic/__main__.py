@@ -16,7 +16,7 @@ from model.params import ParamError
 
 from .designs import DESIGNS, design_params
 from .project import PlaceOptions
-from .run import FIG3_STEPS, ROUTED_STEPS, run
+from .run import FIG3_STEPS, run
 from .summary import merge_summary, summary_markdown
 from .tools import FlowError
 
@@ -48,9 +48,9 @@ def main(argv=None):
     ap.add_argument("--steps", type=positive, default=FIG3_STEPS,
                     help="steps of the synthesized netlist's gate-level run (the Fig. 3 "
                          "run's 20,000)")
-    ap.add_argument("--routed-steps", type=positive, default=ROUTED_STEPS,
+    ap.add_argument("--routed-steps", type=positive, default=None,
                     help="steps of the routed netlist's run with its delays, the first of "
-                         f"the same run (default {ROUTED_STEPS:,}; at most --steps)")
+                         "the same run (default: all of --steps)")
     ap.add_argument("--fast", type=positive, default=PLACE.fast,
                     help="graywolf's effort divided by this (1: its default, hours)")
     ap.add_argument("--seed", type=int, default=None,
@@ -77,7 +77,7 @@ def main(argv=None):
         design_params(args.design, args.set)
         if args.density is not None and not 0.1 <= args.density <= 1.0:
             raise ParamError(f"--density {args.density}: must be from 0.1 to 1")
-        if args.routed_steps > args.steps:
+        if args.routed_steps is not None and args.routed_steps > args.steps:
             raise ParamError(f"--routed-steps {args.routed_steps}: the routed run is the "
                              f"first steps of the synthesized run's {args.steps}")
         check_writable(args.out, folder=True)

@@ -11,6 +11,7 @@ pin by pin, are the activity of ``report_power``.
 
 import hashlib
 import json
+import multiprocessing
 import time
 from pathlib import Path
 
@@ -25,7 +26,7 @@ from .power_parts import parse_instance_power, power_by_part
 from .timing import parse_power, run_sta, sta_script
 from .tools import CELL_MODELS, LIBERTY, FlowError
 
-__all__ = ["gate_level_run", "simulate", "power", "energy_per_step"]
+__all__ = ["gate_level_run", "SynthesizedRunBeside", "simulate", "power", "energy_per_step"]
 
 #: The run the gate-level simulations make: the Fig. 3 run (its length is the caller's).
 FIG3 = {"learner": "rp", "nc": 1000, "seed": 0}
@@ -69,6 +70,36 @@ def gate_level_run(folder, name, params, netlist, steps, sdf=None,
     return summary
 
 
+def _timed_run(*args):
+    t = time.perf_counter()
+    summary = gate_level_run(*args, progress=print)
+    return time.perf_counter() - t, summary
+
+
+class SynthesizedRunBeside:
+    """The synthesized netlist's gate-level run (no delays, no dump) in a process of its
+    own, started while the layout's stages run: they are one tool at a time, each on one
+    core. Its result is kept in ``gls/synthesized/`` as every run's is; :meth:`result`
+    waits for it, :meth:`stop` ends it (the layout failed)."""
+
+    def __init__(self, folder, params, netlist, steps):
+        self._pool = multiprocessing.get_context("fork").Pool(1)
+        self._pending = self._pool.apply_async(
+            _timed_run, (folder, "synthesized", params, netlist, steps))
+        self._pool.close()
+
+    def result(self):
+        """``(seconds, summary)`` of the run, once it has ended; its error if it failed."""
+        try:
+            return self._pending.get()
+        finally:
+            self._pool.join()
+
+    def stop(self):
+        self._pool.terminate()
+        self._pool.join()
+
+
 def energy_per_step(power_mw, period_ns, clocks, steps):
     """nJ per learning step: power x period x clocks per step."""
     return power_mw * period_ns * clocks / steps * 1e-3
@@ -81,16 +112,21 @@ def _gls_entry(summary):
 
 
 def simulate(folder, params, synth_netlist, routed_netlist, routed_sdf, clock_ps, steps,
-             window, seconds, progress=print, routed_steps=None):
+             window, seconds, progress=print, routed_steps=None, beside=None):
     """The gate-level runs: the synthesized netlist without delays for ``steps`` steps, and
     the routed one with its SDF at ``clock_ps`` for the first ``routed_steps`` of them
     (default all; None ``routed_netlist``: no layout, and the synthesized run dumps the
-    window instead). Returns the summary's ``gls`` entry and the runs' summaries."""
+    window instead). ``beside``: the synthesized run started beside the layout
+    (:class:`SynthesizedRunBeside`), waited for here. Returns the summary's ``gls`` entry
+    and the runs' summaries."""
     routed_steps = min(routed_steps or steps, steps)
-    t = time.perf_counter()
-    plain = gate_level_run(folder, "synthesized", params, synth_netlist, steps,
-                           window=None if routed_netlist else window, progress=progress)
-    seconds["gls_synthesized"] = time.perf_counter() - t
+    if beside is not None:
+        seconds["gls_synthesized"], plain = beside.result()
+    else:
+        t = time.perf_counter()
+        plain = gate_level_run(folder, "synthesized", params, synth_netlist, steps,
+                               window=None if routed_netlist else window, progress=progress)
+        seconds["gls_synthesized"] = time.perf_counter() - t
     gls = {"synthesized": {**_gls_entry(plain), "delays": "none (zero-delay)"}}
     runs = {"synthesized": plain}
     if routed_netlist is not None:

@@ -38,11 +38,6 @@ __all__ = ["run", "synthesize", "memory_estimate", "FIG3_STEPS"]
 FIG3_STEPS = 20_000
 
 
-#: Steps of the routed gate-level run (with the routed delays it is the slowest stage):
-#: the first 4,000 of the Fig. 3 run, which hold the power's window.
-ROUTED_STEPS = 4_000
-
-
 def power_window(steps, routed_steps=None):
     """The steps whose switching activity gives the power: from a tenth of the run on, a
     tenth of it (steps 2,000 to 3,999 of the 20,000); when the routed run (the first
@@ -259,13 +254,14 @@ def _layout(folder, top, key, place, versions, constraints, seconds, reused, pro
 
 def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
         steps=FIG3_STEPS, layout=True, abc_delay_ps=None, progress=print,
-        routed_steps=ROUTED_STEPS):
+        routed_steps=None):
     """Run the flow for ``design`` (:data:`flow.asic.designs.DESIGNS`) and return its
     summary entry (also written to ``OUT/DESIGN/summary.json``, or with ``abc_delay_ps``
     ``OUT/DESIGN-abcPS/``). ``clock_ns`` runs the
     routed gate-level simulation and the power at that period instead of the one the
     timing found; ``steps`` is the length of the synthesized gate-level run and
-    ``routed_steps`` (at most ``steps``) of the routed one. Without ``layout`` the flow
+    ``routed_steps`` (at most ``steps``; None: all of them) of the routed one; the
+    synthesized run goes on beside the layout's stages. Without ``layout`` the flow
     stops after the synthesis: timing of the
     synthesized netlist, its gate-level run and the power from it. ``abc_delay_ps``
     synthesizes with ABC's area mapping under that delay target, and sizing."""
@@ -301,9 +297,17 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
         "synthesis": {"abc": "qflow's script (map: for delay, no target)" if abc_delay_ps is None
                       else f"&nf under a {abc_delay_ps} ps target, then sizing"},
     }
+    beside = None
+    if layout and spec.gate_level:
+        beside = gate_level_runs.SynthesizedRunBeside(folder, params, synth_netlist, steps)
     if layout:
-        entries, pre, post = _layout(folder, top, key, place, versions, constraints, seconds,
-                                     reused, progress)
+        try:
+            entries, pre, post = _layout(folder, top, key, place, versions, constraints,
+                                         seconds, reused, progress)
+        except BaseException:
+            if beside is not None:
+                beside.stop()
+            raise
         width, height, die = entries.pop("die")
         sdf_in = entries.pop("sdf_in")
         summary.update({
@@ -338,7 +342,7 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
     routed = Path(folder, f"{top}.rtlnopwr.v") if layout else None
     wires = {"sdf_in": sdf_in,
              "rc": Path(folder, f"{top}.rc") if layout else None}
-    routed_steps = routed_steps if layout else None
+    routed_steps = min(routed_steps or steps, steps) if layout else None
     window = power_window(steps, routed_steps)
     if not spec.gate_level and top == "closed_loop":
         from flow.synth_report import steps_per_clock
@@ -348,7 +352,8 @@ def run(design, out="build/asic", clock_ns=None, assignments=(), place=None,
     if spec.gate_level:
         gls, runs = gate_level_runs.simulate(
             folder, params, synth_netlist, routed, Path(folder, "gates_routed.sdf"),
-            clock_ps, steps, window, seconds, progress, routed_steps=routed_steps)
+            clock_ps, steps, window, seconds, progress, routed_steps=routed_steps,
+            beside=beside)
         plain = runs["synthesized"]
         summary["gls"] = gls
         summary.update(gate_level_runs.power(
