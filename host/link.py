@@ -7,6 +7,7 @@ NAK), so that answers stay paired with their requests.
 
 import struct
 import time
+from contextlib import contextmanager
 
 from hdl.link import framing as lf
 from model.trace import FIELD_NAMES
@@ -73,6 +74,20 @@ def record_decoder(params, world_on_chip):
 NAK_QUIET_S = 0.02
 
 
+#: What a host is told when the port itself fails (an OSError: pyserial's SerialException
+#: is one; a pty whose other end closed reads as EIO).
+PORT_FAILED = ("the serial port failed ({error}): the board was unplugged or reset, or "
+               "(make board-sim) the simulated board has ended")
+
+
+@contextmanager
+def _port_errors():
+    try:
+        yield
+    except OSError as e:
+        raise LinkError(PORT_FAILED.format(error=getattr(e, "strerror", None) or e)) from None
+
+
 #: What a host that opens the port during another host's RUN is told.
 RUN_STREAMING = ("the chip is in a RUN started before this host (its trace records, if "
                  "streamed, come before any answer): wait for the run to end, or stop it "
@@ -109,8 +124,9 @@ class Link:
 
     def send_raw(self, data):
         """Write bytes as they are (a test's bad frames)."""
-        self.port.write(bytes(data))
-        self.port.flush()
+        with _port_errors():
+            self.port.write(bytes(data))
+            self.port.flush()
 
     def read_frame(self, timeout=None):
         """The next response ``(code, payload)``; :class:`LinkError` after ``timeout``."""
@@ -119,7 +135,8 @@ class Link:
             if time.monotonic() > deadline:
                 raise NoAnswer(f"no answer from the chip in {self.timeout:g} s")
             # what is there, else wait (up to the port's timeout) for one byte
-            data = self.port.read(max(1, getattr(self.port, "in_waiting", 0)))
+            with _port_errors():
+                data = self.port.read(max(1, getattr(self.port, "in_waiting", 0)))
             if data:
                 try:
                     self.frames += self.decoder.feed(data)
@@ -133,13 +150,16 @@ class Link:
         that long. Each request drains first, and a NAK drains for :data:`NAK_QUIET_S`, so
         that an answer is never taken for the next request's."""
         self.frames.clear()
-        if not hasattr(self.port, "in_waiting"):
-            return
+        with _port_errors():
+            if not hasattr(self.port, "in_waiting"):     # (a property: it reads the port)
+                return
         end = time.monotonic() + quiet
         while True:
-            n = self.port.in_waiting
+            with _port_errors():
+                n = self.port.in_waiting
+                if n:
+                    self.port.read(n)
             if n:
-                self.port.read(n)
                 end = time.monotonic() + quiet
             elif time.monotonic() >= end:
                 break

@@ -134,11 +134,19 @@ def build(params, world_on_chip, root="build/board-sim", divisor=DIVISOR, mazes=
         return binary
 
 
+#: Seconds the simulated board waits for a word from the host before it ends. The host
+#: ends it by closing its standard input (its process gone does too); this only bounds a
+#: host that hangs. A host may be silent for minutes while it computes the golden model's
+#: figures on a loaded machine (120 s ended a sweep at nice 19 beside two place-and-route
+#: jobs), so an hour.
+IDLE_EXIT_S = 3600
+
+
 class SimBoard:
     """The simulated board running: its process and its pty (``with`` closes both)."""
 
     def __init__(self, binary, divisor=DIVISOR):
-        self.proc = subprocess.Popen([str(binary), str(divisor), "120"],
+        self.proc = subprocess.Popen([str(binary), str(divisor), str(IDLE_EXIT_S)],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, text=True)
         line = self.proc.stdout.readline()

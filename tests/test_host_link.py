@@ -299,3 +299,21 @@ class _RunningChip(_LateNakChip):
 def test_stop_drops_what_came_before_the_resets_answer():
     link = Link(_RunningChip(), Params(), timeout=2)
     assert link.stop() == 3
+
+
+def test_a_port_that_fails_is_one_link_error():
+    # a board unplugged, or the simulated board ended: the pty's other end closed, and the
+    # port's reads fail with EIO (make board-sim met it as a traceback from drain)
+    import os
+    from host.link import open_port
+    master, slave = os.openpty()
+    port = open_port(os.ttyname(slave))
+    os.close(slave)
+    link = Link(port, Params(), timeout=1)
+    os.close(master)
+    try:
+        for call in (link.reset, link.info, lambda: link.send_raw(b"\xa5" * 4096)):
+            with pytest.raises(LinkError, match="the serial port failed"):
+                call()
+    finally:
+        link.close()
