@@ -7,7 +7,7 @@ import subprocess
 
 import pytest
 
-from flow.asic import def_routes, drc_repair, tools
+from flow.asic import def_routes, drc_repair, reports, tools
 
 # qrouter's DEF of the LFSR, cut to two nets and two special nets (DEF units: 100 a um)
 DEF = """VERSION 5.6 ;
@@ -140,19 +140,17 @@ def test_an_error_put_into_a_routed_layout_is_rerouted_away(tmp_path):
     end = rest.index(";")
     (folder / "lfsr.def").write_text(head + sep + rest[:end]
                                      + "\n  NEW metal2 ( -200 -200 ) M3_M2 " + rest[end:])
-
-    def migrate():
-        subprocess.run(["qflow", "-T", "osu018", "migrate", "lfsr"], cwd=folder,
-                       capture_output=True, check=True)
-
-    migrate()
     said = []
-    record = drc_repair.repair(folder, "lfsr", migrate, progress=said.append)
+    record = drc_repair.repair(folder, "lfsr", progress=said.append)
     assert record["errors_before"] >= 1 and record["errors_after"] == 0
     assert record["rounds"][0]["nets"] == [net]
     assert record["rounds"][0]["outcome"] == "rerouted"
     assert any("rerouting 1 nets" in line for line in said)
     assert "( -200 -200 )" not in (folder / "lfsr.def").read_text()
+    for stage in ("migrate", "drc"):
+        subprocess.run(["qflow", "-T", "osu018", stage, "lfsr"], cwd=folder,
+                       capture_output=True, check=True)
+    assert reports.drc_errors((folder / "log" / "drc.log").read_text()) == 0
     lvs = subprocess.run(["qflow", "-T", "osu018", "lvs", "lfsr"], cwd=folder,
                          capture_output=True, text=True)
     assert "Circuits match uniquely" in (folder / "log" / "lvs.log").read_text(), lvs.stdout

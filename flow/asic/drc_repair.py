@@ -1,10 +1,12 @@
 """Repairing the routed layout's DRC errors: qrouter leaves a few (a metal pad under the
 minimum area where a route jogs into a via, a spacing error between two nets' wires), and
-magic finds them. A round of the repair lists magic's error boxes, names the nets whose
-wires reach each box (:mod:`.def_routes`), rips those nets up in qrouter with every other
-route kept, routes them again, and writes the layout back (DEF and RC); qflow's migrate and
-DRC stages then check it. Rounds go on while errors are left and each round removes some,
-at most :data:`ROUNDS` of them.
+magic finds them. A round of the repair lists magic's error boxes on the routed DEF (read
+as qflow's migrate reads it, without migrate's extraction: a minute, not ten to twenty, on
+the paper-sized core), names the nets whose wires reach each box (:mod:`.def_routes`), rips
+those nets up in qrouter with every other route kept, routes them again, writes the layout
+back (DEF and RC) and lists the errors again. Rounds go on while errors are left and each
+round removes some, at most :data:`ROUNDS` of them; qflow's migrate and DRC stages then
+check the layout the repair left.
 """
 
 import re
@@ -31,11 +33,13 @@ LEF = TECH / "osu018_stdcells.lef"
 
 
 def drc_listing_script(top, lef=LEF):
-    """magic's script that checks the migrated layout ``TOP.mag`` as qflow's DRC stage does
-    and prints each error as ``drc-error {RULE} X1 Y1 X2 Y2`` (magic's internal units) and
-    the units' size as ``drc-units UM``."""
+    """magic's script that reads the routed ``TOP.def`` as qflow's migrate stage does, checks
+    it as qflow's DRC stage checks the migrated layout, and prints each error as
+    ``drc-error {RULE} X1 Y1 X2 Y2`` (magic's internal units) and the units' size as
+    ``drc-units UM``."""
     return "\n".join([
-        f"lef read {lef}", f"load {top}", "drc on", "select top cell", "expand",
+        "box 0 0 0 0", "drc off", "snap int", f"lef read {lef}", f"def read {top}",
+        f"load {top}", "drc on", "select top cell", "expand",
         "drc check", "drc catchup",
         'puts stdout "drc-count [drc list count total]"',
         'puts stdout "drc-units [cif scale out]"',
@@ -108,7 +112,7 @@ def reroute_script(cfg_text, def_in, nets, def_out, rc_out):
 
 
 def list_drc_errors(folder, top):
-    """magic's DRC errors of the migrated layout in ``folder``: ``(count, errors)`` as
+    """magic's DRC errors of the routed ``TOP.def`` in ``folder``: ``(count, errors)`` as
     :func:`parse_drc_listing` gives them; magic's output goes to ``log/drc_listing.log``."""
     script = Path(folder, "drc_listing.tcl")
     script.write_text(drc_listing_script(top))
@@ -162,12 +166,12 @@ def replace_rc_lines(rc_text, other_text, nets):
                    for l in rc_text.splitlines())
 
 
-def repair(folder, top, migrate, progress=print, rounds=ROUNDS):
+def repair(folder, top, progress=print, rounds=ROUNDS):
     """Rounds of rerouting the nets at magic's DRC errors of the routed ``TOP.def``, each
-    followed by ``migrate()`` (qflow's migrate stage: the layout magic checks, from the
-    DEF) and magic's check, while errors are left, some net reaches them and the round
-    before removed some. A round that leaves more errors than it found is undone. Returns
-    the record: the errors before, and each round's errors, rules, nets and outcome."""
+    followed by magic's check again, while errors are left, some net reaches them and the
+    round before removed some. A round that leaves as many errors as it found or more is
+    undone. Returns the record: the errors before, and each round's errors, rules, nets
+    and outcome."""
     folder = Path(folder)
     count, errors = list_drc_errors(folder, top)
     record = {"errors_before": count, "rounds": []}
@@ -190,14 +194,12 @@ def repair(folder, top, migrate, progress=print, rounds=ROUNDS):
         if left:
             entry["outcome"] = f"qrouter could not route {left} of the nets; layout kept"
             break
-        migrate()
         after, errors = list_drc_errors(folder, top)
         entry["errors_after"] = after
         if after >= count:
             for suffix in ("def", "rc"):
                 shutil.copyfile(folder / f"{top}_repair{r}_before.{suffix}",
                                 folder / f"{top}.{suffix}")
-            migrate()
             entry["outcome"] = "no fewer errors; undone"
             break
         entry["outcome"] = "rerouted"

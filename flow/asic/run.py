@@ -151,11 +151,11 @@ def ports_of(folder, top):
 
 
 def _drc_repair(folder, top, key, versions, seconds, reused, progress, routed_now):
-    """qflow's migrate stage, then the DRC repair's rounds (:func:`.drc_repair.repair`) on
-    the router's layout, kept as ``TOP_routed.def`` and ``.rc`` when the router has just
-    written it; skipped when its record holds the key and the DEF it left. Returns the
-    key after it (of the layout it left) and its record. ``seconds`` gets ``migrate`` (all
-    its runs) and ``drc_repair`` (the rest)."""
+    """The DRC repair's rounds (:func:`.drc_repair.repair`) on the router's layout, kept as
+    ``TOP_routed.def`` and ``.rc`` when the router has just written it, then qflow's
+    migrate stage on the layout it left; skipped when its record holds the key and the DEF
+    it left. Returns the key after it (of the layout it left) and its record. ``seconds``
+    gets ``drc_repair`` and ``migrate``."""
     folder = Path(folder)
     pristine = {s: folder / f"{top}_routed.{s}" for s in ("def", "rc")}
     if routed_now or not all(p.exists() for p in pristine.values()):
@@ -174,20 +174,14 @@ def _drc_repair(folder, top, key, versions, seconds, reused, progress, routed_no
     for suffix, path in pristine.items():
         shutil.copyfile(path, folder / f"{top}.{suffix}")
 
-    spent = {"migrate": 0.0}
-
-    def migrate():
-        layout = _sha((folder / f"{top}.def").read_text())
-        spent["migrate"] += run_stage(folder, top, "migrate",
-                                      stage_key(key, "migrate", {"def": layout}, versions),
-                                      progress)[0]
-
-    migrate()
-    record = drc_repair.repair(folder, top, migrate, progress)
-    spent["drc_repair"] = time.perf_counter() - t - spent["migrate"]
+    record = drc_repair.repair(folder, top, progress)
+    spent = {"drc_repair": time.perf_counter() - t}
+    layout = _sha((folder / f"{top}.def").read_text())
+    spent["migrate"] = run_stage(folder, top, "migrate",
+                                 stage_key(key, "migrate", {"def": layout}, versions),
+                                 progress)[0]
     spent = {k: round(v, 1) for k, v in spent.items()}
     seconds.update(spent)
-    layout = _sha((folder / f"{top}.def").read_text())
     write_atomic(str(folder / "drc_repair.done"), json.dumps(
         {"key": key, "seconds": spent, "record": record, "def_sha256": layout}) + "\n")
     return stage_key(key, "layout", {"def": layout}, versions), record
