@@ -110,6 +110,22 @@ def test_the_rerouted_nets_rc_lines_replace_theirs_only():
         drc_repair.replace_rc_lines(rc, other, ["c"])
 
 
+def test_a_pad_under_the_minimum_area_keeps_the_vias_off_its_spot():
+    errors = [("Metal3 area < 20 (Mosis #+++)", (2065.4, 1481.8, 2065.8, 1482.2)),
+              ("Metal1 area < 20 (Mosis #+++)", (10.0, 20.0, 10.4, 20.4)),
+              ("Metal2 spacing < 3 (Mosis #9.2)", (1.0, 1.0, 1.2, 1.2)),
+              ("Metal6 area < 40", (5.0, 5.0, 5.4, 5.4))]
+    assert drc_repair.small_pad_obstructions(errors, halo=0.3) == [
+        (4.7, 4.7, 5.7, 5.7, "metal5"),          # no metal7, and metal1 has no metal0
+        (9.7, 19.7, 10.7, 20.7, "metal2"),
+        (2065.1, 1481.5, 2066.1, 1482.5, "metal2"),
+        (2065.1, 1481.5, 2066.1, 1482.5, "metal4")]
+    script = drc_repair.reroute_script("via stack 1\nread_def t.def\n", "in.def", ["a"],
+                                       "o.def", "o.rc", [(1, 2, 3.5, 4, "metal4")])
+    lines = script.splitlines()
+    assert lines.index("obstruction 1 2 3.5 4 metal4") < lines.index("read_def in.def")
+
+
 def test_the_reroute_script_routes_the_nets_around_the_others():
     cfg = "verbose 1\nread_lef x.lef\nvia stack 1\nread_def top.def\n" \
           "qrouter::standard_route top_route.def false true\nquit\n"

@@ -20,7 +20,7 @@ from .def_routes import net_shapes, nets_near, replace_nets, without_wiring
 from .tools import TECH, FlowError
 
 __all__ = ["ROUNDS", "HALO_UM", "drc_listing_script", "parse_drc_listing", "error_layers",
-           "nets_at_errors", "reroute_script", "list_drc_errors", "reroute",
+           "nets_at_errors", "small_pad_obstructions", "reroute_script", "list_drc_errors", "reroute",
            "replace_rc_lines", "repair"]
 
 #: The most rounds of rip-up and reroute.
@@ -82,6 +82,27 @@ def nets_at_errors(errors, def_text, halo=HALO_UM):
             for rule, box in errors]
 
 
+#: The routing layers of the OSU 0.18 um cells' LEF.
+METALS = 6
+
+
+def small_pad_obstructions(errors, halo=HALO_UM):
+    """qrouter obstructions ``(x1, y1, x2, y2, layer)`` (um) that keep a rerouted net's
+    vias off each metal pad under the minimum area (magic's ``MetalN area`` errors): the
+    metals above and below it over the error's box and ``halo``, so that the route leaves
+    the spot on the pad's own layer and the pad grows into a wire. (Routed again without
+    them, a net whose pin is such a pad, a via up at the pin, comes back the same.)"""
+    found = set()
+    for rule, (x1, y1, x2, y2) in errors:
+        m = re.match(r"Metal(\d) area\b", rule, re.IGNORECASE)
+        if m:
+            n = int(m.group(1))
+            found |= {(round(x1 - halo, 4), round(y1 - halo, 4), round(x2 + halo, 4),
+                       round(y2 + halo, 4), f"metal{k}")
+                      for k in (n - 1, n + 1) if 1 <= k <= METALS}
+    return sorted(found)
+
+
 def _settings(cfg_text):
     """The router script's settings: its lines before it reads the design."""
     lines = []
@@ -92,14 +113,17 @@ def _settings(cfg_text):
     raise FlowError("the router's script has no read_def line")
 
 
-def reroute_script(cfg_text, def_in, nets, def_out, rc_out):
+def reroute_script(cfg_text, def_in, nets, def_out, rc_out, obstructions=()):
     """qrouter's script that reads ``def_in`` (the routed layout with ``nets``' wiring
-    taken out) with the router's settings (its ``cfg_text``), routes each of ``nets``
-    around every other route (the ones
-    that cannot are routed with rip-up of what they collide with, as qrouter's stage 2 does),
-    and writes ``def_out`` and the RC ``rc_out``. It prints ``reroute-failing N``."""
+    taken out) with the router's settings (its ``cfg_text``) and ``obstructions``
+    (:func:`small_pad_obstructions`), routes each of ``nets`` around every other route
+    (the ones that cannot are routed with rip-up of what they collide with, as qrouter's
+    stage 2 does), and writes ``def_out`` and the RC ``rc_out``. It prints
+    ``reroute-failing N``."""
     names = " ".join("{" + n + "}" for n in nets)
-    return "\n".join(_settings(cfg_text) + [
+    blocked = [f"obstruction {x1:g} {y1:g} {x2:g} {y2:g} {layer}"
+               for x1, y1, x2, y2, layer in obstructions]
+    return "\n".join(_settings(cfg_text) + blocked + [
         f"read_def {def_in}",
         f"foreach n [list {names}] {{ stage1 route $n }}",
         "set left [llength [failing]]",
@@ -125,7 +149,7 @@ def list_drc_errors(folder, top):
     return parse_drc_listing(run.stdout)
 
 
-def reroute(folder, top, nets, round_no):
+def reroute(folder, top, nets, round_no, obstructions=()):
     """Reroute ``nets`` of the routed ``TOP.def`` (qrouter, with the router's settings from
     ``TOP.cfg``): their wiring taken out (``TOP_repairN_in.def``), routed again around
     every other net's, and put back into ``TOP.def``'s text with every other net's left as
@@ -139,7 +163,7 @@ def reroute(folder, top, nets, round_no):
     (folder / def_in).write_text(without_wiring(routed.read_text(), nets))
     script = folder / f"repair{round_no}.cfg"
     script.write_text(reroute_script((folder / f"{top}.cfg").read_text(), def_in, nets,
-                                     def_out, rc_out))
+                                     def_out, rc_out, obstructions))
     run = subprocess.run(["qrouter", "-noc", "-nog", "-s", script.name], cwd=folder,
                          capture_output=True, text=True, stdin=subprocess.DEVNULL)
     log = folder / "log" / f"repair{round_no}.log"
@@ -180,8 +204,9 @@ def repair(folder, top, progress=print, rounds=ROUNDS):
             break
         found = nets_at_errors(errors, (folder / f"{top}.def").read_text())
         nets = sorted({n for _, _, near in found for n in near})
+        blocked = small_pad_obstructions(errors)
         entry = {"round": r, "errors": count, "rules": sorted({rule for rule, _ in errors}),
-                 "nets": nets}
+                 "nets": nets, "obstructions": len(blocked)}
         record["rounds"].append(entry)
         if not nets:
             entry["outcome"] = "no signal net reaches the errors"
@@ -190,7 +215,7 @@ def repair(folder, top, progress=print, rounds=ROUNDS):
         for suffix in ("def", "rc"):
             shutil.copyfile(folder / f"{top}.{suffix}",
                             folder / f"{top}_repair{r}_before.{suffix}")
-        left = reroute(folder, top, nets, r)
+        left = reroute(folder, top, nets, r, blocked)
         if left:
             entry["outcome"] = f"qrouter could not route {left} of the nets; layout kept"
             break

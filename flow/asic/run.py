@@ -162,7 +162,8 @@ def _drc_repair(folder, top, key, versions, seconds, reused, progress, routed_no
         for suffix, path in pristine.items():
             shutil.copyfile(folder / f"{top}.{suffix}", path)
     key = stage_key(key, "drc_repair", {"rounds": drc_repair.ROUNDS,
-                                        "halo_um": drc_repair.HALO_UM}, versions)
+                                        "halo_um": drc_repair.HALO_UM,
+                                        "small_pads_obstructed": True}, versions)
     done = read_done(folder, "drc_repair")
     if (done is not None and done.get("key") == key
             and done.get("def_sha256") == _sha((folder / f"{top}.def").read_text())):
