@@ -39,8 +39,7 @@ def test_the_placement_density_and_seed_are_the_designs_unless_given(monkeypatch
     assert cli.main(["--design", "core-small", "--density", "0.5", "--seed", "7"]) == 2
     capsys.readouterr()
     # the paper-sized core's own (at 0.5 and 0.35 the router took hours), the others' 0.6
-    small = DESIGNS["core-small"].seed
-    assert seen == [("core-small", 0.28, small), ("lfsr", 0.6, 12345),
+    assert seen == [("core-small", 0.28, 3), ("lfsr", 0.6, 12345),
                     ("core-small", 0.5, 7)]
     assert DESIGNS["lfsr"].density == 0.6
 

@@ -57,8 +57,10 @@ DESIGNS = {
                                "TD step rounded down",
                          # at 0.5 qrouter left 1,719 of 22,183 nets after its first stage,
                          # at 0.35 811 and its second stage took hours; at 0.28 514, and
-                         # the second stage routed them all in 7 minutes
-                         density=0.28),
+                         # the second stage routed them all in 7 minutes. Seed 3: 1 DRC
+                         # error (a pin's pad), which the repair removes, LVS matching
+                         # (seeds 12345, 2, 4: 5, 8, 4 errors before the repair)
+                         density=0.28, seed=3),
     "core": Design("learner_core", {}, True,
                    "the default core: Q in 24 bits (22 fraction), 8 RP slots"),
     "closed-loop": Design("closed_loop", {}, False,
