@@ -15,7 +15,8 @@ from model.trace import FIELD_NAMES
 from .codec import (Decoder, FrameError, config_payload, encode, run_payload,
                     slot_config_payload, start_payload, step_payload)
 
-__all__ = ["LinkError", "NoAnswer", "Refused", "Link", "open_port", "record_decoder"]
+__all__ = ["LinkError", "NoAnswer", "PortFailed", "Refused", "Link", "open_port",
+           "record_decoder"]
 
 
 class LinkError(RuntimeError):
@@ -24,6 +25,10 @@ class LinkError(RuntimeError):
 
 class NoAnswer(LinkError):
     """Nothing came from the chip in time."""
+
+
+class PortFailed(LinkError):
+    """The serial port itself failed (:data:`PORT_FAILED`)."""
 
 
 class Refused(LinkError):
@@ -85,7 +90,7 @@ def _port_errors():
     try:
         yield
     except OSError as e:
-        raise LinkError(PORT_FAILED.format(error=getattr(e, "strerror", None) or e)) from None
+        raise PortFailed(PORT_FAILED.format(error=getattr(e, "strerror", None) or e)) from None
 
 
 #: What a host that opens the port during another host's RUN is told.
@@ -227,28 +232,37 @@ class Link:
     def reset(self):
         self.request(lf.Cmd.RESET)
 
-    def stop(self, timeout=None):
+    def stop(self, timeout=None, tries=3):
         """``RESET`` whatever the chip is doing (a ``RUN`` streaming its records, a batch):
         the frames before its answer (records, the run's answer, the NAK of a request sent
-        during the run, a frame cut by the port's opening) are dropped. Returns how many
-        were."""
+        during the run, a frame cut by the port's opening) are dropped. A RESET with no
+        answer in ``timeout`` seconds (records still coming: it was lost on the line) is
+        sent again, ``tries`` times in all, then :class:`NoAnswer`. Returns how many frames
+        were dropped."""
+        wait = self.timeout if timeout is None else timeout
         self.drain()
-        self.send_raw(encode(lf.Cmd.RESET))
         dropped = 0
-        while True:
-            try:
-                code, payload = self.read_frame(timeout)
-            except NoAnswer:
-                raise
-            except LinkError:
-                self.decoder = Decoder()     # a frame cut short: find the next
-                dropped += 1
-                continue
-            if code == lf.ack_code(lf.Cmd.RESET):
-                return dropped
-            if code == lf.NAK and payload[1] == lf.Cmd.RESET:
-                raise self._refused(payload)
-            dropped += 1        # a record, the run's answer, another request's NAK
+        for sent in range(1, tries + 1):
+            self.send_raw(encode(lf.Cmd.RESET))
+            deadline = time.monotonic() + wait
+            while time.monotonic() < deadline:
+                try:
+                    code, payload = self.read_frame(wait)
+                except (NoAnswer, PortFailed):
+                    raise
+                except LinkError:
+                    self.decoder = Decoder()     # a frame cut short: find the next
+                    dropped += 1
+                    continue
+                if code == lf.ack_code(lf.Cmd.RESET):
+                    if sent > 1:     # an earlier RESET's answer may still come: not ours
+                        self.drain(NAK_QUIET_S)
+                    return dropped
+                if code == lf.NAK and payload[1] == lf.Cmd.RESET:
+                    raise self._refused(payload)
+                dropped += 1        # a record, the run's answer, another request's NAK
+        raise NoAnswer(f"the chip sent {dropped} frames but no answer to {tries} RESETs in "
+                       f"{wait:g} s each")
 
     def run(self, steps, trace=True, on_record=None, timeout=None):
         """Run ``steps`` steps on the chip's world; with ``trace``, returns the records

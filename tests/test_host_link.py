@@ -317,3 +317,50 @@ def test_a_port_that_fails_is_one_link_error():
                 call()
     finally:
         link.close()
+
+
+class _LostResetChip(_LateNakChip):
+    """A chip in a traced RUN that loses the host's first RESET on the line: records keep
+    coming, and only the second RESET is answered (a host that waited for the first's
+    answer while records came hung: make test did, under load)."""
+
+    def __init__(self):
+        super().__init__()
+        self.resets, self.next_record = 0, time.monotonic()
+
+    def _due(self):
+        super()._due()
+        if self.resets < 2 and time.monotonic() >= self.next_record:    # a record a 2 ms
+            self.out += encode(lf.TRACE, bytes(12))
+            self.next_record = time.monotonic() + 0.002
+
+    def write(self, data):
+        assert data == encode(lf.Cmd.RESET)
+        self.resets += 1
+        if self.resets == 2:
+            self.out += encode(lf.ack_code(lf.Cmd.RESET))
+
+
+def test_a_reset_lost_on_the_line_is_sent_again():
+    chip = _LostResetChip()
+    link = Link(chip, Params(), timeout=0.3)
+    assert link.stop() > 0 and chip.resets == 2
+    chip = _LostResetChip()
+    chip.resets = -5           # it answers none of three: one clear error, no hang
+    with pytest.raises(LinkError, match="no answer to 3 RESETs"):
+        Link(chip, Params(), timeout=0.3).stop()
+
+
+def test_stop_on_a_failed_port_is_one_link_error():
+    import os
+    from host.link import open_port
+    master, slave = os.openpty()
+    port = open_port(os.ttyname(slave))
+    os.close(slave)
+    os.close(master)
+    link = Link(port, Params(), timeout=1)
+    try:
+        with pytest.raises(LinkError, match="the serial port failed"):
+            link.stop()
+    finally:
+        link.close()
