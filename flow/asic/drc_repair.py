@@ -20,8 +20,8 @@ from .def_routes import net_shapes, nets_near, replace_nets, without_wiring
 from .tools import TECH, FlowError
 
 __all__ = ["ROUNDS", "HALO_UM", "drc_listing_script", "parse_drc_listing", "error_layers",
-           "nets_at_errors", "small_pad_obstructions", "reroute_script", "list_drc_errors", "reroute",
-           "replace_rc_lines", "repair"]
+           "nets_at_errors", "small_pad_obstructions", "reroute_script", "list_drc_errors",
+           "reroute", "replace_rc_lines", "repair"]
 
 #: The most rounds of rip-up and reroute.
 ROUNDS = 3
