@@ -65,9 +65,19 @@ from .synth_harness import (DESIGNS, check_design, design_folder, design_learner
 from .synth_report import (TARGETS, add_seeds, parse_yosys_stat,
                            steps_per_clock, summarize, summary_markdown)
 from .synth_tools import (DEFAULT_TIMING_WEIGHT, FREQ_MHZ, does_not_fit, done_record,
-                          nextpnr, seed_name, synthesis_key, write_done, yosys)
+                          nextpnr, seed_name, synthesis_key, two_driver_nets, write_done,
+                          yosys)
 
 __all__ = ["TARGETS", "DESIGNS", "run", "main"]
+
+def _two_drivers(folder, report):
+    """Whether ``folder``'s ECP5 netlist has nets that two cells drive (reported)."""
+    nets = two_driver_nets(folder)
+    if nets:
+        report(f"{folder}: Yosys's netlist has {len(nets)} nets with two drivers "
+               f"({nets[0]}{', ...' if len(nets) > 1 else ''})")
+    return bool(nets)
+
 
 def _synthesize(out, design, targets, params, nc, mazes, report, learners=None, lanes=None):
     """Synthesize ``design`` once for the family of ``targets``: ``(folder, stat, options,
@@ -91,17 +101,24 @@ def _synthesize(out, design, targets, params, nc, mazes, report, learners=None, 
             options, synth_s = done["options"], done["seconds"]
             report(f"{design:<11} {family:<11} synthesis of this Verilog read back "
                    f"({synth_s:.0f} s when made)")
-            return folder, stat, options, synth_s
-        try:
-            stat = yosys(folder, family, options, name)
-        except RuntimeError:
-            if family != "ecp5":
-                raise
-            # Yosys's ABC9 step fails on some netlists (see docs/synthesis.md); ABC then
+            if family != "ecp5" or "-noabc9" in options or not _two_drivers(folder, report):
+                return folder, stat, options, synth_s
             options = f"{options} -noabc9".strip()
-            report(f"{design:<11} {family:<11} synthesis with ABC9 failed: again with "
-                   f"-noabc9")
             stat = yosys(folder, family, options, name)
+        else:
+            try:
+                stat = yosys(folder, family, options, name)
+                if family == "ecp5" and _two_drivers(folder, report):
+                    raise RuntimeError("a net with two drivers")
+            except RuntimeError:
+                if family != "ecp5":
+                    raise
+                # Yosys's ABC9 step fails on some netlists, or wires two FFs to one net
+                # (see docs/synthesis.md); ABC then
+                options = f"{options} -noabc9".strip()
+                report(f"{design:<11} {family:<11} synthesis with ABC9 failed: again with "
+                       f"-noabc9")
+                stat = yosys(folder, family, options, name)
     except Exception as e:          # reported per target; the run goes on
         report(f"{design:<11} {family:<11} synthesis failed: {e}")
         return [{"design": design, "target": t, "device": TARGETS[t][3], "error": str(e)}
