@@ -111,6 +111,36 @@ def test_a_reset_stops_a_run_and_a_second_host_is_told_of_it(chip_board, capsys)
             second.close()
 
 
+
+def test_a_reset_right_behind_another_frame_stops_a_run(chip_board):
+    # another host's frame and the RESET in one write, during a traced RUN: the RESET's
+    # bytes come while the chip still holds the other frame, which it refuses between two
+    # records; the chip must hear the RESET all the same (it dropped it as busy before)
+    p = Params()
+    with board_sim.SimBoard(chip_board) as sim:
+        link = Link(open_port(sim.pty), p, timeout=20)
+        try:
+            link.check()
+            link.config(LEARNER_CODES["q"], seed_state(4), world_seed_state(4), 100)
+            link.reset()
+            for records_first in (1, 3):
+                link.send_raw(encode(lf.Cmd.RUN, run_payload(0xFFFFFFFF, trace=True)))
+                for _ in range(records_first):
+                    assert link.read_frame()[0] == lf.TRACE
+                link.send_raw(encode(lf.Cmd.INFO) + encode(lf.Cmd.RESET))
+                codes = []
+                while lf.ack_code(lf.Cmd.RESET) not in codes:
+                    assert len(codes) < 100, "the RESET was not heard: records kept coming"
+                    code, payload = link.read_frame()
+                    codes.append(code)
+                    if code == lf.NAK:
+                        assert tuple(payload) == (lf.Nak.BUSY, lf.Cmd.INFO)
+                others = [c for c in codes if c != lf.TRACE]
+                assert others == [lf.NAK, lf.ack_code(lf.Cmd.RUN), lf.ack_code(lf.Cmd.RESET)]
+                assert link.status()["steps"] == 0
+        finally:
+            link.close()
+
 def test_gym_adapter_drives_the_core(host_board):
     gym = pytest.importorskip("gymnasium")
     from host.gym_adapter import drive

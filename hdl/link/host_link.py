@@ -364,15 +364,31 @@ class HostLink(wiring.Component):
         brain, ev = net.brain, net.ev
         # a RESET during the run stops it: the record under way sent, the run answered
         # (its steps so far), then the RESET done from IDLE; any other frame is refused
-        # (busy, or the receiver's own reason), its NAK between two records
+        # (busy, or the receiver's own reason), its NAK between two records. A frame
+        # that comes while a record or a NAK is sent is taken at once and its refusal
+        # held (``nak_due``), so that the receiver is free for a RESET behind it.
         stop = net.frames.event.valid & ~ev.nak & (ev.cmd == lf.Cmd.RESET)
+        nak_due = Signal()
+        held_reason, held_cmd = Signal(8), Signal(8)
+        why = Mux(ev.nak, ev.reason, lf.Nak.BUSY)
+
+        def hold_refusal():
+            with m.If(net.frames.event.valid & ~stop & ~nak_due):
+                m.d.comb += net.frames.event.ready.eq(1)
+                m.d.sync += [nak_due.eq(1), held_reason.eq(why), held_cmd.eq(ev.cmd)]
+
         with m.State("RUN"):
             m.d.comb += [brain.allow.eq((net.remaining != 0) & ~stop), net.running.eq(1)]
-            with m.If((net.records == 0) | stop):
+            with m.If(nak_due):
+                self._refuse(m, net, held_reason, held_cmd)
+                m.d.sync += nak_due.eq(0)
+                m.next = "RUN_NAK"
+            with m.Elif((net.records == 0) | stop):
                 self._ack(m, net, lf.Cmd.RUN, "run")
                 m.next = "RUN_END"
             with m.Elif(net.frames.event.valid):
-                self._refuse(m, net, Mux(ev.nak, ev.reason, lf.Nak.BUSY), ev.cmd)
+                self._refuse(m, net, why, ev.cmd)
+                m.d.comb += net.frames.event.ready.eq(1)
                 m.next = "RUN_NAK"
             with m.Elif(brain.trace.valid):
                 with m.If(net.stream_trace):
@@ -383,14 +399,15 @@ class HostLink(wiring.Component):
                     m.d.sync += net.records.eq(net.records - 1)
         with m.State("RUN_SEND"):
             m.d.comb += [brain.allow.eq((net.remaining != 0) & ~stop), net.running.eq(1)]
+            hold_refusal()
             with m.If(net.done):
                 m.d.comb += brain.trace.ready.eq(1)
                 m.d.sync += net.records.eq(net.records - 1)
                 m.next = "RUN"
         with m.State("RUN_NAK"):
-            m.d.comb += [brain.allow.eq(net.remaining != 0), net.running.eq(1)]
+            m.d.comb += [brain.allow.eq((net.remaining != 0) & ~stop), net.running.eq(1)]
+            hold_refusal()
             with m.If(net.done):
-                m.d.comb += net.frames.event.ready.eq(1)
                 m.next = "RUN"
         with m.State("RUN_END"):
             # the RUN's frame was taken when it started: a frame waiting now is the next
