@@ -18,7 +18,6 @@ WIRE_WIDTH = {"metal6": 0.5}
 VIA_HALF = {"M6_M5": 0.25}
 _DEFAULT_WIDTH, _DEFAULT_HALF = 0.3, 0.2
 
-_SECTION = r"^{0}\s+\d+\s*;(.*?)^END {0}"
 _POINT = re.compile(r"\(\s*(\S+)\s+(\S+)(?:\s+\S+)?\s*\)")
 
 
@@ -35,15 +34,11 @@ def via_layers(via):
     return (f"metal{m.group(2)}", f"metal{m.group(1)}") if m else None
 
 
-def _net_blocks(section):
-    """``(name, wiring text)`` of each net of a NETS or SPECIALNETS section."""
-    for block in re.split(r"^\s*-\s+", section, flags=re.MULTILINE)[1:]:
-        name, _, rest = block.partition("\n")
-        name = name.split()[0] if name.split() else ""
-        routed = re.search(r"\+\s+(?:ROUTED|FIXED|COVER)\s+(.*?)(?:;\s*$|\Z)", rest,
-                           re.DOTALL | re.MULTILINE)
-        if name and routed:
-            yield name, routed.group(1)
+def _wiring(block):
+    """The wiring text of one net's block (``- NAME ... + ROUTED ...;``), or None."""
+    routed = re.search(r"\+\s+(?:ROUTED|FIXED|COVER)\s+(.*?)(?:;\s*$|\Z)", block,
+                       re.DOTALL | re.MULTILINE)
+    return routed.group(1) if routed else None
 
 
 def _wiring_shapes(wiring, units, special):
@@ -82,13 +77,12 @@ def net_shapes(def_text, special=False):
     """``{net: [(layer, x1, y1, x2, y2), ...]}`` in um: the routed wires and via pads of
     every net of the DEF's NETS section (with ``special``, of its SPECIALNETS)."""
     units = def_units(def_text)
-    section = "SPECIALNETS" if special else "NETS"
-    m = re.search(_SECTION.format(section), def_text, re.DOTALL | re.MULTILINE)
-    if not m:
-        return {}
+    found = _section_blocks(def_text, "SPECIALNETS" if special else "NETS")
     shapes = {}
-    for name, wiring in _net_blocks(m.group(1)):
-        shapes.setdefault(name, []).extend(_wiring_shapes(wiring, units, special))
+    for name, block in found[1] if found else ():
+        wiring = _wiring(block)
+        if wiring is not None:
+            shapes.setdefault(name, []).extend(_wiring_shapes(wiring, units, special))
     return shapes
 
 
@@ -113,6 +107,14 @@ def _section_blocks(def_text, section):
     return def_text[:m.start(1)], blocks, def_text[m.end(1):]
 
 
+def _joined(section, head, blocks, tail):
+    """A section's text again from :func:`_section_blocks`' parts (``blocks`` the nets'
+    texts), its count line made to say how many."""
+    head = re.sub(rf"^{section}\s+\d+\s*;", f"{section} {len(blocks)} ;", head,
+                  flags=re.MULTILINE)
+    return head + "".join(blocks) + tail
+
+
 def replace_nets(def_text, other_text, nets):
     """``def_text`` with the wiring of ``nets`` (their NETS and SPECIALNETS entries) taken
     from ``other_text``, every other net's text kept as it was. (qrouter's DEF of a design
@@ -127,9 +129,7 @@ def replace_nets(def_text, other_text, nets):
         new = dict((n, b) for n, b in theirs[1] if n in nets)
         kept = [(n, new.pop(n, b)) for n, b in blocks if n not in nets or n in new]
         kept += sorted(new.items())
-        head = re.sub(rf"^{section}\s+\d+\s*;", f"{section} {len(kept)} ;", head,
-                      flags=re.MULTILINE)
-        def_text = head + "".join(b for _, b in kept) + tail
+        def_text = _joined(section, head, [b for _, b in kept], tail)
     return def_text
 
 
@@ -149,7 +149,5 @@ def without_wiring(def_text, nets):
             elif section == "NETS":
                 kept.append(re.sub(r"\s*\+\s*(?:ROUTED|FIXED|COVER)\b.*;", " ;", b,
                                    flags=re.DOTALL).rstrip() + "\n")
-        head = re.sub(rf"^{section}\s+\d+\s*;", f"{section} {len(kept)} ;", head,
-                      flags=re.MULTILINE)
-        def_text = head + "".join(kept) + tail
+        def_text = _joined(section, head, kept, tail)
     return def_text
