@@ -115,11 +115,11 @@ def simulate(folder, params, synth_netlist, routed_netlist, routed_sdf, clock_ps
              window, seconds, progress=print, routed_steps=None, beside=None):
     """The gate-level runs: the synthesized netlist without delays for ``steps`` steps, and
     the routed one with its SDF at ``clock_ps`` for the first ``routed_steps`` of them
-    (default all; None ``routed_netlist``: no layout, and the synthesized run dumps the
-    window instead). ``beside``: the synthesized run started beside the layout
+    (at most ``steps``, as :func:`flow.asic.run.run` gives it; None ``routed_netlist``: no
+    layout, and the synthesized run dumps the window instead). ``beside``: the synthesized run started beside the layout
     (:class:`SynthesizedRunBeside`), waited for here. Returns the summary's ``gls`` entry
     and the runs' summaries."""
-    routed_steps = min(routed_steps or steps, steps)
+    routed_steps = steps if routed_steps is None else routed_steps
     if beside is not None:
         seconds["gls_synthesized"], plain = beside.result()
     else:

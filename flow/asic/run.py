@@ -158,7 +158,8 @@ def _drc_repair(folder, top, key, versions, seconds, reused, progress, routed_no
     gets ``drc_repair`` and ``migrate``."""
     folder = Path(folder)
     pristine = {s: folder / f"{top}_routed.{s}" for s in ("def", "rc")}
-    if routed_now or not all(p.exists() for p in pristine.values()):
+    fresh = routed_now or not all(p.exists() for p in pristine.values())
+    if fresh:
         for suffix, path in pristine.items():
             shutil.copyfile(folder / f"{top}.{suffix}", path)
     key = stage_key(key, "drc_repair", {"rounds": drc_repair.ROUNDS,
@@ -172,8 +173,9 @@ def _drc_repair(folder, top, key, versions, seconds, reused, progress, routed_no
         return stage_key(key, "layout", {"def": done["def_sha256"]}, versions), done["record"]
     (folder / "drc_repair.done").unlink(missing_ok=True)
     t = time.perf_counter()
-    for suffix, path in pristine.items():
-        shutil.copyfile(path, folder / f"{top}.{suffix}")
+    if not fresh:       # a repair changed the layout before: the router's again
+        for suffix, path in pristine.items():
+            shutil.copyfile(path, folder / f"{top}.{suffix}")
 
     record = drc_repair.repair(folder, top, progress)
     spent = {"drc_repair": time.perf_counter() - t}
