@@ -95,6 +95,17 @@ def test_every_learner_is_its_golden_run(tier):
     assert any(a.event_counts[Event.NAMES.index("ppc")] for a in agents)
 
 
+def test_a_lane_one_longer_than_the_pipeline_is_its_golden_runs(tier):
+    # P = DEPTH + 1: no stage 0 takes the written context's register; each learner's
+    # write lands on the clock before its next round reads it (one later would be wrong)
+    steps = tier.pick(quick=60, long=1000)
+    runs = [(("rp", "ppc", "q")[i % 3], 4 + i, 40 + i) for i in range(DEPTH + 1)]
+    got, when, errors = run_multi(SMALL, runs, steps, SMALL_MAZES)
+    assert errors == 0
+    for i, r in enumerate(runs):
+        check_learner(SMALL, r, got[i], when[i], steps, i, len(runs), SMALL_MAZES)
+
+
 def test_lanes_are_each_their_golden_runs(tier):
     # two lanes of P: learner lane * P + slot is slot `slot` of lane `lane`
     from hdl.multi.lanes import MultiLanes

@@ -5,8 +5,9 @@ The learner's context is read twice, combinationally (LUT RAM) into a register: 
 for the stages up to 7, which carry only the fields they read (:data:`CONTEXT_READS`), and
 again at stage 7 for the last stage, which takes all of it (its write-back copies every field
 it leaves as it was). The two reads of a round return the same word: the learner's previous
-round wrote it on the clock before this round's stage 0 at the latest (``P >= DEPTH``), and
-its next write is this round's own, at stage 8. On a learner's first round both reads take
+round wrote it on the clock before this round's stage 0 at the latest (``P > DEPTH``; with
+``P = DEPTH`` it is written on the clock of stage 0, which takes the word from the register
+it is written from), and its next write is this round's own, a clock after stage 8. On a learner's first round both reads take
 the context from its configuration's seeds. What the configuration sets for the whole run
 (the learner's kind, Nc - 1, the refusal) is not in the context: each round reads it from the
 configuration (the loop refuses configuration writes while it runs).

@@ -26,7 +26,8 @@ outcome of each action; 4 the row's maximum and greedy action; 5 the TD step's e
 write leaves it, the TD value's compares with each entry; 7 the compares of the row as the
 write leaves it picked (no multiplexer before a compare), the epsilon-greedy decision, the
 context read again (its block-RAM part addressed at stage 6) and stage 8's cases decoded; 8
-the world's outcome of the action taken, the context and the trace record written
+the world's outcome of the action taken, the context (registered, written on the next
+clock; with ``P = DEPTH`` stage 0 takes that register's word) and the trace record
 (:func:`hdl.multi.last_stage.last_stage`). Each value travels only as far as the last stage
 that reads it (:mod:`hdl.multi.carry`): the stages carry a few of the context's fields,
 stage 8 takes all of them from the second read.
@@ -48,7 +49,7 @@ from model.trace import Event
 from .context import (Choice, Phase, TrialEnd, config_layout, context_layout, lfsr_value,
                       moves_table, rate_next)
 from .carry import CONTEXT_READS, carry, carry_context, pick_context
-from .last_stage import decode, last_stage
+from .last_stage import DECODE_READS, decode, last_stage
 from .store import ContextStore
 from .td_split import TdConstant, TdFinish
 
@@ -155,8 +156,11 @@ class MultiLoop(wiring.Component):
         ctx, s = self._td_finish_and_counts(m, net, ctx, s)
         ctx, s = self._writes_and_patched_row(m, net, ctx, s)
         ctx, s = self._decision(m, net, ctx, s)
-        # stage 8: the world's answer, the context and the record
-        net.store.write(m, last_stage(m, self, ctx, s))
+        # stage 8: the world's answer, the context and the record; the context ends at a
+        # register and is written from it on the next clock, so that stage 8's cases and
+        # multiplexers end beside their logic, not at every LUT-RAM cell of the lane
+        m.d.sync += net.written.eq(last_stage(m, self, ctx, s))
+        net.store.write(m, net.written)
         return m
 
     def _memories(self, m, net):
@@ -173,7 +177,8 @@ class MultiLoop(wiring.Component):
             {"kind": 2, "lfsr": 31, "nc_last": NC_BITS}), depth=P, init=[])
         m.submodules.config_seeds = seeds_mem = memory.Memory(shape=data.StructLayout(
             {"lfsr": 31, "wlfsr": 31, "bad": 1}), depth=P, init=[])
-        net.store = ContextStore(m, net.ctx_l, P, DEPTH - 1)
+        net.store = ContextStore(m, net.ctx_l, P, DEPTH, lut_only=DECODE_READS)
+        net.written = Signal(net.ctx_l, name="ctx_written")
         m.submodules.qtable = q_mem = memory.Memory(shape=4 * qw, depth=P << sb, init=[])
         m.submodules.rp_memory = rp_mem = memory.Memory(shape=2 * slots, depth=P << sb,
                                                         init=[])
@@ -217,8 +222,9 @@ class MultiLoop(wiring.Component):
                 m.d.sync += first.eq(0)
         m.d.comb += [self.running.eq(running), net.cfg_rd.addr.eq(c0)]
         cfg0 = net.cfg_rd.data
-        ctx0 = pick_context(m, net.ctx_l, net.store.read_early(m, c0), first,
-                            {"lfsr": cfg0.lfsr}, "ctx0")
+        # P = DEPTH: learner c0's last round is written on this clock (from its register)
+        stored = net.store.read_early(m, c0, net.written if P == DEPTH else None)
+        ctx0 = pick_context(m, net.ctx_l, stored, first, {"lfsr": cfg0.lfsr}, "ctx0")
         return (carry_context(m, ctx0, net.ctx_l, 1),
                 carry(m, {"v": running, "c": c0, "fresh": first, "kind": cfg0.kind,
                           "nc_last": cfg0.nc_last}, 1))

@@ -1,7 +1,8 @@
 """The contexts of the multi-learner loop's learners (:mod:`hdl.multi.loop`), one word per
 learner: read at stage 0 (the fields stages 1 to 7 read, LUT RAM) and again for stage 8
 (all of them: a part in LUT RAM read at stage 7, the rest in block RAM, its read addressed
-at stage 6 and registered), written at stage 8.
+at stage 6 and registered), written a clock after stage 8 (from the register stage 8's
+context ends at).
 
 The words are split over a few memories, each with a write address of its own: a counter
 that runs ``lag`` clocks behind the learner counter (it equals stage 8's learner index
@@ -12,7 +13,10 @@ write enable is constant (:meth:`ContextStore.write`).
 
 Only an eighth of an ECP5's LUTs can be LUT RAM, and the two reads of a word at two
 addresses take two copies of it there: the block-RAM part moves most of the second copy
-where the chip has memory to spare (a block RAM is 36 bits wide at these 16 words).
+where the chip has memory to spare (a block RAM is 36 bits wide at these 16 words). What
+stage 7 reads itself (its decode of stage 8's cases) stays in LUT RAM: a block RAM's
+output comes late in the clock (it bounded the one-lane loop: 94.6 MHz against 106.5
+without it, ECP5-25F, one seed).
 """
 
 from amaranth.hdl import Mux, Signal
@@ -37,22 +41,25 @@ class ContextStore:
     learners : int
         P.
     lag : int
-        Clocks from a round's stage 0 to its write (stage 8).
+        Clocks from a round's stage 0 to its write.
     block_bits : int
         At most this many bits of the word in the block-RAM memory (the fields in layout
-        order while they fit); the others in LUT RAM.
+        order while they fit, but for ``lut_only``); the others in LUT RAM.
+    lut_only : sequence of str
+        Fields kept out of the block-RAM part (those read at stage 7 itself).
     """
 
-    def __init__(self, m, ctx_l, learners, lag, block_bits=BLOCK_BITS):
+    def __init__(self, m, ctx_l, learners, lag, block_bits=BLOCK_BITS, lut_only=()):
         self.ctx_l = ctx_l
         early = context_fields(1)
-        block, lut, used = [], [], 0
+        block, lut, used, full = [], [], 0, False
         for name, field in ctx_l:
-            if used + field.width <= block_bits and not lut:
+            full = full or (name not in lut_only and used + field.width > block_bits)
+            if name in lut_only or full:
+                lut.append(name)
+            else:
                 block.append(name)
                 used += field.width
-            else:
-                lut.append(name)
         self._mems = []
         for name, fields, style in (("context_early", early, "distributed"),
                                     ("context_lut", lut, "distributed"),
@@ -71,13 +78,16 @@ class ContextStore:
             rd = mem.read_port(domain="sync" if style == "block" else "comb")
             self._mems.append((fields, rd, wr))
 
-    def read_early(self, m, addr):
+    def read_early(self, m, addr, written=None):
         """The fields stages 1 to 7 read of learner ``addr``'s context (the others 0),
-        combinational."""
+        combinational; with ``written``, taken from that context instead (the word being
+        written on this clock: a lane of :data:`~hdl.multi.loop.DEPTH` learners reads a
+        learner's context on the clock its last round writes it)."""
         fields, rd, _ = self._mems[0]
         out = Signal(self.ctx_l, name="ctx_rd0")
         m.d.comb += rd.addr.eq(addr)
-        m.d.comb += [out[f].eq(rd.data[f]) for f in fields]
+        source = rd.data if written is None else written
+        m.d.comb += [out[f].eq(source[f]) for f in fields]
         return out
 
     def address_block(self, m, addr):
@@ -99,7 +109,7 @@ class ContextStore:
         return out
 
     def write(self, m, ctx):
-        """Write context ``ctx`` of stage 8's learner, on every clock: a round that is not
+        """Write context ``ctx`` of the learner ``lag`` clocks after stage 0, on every clock: a round that is not
         valid (before the loop runs) writes back the word it read, or (in the clocks after
         a reset, while the counters and the stage registers disagree) a word that no round
         reads, since a learner's first round takes its context from the configuration and
