@@ -5,18 +5,18 @@ at stage 6 and registered), written a clock after stage 8 (from the register sta
 context ends at).
 
 The words are split over a few memories, each with a write address of its own: a counter
-that runs ``lag`` clocks behind the learner counter (it equals stage 8's learner index
-whenever the loop runs), so that no one register drives the write address of every LUT-RAM
-cell of a lane (one did, and that wire was a lane's critical path). The counters are not
-copies of one register but loops of their own, so synthesis keeps them apart; the
-write enable is constant (:meth:`ContextStore.write`).
+that runs ``lag`` clocks behind the learner counter (it equals the learner index of the
+round being written whenever the loop runs), so that no one register drives the write
+address of every LUT-RAM cell of a lane (one did, and that wire was a lane's critical
+path). The counters are not copies of one register but loops of their own, so synthesis
+keeps them apart; the write enable is constant (:meth:`ContextStore.write`).
 
 Only an eighth of an ECP5's LUTs can be LUT RAM, and the two reads of a word at two
 addresses take two copies of it there: the block-RAM part moves most of the second copy
 where the chip has memory to spare (a block RAM is 36 bits wide at these 16 words). What
 stage 7 reads itself (its decode of stage 8's cases) stays in LUT RAM: a block RAM's
-output comes late in the clock (it bounded the one-lane loop: 94.6 MHz against 106.5
-without it, ECP5-25F, one seed).
+output comes late in the clock (its path to stage 8's decode bounded the one-lane loop at
+94.6 MHz; 106.5 with it in LUT RAM and the write-back registered, ECP5-25F, one seed).
 """
 
 from amaranth.hdl import Mux, Signal
