@@ -111,7 +111,6 @@ def test_a_reset_stops_a_run_and_a_second_host_is_told_of_it(chip_board, capsys)
             second.close()
 
 
-
 def test_a_reset_right_behind_another_frame_stops_a_run(chip_board):
     # another host's frame and the RESET in one write, during a traced RUN: the RESET's
     # bytes come while the chip still holds the other frame, which it refuses between two
@@ -140,6 +139,7 @@ def test_a_reset_right_behind_another_frame_stops_a_run(chip_board):
                 assert link.status()["steps"] == 0
         finally:
             link.close()
+
 
 def test_gym_adapter_drives_the_core(host_board):
     gym = pytest.importorskip("gymnasium")
