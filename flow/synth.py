@@ -95,6 +95,9 @@ def _synthesize(out, design, targets, params, nc, mazes, report, learners=None, 
         key = synthesis_key(verilog, family, options, name)
         done = done_record(os.path.join(folder, "synth.done"), key)
         outputs = ["stat.json"] + ([] if family == "gates" else ["top.json"])
+        # Yosys's ABC9 step fails on some netlists, or wires two FFs to one net (see
+        # docs/synthesis.md): such an ECP5 netlist, made now or read back, is made again
+        # with ABC instead
         if done and all(os.path.isfile(os.path.join(folder, f)) for f in outputs):
             with open(os.path.join(folder, "stat.json"), encoding="utf-8") as f:
                 stat = parse_yosys_stat(f.read())
@@ -103,22 +106,20 @@ def _synthesize(out, design, targets, params, nc, mazes, report, learners=None, 
                    f"({synth_s:.0f} s when made)")
             if family != "ecp5" or "-noabc9" in options or not _two_drivers(folder, report):
                 return folder, stat, options, synth_s
-            options = f"{options} -noabc9".strip()
-            stat = yosys(folder, family, options, name)
+            abc9_failed = True
         else:
             try:
                 stat = yosys(folder, family, options, name)
-                if family == "ecp5" and _two_drivers(folder, report):
-                    raise RuntimeError("a net with two drivers")
+                abc9_failed = family == "ecp5" and _two_drivers(folder, report)
             except RuntimeError:
                 if family != "ecp5":
                     raise
-                # Yosys's ABC9 step fails on some netlists, or wires two FFs to one net
-                # (see docs/synthesis.md); ABC then
-                options = f"{options} -noabc9".strip()
-                report(f"{design:<11} {family:<11} synthesis with ABC9 failed: again with "
-                       f"-noabc9")
-                stat = yosys(folder, family, options, name)
+                abc9_failed = True
+        if abc9_failed:
+            options = f"{options} -noabc9".strip()
+            report(f"{design:<11} {family:<11} synthesis with ABC9 failed: again with "
+                   f"-noabc9")
+            stat = yosys(folder, family, options, name)
     except Exception as e:          # reported per target; the run goes on
         report(f"{design:<11} {family:<11} synthesis failed: {e}")
         return [{"design": design, "target": t, "device": TARGETS[t][3], "error": str(e)}
