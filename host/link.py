@@ -135,10 +135,11 @@ class Link:
 
     def read_frame(self, timeout=None):
         """The next response ``(code, payload)``; :class:`LinkError` after ``timeout``."""
-        deadline = time.monotonic() + (self.timeout if timeout is None else timeout)
+        wait = self.timeout if timeout is None else timeout
+        deadline = time.monotonic() + wait
         while not self.frames:
             if time.monotonic() > deadline:
-                raise NoAnswer(f"no answer from the chip in {self.timeout:g} s")
+                raise NoAnswer(f"no answer from the chip in {wait:g} s")
             # what is there, else wait (up to the port's timeout) for one byte
             with _port_errors():
                 data = self.port.read(max(1, getattr(self.port, "in_waiting", 0)))
