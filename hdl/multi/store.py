@@ -29,6 +29,23 @@ __all__ = ["ContextStore", "BLOCK_BITS"]
 #: Bits of the second read's word in block RAM: seven ECP5 block RAMs, 36 bits each.
 BLOCK_BITS = 7 * 36
 
+#: At most this many bits in one LUT-RAM memory of the second read (each has a
+#: write-address counter of its own).
+LUT_CHUNK_BITS = 96
+
+
+def _chunks(ctx_l, names, limit):
+    """``names`` in runs of fields of at most ``limit`` bits together (a wider field alone)."""
+    runs, run, used = [], [], 0
+    for name in names:
+        width = ctx_l[name].width
+        if run and used + width > limit:
+            runs.append(run)
+            run, used = [], 0
+        run.append(name)
+        used += width
+    return runs + ([run] if run else [])
+
 
 class ContextStore:
     """The context memories of P learners, built into module ``m``.
@@ -51,7 +68,6 @@ class ContextStore:
 
     def __init__(self, m, ctx_l, learners, lag, block_bits=BLOCK_BITS, lut_only=()):
         self.ctx_l = ctx_l
-        early = context_fields(1)
         block, lut, used, full = [], [], 0, False
         for name, field in ctx_l:
             full = full or (name not in lut_only and used + field.width > block_bits)
@@ -60,30 +76,32 @@ class ContextStore:
             else:
                 block.append(name)
                 used += field.width
-        self._mems = []
-        for name, fields, style in (("context_early", early, "distributed"),
-                                    ("context_lut", lut, "distributed"),
-                                    ("context_block", block, "block")):
-            if not fields:      # a small context fits in block RAM whole: no empty memory
-                self._mems.append(([], None, None))
-                continue
-            layout = data.StructLayout({f: ctx_l.members[f] for f in fields})
-            mem = memory.Memory(shape=layout, depth=learners, init=[],
-                                attrs={"ram_style": style})
-            m.submodules[name] = mem
-            waddr = Signal(range(learners), init=-lag % learners, name=f"{name}_waddr")
-            m.d.sync += waddr.eq(Mux(waddr == learners - 1, 0, waddr + 1))
-            wr = mem.write_port()
-            m.d.comb += wr.addr.eq(waddr)
-            rd = mem.read_port(domain="sync" if style == "block" else "comb")
-            self._mems.append((fields, rd, wr))
+        self._early = self._memory(m, "context_early", context_fields(1), learners, lag)
+        self._lut = [self._memory(m, f"context_lut{i}", chunk, learners, lag)
+                     for i, chunk in enumerate(_chunks(ctx_l, lut, LUT_CHUNK_BITS))]
+        self._block = self._memory(m, "context_block", block, learners, lag, block=True) \
+            if block else None
+        self._second = self._lut + ([self._block] if block else [])   # the second read's
+
+    def _memory(self, m, name, fields, learners, lag, block=False):
+        """A memory of ``fields`` with its own write-address counter: (fields, read, write)."""
+        style = "block" if block else "distributed"
+        layout = data.StructLayout({f: self.ctx_l.members[f] for f in fields})
+        mem = memory.Memory(shape=layout, depth=learners, init=[], attrs={"ram_style": style})
+        m.submodules[name] = mem
+        waddr = Signal(range(learners), init=-lag % learners, name=f"{name}_waddr")
+        m.d.sync += waddr.eq(Mux(waddr == learners - 1, 0, waddr + 1))
+        wr = mem.write_port()
+        m.d.comb += wr.addr.eq(waddr)
+        rd = mem.read_port(domain="sync" if block else "comb")
+        return fields, rd, wr
 
     def read_early(self, m, addr, written=None):
         """The fields stages 1 to 7 read of learner ``addr``'s context (the others 0),
         combinational; with ``written``, taken from that context instead (the word being
         written on this clock: a lane of :data:`~hdl.multi.loop.DEPTH` learners reads a
         learner's context on the clock its last round writes it)."""
-        fields, rd, _ = self._mems[0]
+        fields, rd, _ = self._early
         out = Signal(self.ctx_l, name="ctx_rd0")
         m.d.comb += rd.addr.eq(addr)
         source = rd.data if written is None else written
@@ -93,18 +111,16 @@ class ContextStore:
     def address_block(self, m, addr):
         """Address the block-RAM part's read with learner ``addr`` (a clock before
         :meth:`read_all`)."""
-        _, rd, _ = self._mems[2]
-        if rd is not None:
-            m.d.comb += rd.addr.eq(addr)
+        if self._block is not None:
+            m.d.comb += self._block[1].addr.eq(addr)
 
     def read_all(self, m, addr):
         """Learner ``addr``'s whole context: the LUT-RAM part combinational, the block-RAM
         part as addressed on the clock before."""
         out = Signal(self.ctx_l, name="ctx_rd7")
-        _, lut_rd, _ = self._mems[1]
-        if lut_rd is not None:
-            m.d.comb += lut_rd.addr.eq(addr)
-        for fields, rd, _ in self._mems[1:]:
+        for _, rd, _ in self._lut:
+            m.d.comb += rd.addr.eq(addr)
+        for fields, rd, _ in self._second:
             m.d.comb += [out[f].eq(rd.data[f]) for f in fields]
         return out
 
@@ -114,6 +130,5 @@ class ContextStore:
         a reset, while the counters and the stage registers disagree) a word that no round
         reads, since a learner's first round takes its context from the configuration and
         writes it before any round reads it."""
-        for fields, _, wr in self._mems:
-            if wr is not None:
-                m.d.comb += [wr.en.eq(1)] + [wr.data[f].eq(ctx[f]) for f in fields]
+        for fields, _, wr in [self._early] + self._second:
+            m.d.comb += [wr.en.eq(1)] + [wr.data[f].eq(ctx[f]) for f in fields]
