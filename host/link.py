@@ -238,18 +238,21 @@ class Link:
         the frames before its answer (records, the run's answer, the NAK of a request sent
         during the run, a frame cut by the port's opening) are dropped. A RESET with no
         answer in ``timeout`` seconds (records still coming: it was lost on the line) is
-        sent again, ``tries`` times in all, then :class:`NoAnswer`. Returns how many frames
-        were dropped."""
+        sent again (whether records still come or the line is quiet), ``tries`` times in all,
+        so at most about ``tries * timeout`` seconds, then :class:`NoAnswer`. Returns how
+        many frames were dropped."""
         wait = self.timeout if timeout is None else timeout
         self.drain()
         dropped = 0
         for sent in range(1, tries + 1):
             self.send_raw(encode(lf.Cmd.RESET))
             deadline = time.monotonic() + wait
-            while time.monotonic() < deadline:
+            while (left := deadline - time.monotonic()) > 0:
                 try:
-                    code, payload = self.read_frame(wait)
-                except (NoAnswer, PortFailed):
+                    code, payload = self.read_frame(left)
+                except NoAnswer:
+                    break           # a quiet line: this RESET was lost, send it again
+                except PortFailed:
                     raise
                 except LinkError:
                     self.decoder = Decoder()     # a frame cut short: find the next

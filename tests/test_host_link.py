@@ -351,6 +351,24 @@ def test_a_reset_lost_on_the_line_is_sent_again():
         Link(chip, Params(), timeout=0.3).stop()
 
 
+class _QuietLostResetChip(_LostResetChip):
+    """An idle chip (no records) that loses the host's first RESET on the line."""
+
+    def _due(self):
+        _LateNakChip._due(self)
+
+
+def test_a_reset_lost_on_a_quiet_line_is_sent_again_within_the_timeouts():
+    chip = _QuietLostResetChip()
+    assert Link(chip, Params(), timeout=0.2).stop() == 0 and chip.resets == 2
+    chip = _QuietLostResetChip()
+    chip.resets = -5           # it answers none: each RESET waits its timeout once
+    start = time.monotonic()
+    with pytest.raises(LinkError, match="no answer to 3 RESETs in 0.2 s each"):
+        Link(chip, Params(), timeout=0.2).stop()
+    assert chip.resets == -2 and time.monotonic() - start < 3 * 0.2 + 0.3
+
+
 def test_stop_on_a_failed_port_is_one_link_error():
     import os
     from host.link import open_port
