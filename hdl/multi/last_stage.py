@@ -10,11 +10,7 @@ from model.trace import Event
 
 from .context import Phase, context_layout, lfsr_advance, lfsr_value
 
-__all__ = ["decode", "last_stage", "DECODE_READS"]
-
-#: The context's fields :func:`decode` reads at stage 7, from the context's second read:
-#: kept out of its block-RAM part (whose output is late in the clock).
-DECODE_READS = ("phase", "end", "started", "scan", "state")
+__all__ = ["decode", "last_stage"]
 
 
 def decode(p, c, s):

@@ -25,7 +25,7 @@ outcome of each action; 4 the row's maximum and greedy action; 5 the TD step's e
 (:mod:`hdl.multi.td_split`), the correlation counts; 6 the Q and RP writes, the row as the
 write leaves it, the TD value's compares with each entry; 7 the compares of the row as the
 write leaves it picked (no multiplexer before a compare), the epsilon-greedy decision, the
-context read again (its block-RAM part addressed at stage 6) and stage 8's cases decoded; 8
+context read again (:mod:`hdl.multi.store`) and stage 8's cases decoded; 8
 the world's outcome of the action taken, the context (registered, written on the next
 clock; with ``P = DEPTH`` stage 0 takes that register's word) and the trace record
 (:func:`hdl.multi.last_stage.last_stage`). Each value travels only as far as the last stage
@@ -49,7 +49,7 @@ from model.trace import Event
 from .context import (Choice, Phase, TrialEnd, config_layout, context_layout, lfsr_value,
                       moves_table, rate_next)
 from .carry import CONTEXT_READS, carry, carry_context, pick_context
-from .last_stage import DECODE_READS, decode, last_stage
+from .last_stage import decode, last_stage
 from .store import ContextStore
 from .td_split import TdConstant, TdFinish
 
@@ -177,7 +177,7 @@ class MultiLoop(wiring.Component):
             {"kind": 2, "lfsr": 31, "nc_last": NC_BITS}), depth=P, init=[])
         m.submodules.config_seeds = seeds_mem = memory.Memory(shape=data.StructLayout(
             {"lfsr": 31, "wlfsr": 31, "bad": 1}), depth=P, init=[])
-        net.store = ContextStore(m, net.ctx_l, P, DEPTH, lut_only=DECODE_READS)
+        net.store = ContextStore(m, net.ctx_l, P, DEPTH)
         net.written = Signal(net.ctx_l, name="ctx_written")
         m.submodules.qtable = q_mem = memory.Memory(shape=4 * qw, depth=P << sb, init=[])
         m.submodules.rp_memory = rp_mem = memory.Memory(shape=2 * slots, depth=P << sb,
@@ -314,7 +314,6 @@ class MultiLoop(wiring.Component):
         p = self.params
         qw, slots = p.q_width, p.rp_slots
         self._writes(m, ctx6, s6, net.q_wr, net.rp_wr)
-        net.store.address_block(m, s6["c"])
         q6 = [s6["row"][a * qw:(a + 1) * qw].as_signed() for a in range(4)]
         q_new = s6["q_new"]
         new_ge = [Signal(name=f"s6new_ge{a}") for a in range(4)]    # q_new >= q[a]
