@@ -149,6 +149,10 @@ def _placed(design, target, placed, options, synth_s, report):
         what = (f"{entry.get('luts', entry.get('cells'))} "
                 f"{'LUTs' if 'luts' in entry else 'cells'}, {entry['ffs']} FFs, "
                 f"{entry['brams']} BRAMs" + (f", Fmax {fmax:.1f} MHz" if fmax else ""))
+    failed = [str(f["seed"]) for f in entry.get("seeds_failed", [])]
+    if failed:
+        what += (f"; of {entry['seeds']} seeds, seed{'s' if len(failed) > 1 else ''} "
+                 f"{', '.join(failed)} failed")
     seconds = synth_s if TARGETS[target][0] == "gates" else entry["pnr_seconds"]
     report(f"{design:<11} {target:<11} {what} ({seconds:.0f} s"
            f"{' of placement' if len(placed) > 1 else ''})")
@@ -251,6 +255,8 @@ def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), param
                 report(f"{design:<11} {target:<11} seed {seed}: Fmax "
                        f"{entry['fmax_mhz']:.1f} MHz ({entry['pnr_seconds']:.0f} s"
                        f"{', read back' if entry.get('reused') else ''})")
+            elif seeds > 1 and "error" in entry:
+                report(f"{design:<11} {target:<11} seed {seed}: failed: {entry['error']}")
     for design, target, futures, options, synth_s in placing:
         flat[(design, target)] = _placed(design, target, [f.result() for f in futures],
                                          options, synth_s, report)
@@ -332,7 +338,7 @@ def main(argv=None):
                   report=lambda s: print(s, flush=True), mazes=mazes, maze_file=args.mazes,
                   learners=args.learners, seeds=args.seeds, lanes=args.lanes,
                   router=args.router, timing_weight=args.timing_weight)
-    return 1 if any("error" in e for e in entries) else 0
+    return 1 if any("error" in e or "seeds_failed" in e for e in entries) else 0
 
 
 if __name__ == "__main__":

@@ -210,21 +210,28 @@ def summarize(design, target, stat, pnr=None, log_text="", learners=1, per_clock
 
 
 def add_seeds(entries):
-    """One entry from the entries of the same design and target placed with several seeds
-    (in seed order): the median seed's (the lower middle one), with ``seeds``,
-    ``fmax_mhz_seeds``, ``fmax_mhz_median`` and ``steps_per_s_median`` (the medians over
-    every seed)."""
+    """One entry from the entries of the same design and target placed with seeds 1 to N
+    (in seed order): the median seed's (the lower middle one), with ``seeds`` (N),
+    ``fmax_mhz_seeds`` (None for a seed that failed), ``fmax_mhz_median`` and
+    ``steps_per_s_median`` (the medians over all N seeds, a seed that failed counted as 0:
+    a failure never raises a median) and, if any failed, ``seeds_failed`` (each one's seed
+    and error). If the median seed failed, the entry is its error's."""
     placed = [e for e in entries if e.get("fmax_mhz")]
     if not placed:
         return entries[0]
-    fmaxes = [e["fmax_mhz"] for e in placed]
-    order = sorted(range(len(placed)), key=lambda i: fmaxes[i])
-    entry = dict(placed[order[(len(placed) - 1) // 2]])
-    entry.update(seeds=len(placed), fmax_mhz_seeds=fmaxes,
-                 fmax_mhz_median=round(statistics.median(fmaxes), 2))
-    if "steps_per_s" in entry:
+    fmaxes = [e.get("fmax_mhz") for e in entries]
+    values = [f or 0.0 for f in fmaxes]
+    order = sorted(range(len(entries)), key=lambda i: values[i])
+    entry = dict(entries[order[(len(entries) - 1) // 2]])
+    entry.update(seeds=len(entries), fmax_mhz_seeds=fmaxes,
+                 fmax_mhz_median=round(statistics.median(values), 2))
+    failed = [{"seed": seed, "error": e.get("error", e.get("does_not_fit", "not placed"))}
+              for seed, e in enumerate(entries, 1) if not e.get("fmax_mhz")]
+    if failed:
+        entry["seeds_failed"] = failed
+    if "steps_per_s" in placed[0]:
         entry["steps_per_s_median"] = round(statistics.median(
-            e["steps_per_s"] for e in placed))
+            e.get("steps_per_s") or 0 for e in entries))
     return entry
 
 
@@ -264,7 +271,8 @@ def summary_markdown(entries):
             lines.append(f"- {e['design']}, {e['device']}: {rate / 1e6:.1f} M steps/s "
                          f"({fmax:.1f} MHz x {e.get('steps_per_clock', STEPS_PER_CYCLE):.4g} "
                          f"x {e.get('learners', 1)}; {seeds} seed{'s' if seeds > 1 else ''}"
-                         + (f": {', '.join(f'{f:.1f}' for f in e['fmax_mhz_seeds'])} MHz"
+                         + (": " + ", ".join("failed" if f is None else f"{f:.1f}"
+                                             for f in e["fmax_mhz_seeds"]) + " MHz"
                             if seeds > 1 else "")
                          + (f"; nextpnr's {e['router']}" if "router" in e else "")
                          + (f", placer timing weight {e['timing_weight']}"
