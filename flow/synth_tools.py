@@ -33,11 +33,16 @@ def _tool(name):
 
 
 def _run(cmd, cwd, log):
-    with open(os.path.join(cwd, log), "w", encoding="utf-8") as f:
+    """Run ``cmd`` in ``cwd``, its output to ``log``; a failure raises RuntimeError with the
+    tool's first ``ERROR:`` line."""
+    path = os.path.join(cwd, log)
+    with open(path, "w", encoding="utf-8") as f:
         rc = subprocess.run(cmd, cwd=cwd, stdout=f, stderr=subprocess.STDOUT).returncode
     if rc:
-        raise RuntimeError(f"{os.path.basename(cmd[0])} exited with {rc} (see "
-                           f"{os.path.join(cwd, log)})")
+        with open(path, encoding="utf-8", errors="replace") as f:
+            said = next((line.strip() for line in f if line.startswith("ERROR:")), None)
+        raise RuntimeError(f"{os.path.basename(cmd[0])} exited with {rc}"
+                           + (f": {said}" if said else "") + f" (see {path})")
 
 
 def synth_script(family, options, top):

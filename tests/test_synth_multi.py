@@ -195,6 +195,18 @@ def test_a_seed_that_fails_is_reported_and_counts_as_zero_in_the_medians(tmp_pat
     assert worst["fmax_mhz_median"] == 0.0 and worst["error"] == "routing failed"
 
 
+def test_a_tool_that_fails_is_named_with_its_error_line(tmp_path):
+    import sys
+    cmd = [sys.executable, "-c", "print('Info: routing'); print('ERROR: Failed to route "
+           "arc 0.0 of net clk'); print('ERROR: second'); raise SystemExit(125)"]
+    with pytest.raises(RuntimeError) as e:
+        synth_tools._run(cmd, str(tmp_path), "pnr.out")
+    assert str(e.value).startswith(f"{os.path.basename(sys.executable)} exited with 125: "
+                                   "ERROR: Failed to route arc 0.0 of net clk (see ")
+    synth_tools._run([sys.executable, "-c", "print('ERROR: not a failure')"], str(tmp_path),
+                     "ok.out")
+
+
 def test_a_run_reads_back_what_the_same_inputs_made(tmp_path, monkeypatch):
     """Run again on the same Verilog, the synthesis and every placement are read back (no
     tool runs, the same figures); another Verilog, or a seed not placed yet, runs again."""
