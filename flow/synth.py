@@ -209,7 +209,8 @@ def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), param
     ``mazes``, default the six, read from ``maze_file``; the multi-learner loop with
     ``learners`` a lane and ``lanes``) with placement seeds 1 to ``seeds`` (nextpnr's
     ``router`` and placer ``timing_weight``, by default its own), write the summary, return
-    its entries (in the order of ``designs`` and ``targets``)."""
+    this run's entries (in the order of ``designs`` and ``targets``; the summary keeps those
+    of earlier runs with the same parameters and mazes too)."""
     params = Params() if params is None else params
     # steps per clock per learner: a lane's P learners share its clocks
     per_clock = {d: steps_per_clock(d, params, mazes, design_learners(d, learners))
@@ -261,6 +262,7 @@ def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), param
         flat[(design, target)] = _placed(design, target, [f.result() for f in futures],
                                          options, synth_s, report)
     entries = [flat[(d, t)] for d in designs for t in targets if (d, t) in flat]
+    written = entries
     wall = round(time.monotonic() - t0, 1)
     os.makedirs(out, exist_ok=True)
     path = os.path.join(out, "summary.json")
@@ -274,15 +276,15 @@ def run(out="build/synth", designs=tuple(DESIGNS), targets=tuple(TARGETS), param
             and old.get("nc") == nc and old.get("mazes") == record:
         kept = {(e["design"], e["target"]): e for e in old.get("entries", [])}
         kept.update(flat)
-        entries = [kept[(d, t)] for d in DESIGNS for t in TARGETS if (d, t) in kept]
+        written = [kept[(d, t)] for d in DESIGNS for t in TARGETS if (d, t) in kept]
     write_atomic(path, json.dumps({
         "params": params.to_dict(), "nc": nc, "mazes": record,
         "freq_constraint_mhz": FREQ_MHZ, "wall_seconds": wall, "jobs": jobs,
         "seeds": seeds, "router": router or "router1",
         "timing_weight": timing_weight or DEFAULT_TIMING_WEIGHT, "load_after": os.getloadavg(),
-        "entries": entries, "manifest": made}, indent=2))
+        "entries": written, "manifest": made}, indent=2))
     write_atomic(os.path.join(out, "summary.md"),
-                 summary_markdown(entries) + f"\nWall time {wall:.0f} s with {jobs} jobs, "
+                 summary_markdown(written) + f"\nWall time {wall:.0f} s with {jobs} jobs, "
                  f"{seeds} placement seed{'s' if seeds > 1 else ''}; load average after "
                  f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}.\n")
     report(f"wrote {os.path.join(out, 'summary.json')} and summary.md ({wall:.0f} s)")

@@ -187,6 +187,13 @@ def test_a_seed_that_fails_is_reported_and_counts_as_zero_in_the_medians(tmp_pat
     assert any("seed 3 failed" in line for line in lines)
     with open(f"{out}/summary.md", encoding="utf-8") as f:
         assert "90.0, 110.0, failed, 80.0, 120.0 MHz" in f.read()
+    # another target's run: its own entries decide its status, the summary keeps both
+    tools.fmax[("ecp5-85f-6", 1)] = 70.0
+    other = synth.run(out, designs=("core",), targets=("ecp5-85f-6",), report=lines.append)
+    assert [e["target"] for e in other] == ["ecp5-85f-6"] and "seeds_failed" not in other[0]
+    with open(f"{out}/summary.json", encoding="utf-8") as f:
+        kept = {e["target"]: e for e in json.load(f)["entries"]}
+    assert [f["seed"] for f in kept["ecp5-25f-6"]["seeds_failed"]] == [3]
     monkeypatch.setattr(synth, "run", lambda *a, **k: [entry])
     assert synth.main(["--design", "core", "--target", "ecp5-25f-6", "--out", out]) == 1
     # three of five failed: the median seed is a failure
