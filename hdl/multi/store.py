@@ -15,8 +15,8 @@ keeps them apart; the write enable is constant (:meth:`ContextStore.write`).
 The second copy was once mostly in block RAM (seven ECP5 block RAMs a lane, 16 words of
 36 bits each): a block RAM's output comes late in the clock and its few sites pull a lane's
 logic towards them. In LUT RAM (ECP5-25F, four lanes of 16, placement seed 1): 103.2 MHz,
-where the block-RAM version's seed 1 gave 79.4, and 6 block RAMs a lane against 13; it
-takes 63 more LUT-RAM cells a lane, the resource that now bounds the lanes.
+where the block-RAM version's seed 1 gave 79.4, and 6 block RAMs a lane against 13, for
+63 more LUT-RAM cells a lane (175: 2,450 of the 85F's 10,455 on fourteen lanes).
 """
 
 from amaranth.hdl import Mux, Signal
