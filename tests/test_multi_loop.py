@@ -181,3 +181,24 @@ def test_impossible_lane_counts_are_refused():
     from hdl.multi.lanes import MultiLanes
     with pytest.raises(ParamError, match="lanes="):
         MultiLanes(Params(), DEPTH, 0)
+
+
+def test_the_context_copies_split_into_memories_of_at_most_chunk_bits():
+    """Every field of the context in exactly one memory of the whole copy, in layout order,
+    each memory at most CHUNK_BITS wide unless one field alone is wider, and none of them
+    short of that but for the next field's width."""
+    from amaranth.lib import data
+    from hdl.multi.context import context_layout
+    from hdl.multi.store import CHUNK_BITS, _chunks
+    for p, mazes in ((Params(), 6), (SMALL, len(SMALL_MAZES))):
+        layout = context_layout(p, mazes)
+        runs = _chunks(layout, CHUNK_BITS)
+        assert [name for run in runs for name in run] == [name for name, _ in layout]
+        widths = [sum(layout[name].width for name in run) for run in runs]
+        for run, width in zip(runs, widths):
+            assert width <= CHUNK_BITS or len(run) == 1
+        for width, after in zip(widths, runs[1:]):     # none could take the next field
+            assert width + layout[after[0]].width > CHUNK_BITS
+        assert len(runs) > 1
+    wide = data.StructLayout({"a": 100, "b": 10, "c": 90, "d": 5})
+    assert _chunks(wide, 96) == [["a"], ["b"], ["c", "d"]]
