@@ -198,7 +198,7 @@ def test_a_seed_that_fails_is_reported_and_counts_as_zero_in_the_medians(tmp_pat
     assert synth.main(["--design", "core", "--target", "ecp5-25f-6", "--out", out]) == 1
     # three of five failed: the median seed is a failure
     worst = add_seeds([{"fmax_mhz": 90.0}, {"fmax_mhz": 110.0}]
-                                   + [{"error": "routing failed"}] * 3)
+                      + [{"error": "routing failed"}] * 3)
     assert worst["fmax_mhz_median"] == 0.0 and worst["error"] == "routing failed"
 
 
